@@ -1,0 +1,32 @@
+"""carrot_mav: carrot-chasing path following for fixed-wing aircraft over MAVLink."""
+
+from carrot_mav.errors import (
+    CarrotMavError,
+    ConfigError,
+    LinkTimeout,
+    MissionError,
+    MissionFileError,
+    ProtocolError,
+)
+from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne, ne_to_geodetic
+from carrot_mav.mission import Cmd, Frame, Mission, MissionItem, StartState
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CarrotMavError",
+    "Cmd",
+    "ConfigError",
+    "Frame",
+    "GeoPoint",
+    "LinkTimeout",
+    "Mission",
+    "MissionError",
+    "MissionFileError",
+    "MissionItem",
+    "PointNE",
+    "ProtocolError",
+    "StartState",
+    "geodetic_to_ne",
+    "ne_to_geodetic",
+]

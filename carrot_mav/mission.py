@@ -168,6 +168,8 @@ class Mission:
     has no home); item ``seq`` always equals its index. ``source`` names the file it
     came from. The rest is only set by our YAML format: a simulation start state,
     ``hold_last_leg`` (the last line leg never ends: the paper's "follow the line"),
+    ``first_item_is_leg_start`` (the first leg starts at item 1 instead of the start
+    position: the paper's line from W_i to W_i+1),
     a fixed simulated ``duration_s`` and config overrides (nested mapping).
     """
 
@@ -175,6 +177,7 @@ class Mission:
     source: str = "<mission>"
     start: "StartState | None" = None
     hold_last_leg: bool = False
+    first_item_is_leg_start: bool = False
     duration_s: float | None = None
     config_overrides: dict | None = None
 

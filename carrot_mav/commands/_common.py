@@ -1,0 +1,31 @@
+"""Flags and helpers shared by several subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from carrot_mav.errors import CarrotMavError
+
+
+def add_wind_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--wind-speed-m-s", type=float, default=0.0, metavar="S",
+                        help="wind speed [m/s] (default 0)")
+    parser.add_argument("--wind-from-deg", type=float, default=0.0, metavar="D",
+                        help="direction the wind blows FROM, degrees clockwise from north (default 0)")
+
+
+def wind_from_args(args: argparse.Namespace):
+    """The model's Wind from --wind-speed-m-s / --wind-from-deg (checked)."""
+    from sitl.model import Wind
+
+    speed, direction = args.wind_speed_m_s, args.wind_from_deg
+    if not (math.isfinite(speed) and 0.0 <= speed <= 60.0):
+        raise UsageError(f"--wind-speed-m-s must be in [0, 60], got {speed}")
+    if not math.isfinite(direction):
+        raise UsageError(f"--wind-from-deg must be finite, got {direction}")
+    return Wind.from_meteo(speed, math.radians(direction))
+
+
+class UsageError(CarrotMavError):
+    """A flag value is out of range (exit 2)."""

@@ -15,16 +15,14 @@ def add_wind_args(parser: argparse.ArgumentParser) -> None:
                         help="direction the wind blows FROM, degrees clockwise from north (default 0)")
 
 
-def wind_from_args(args: argparse.Namespace):
-    """The model's Wind from --wind-speed-m-s / --wind-from-deg (checked)."""
-    from sitl.model import Wind
-
+def wind_from_args(args: argparse.Namespace) -> tuple[float, float]:
+    """(speed [m/s], from-direction [rad]) from --wind-speed-m-s / --wind-from-deg, checked."""
     speed, direction = args.wind_speed_m_s, args.wind_from_deg
     if not (math.isfinite(speed) and 0.0 <= speed <= 60.0):
         raise UsageError(f"--wind-speed-m-s must be in [0, 60], got {speed}")
     if not math.isfinite(direction):
         raise UsageError(f"--wind-from-deg must be finite, got {direction}")
-    return Wind.from_meteo(speed, math.radians(direction))
+    return speed, math.radians(direction)
 
 
 class UsageError(CarrotMavError):

@@ -11,16 +11,29 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from carrot_mav.geo import PointNE
 from carrot_mav.guidance import Line, Orbit
 
 CAPTURE_M = 5.0
 
 
-def planned_shapes(legs: Sequence) -> list[Line | Orbit]:
-    """The distinct line segments and circles of a list of legs."""
+_ENDLESS_LINE_M = 100_000.0
+
+
+def planned_shapes(legs: Sequence, *, extend_endless: bool = True) -> list[Line | Orbit]:
+    """The distinct line segments and circles of a list of legs.
+
+    A line leg that never ends (a held last leg) is the whole line ahead of its start,
+    so with ``extend_endless`` its segment is carried on far past its end point.
+    """
     shapes: list[Line | Orbit] = []
     for leg in legs:
         shape = leg.line if leg.line is not None else leg.orbit
+        if isinstance(shape, Line) and leg.endless and extend_endless and shape.length_m > 0.0:
+            scale = (shape.length_m + _ENDLESS_LINE_M) / shape.length_m
+            end = PointNE(north_m=shape.start.north_m + scale * (shape.end.north_m - shape.start.north_m),
+                          east_m=shape.start.east_m + scale * (shape.end.east_m - shape.start.east_m))
+            shape = Line(start=shape.start, end=end)
         if shape is not None and shape not in shapes:
             shapes.append(shape)
     return shapes

@@ -149,3 +149,29 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "notes": list(sequencer.notes),
     }
     return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))
+
+
+def write_log(result: SimResult, path) -> None:
+    """Write a simulation as a flight log (the same CSV as ``fly``; mode SIM, profile sim)."""
+    from carrot_mav.flightlog import FlightLogWriter, leg_columns
+    from carrot_mav.geo import ne_to_geodetic
+
+    trace = result.trace
+    lat, lon = ne_to_geodetic(trace["north_m"], trace["east_m"], result.origin)
+    by_index = {leg.index: leg for leg in result.legs}
+    with FlightLogWriter(path) as log:
+        for k in range(len(trace["time_s"])):
+            leg = by_index.get(int(trace["leg"][k]))
+            row = {
+                "time_s": trace["time_s"][k], "lat_deg": lat[k], "lon_deg": lon[k], "alt_m": trace["alt_m"][k],
+                "north_m": trace["north_m"][k], "east_m": trace["east_m"][k],
+                "course_deg": math.degrees(trace["course_rad"][k]) % 360.0,
+                "ground_speed_m_s": trace["ground_speed_m_s"][k], "yaw_rate_cmd_rad_s": trace["yaw_rate_rad_s"][k],
+                "lateral_accel_m_s2": trace["lateral_accel_m_s2"][k], "xtrack_m": trace["xtrack_m"][k],
+                "along_track_m": trace["along_track_m"][k], "leg": int(trace["leg"][k]),
+                "item_seq": int(trace["item_seq"][k]), "vtp_north_m": trace["vtp_north_m"][k],
+                "vtp_east_m": trace["vtp_east_m"][k], "mode": "SIM", "profile": "sim",
+            }
+            if leg is not None:
+                row.update(leg_columns(leg))
+            log.write(row)

@@ -1,0 +1,31 @@
+"""``carrot-mav plot LOG.csv -o PNG``: a flight log's track against its legs, the VTPs,
+and the cross-track error over time."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from carrot_mav.flightlog import read_flight_log, shapes_from_log
+from carrot_mav.metrics import distance_to_path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("plot", help="plot a flight log (from fly, demo or simulate --csv)")
+    parser.add_argument("log", help="flight log CSV")
+    parser.add_argument("-o", "--output", required=True, metavar="PNG", help="image to write")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from carrot_mav.plots import plot_track
+
+    log = read_flight_log(args.log)
+    shapes = shapes_from_log(log)
+    trace = dict(log)
+    trace["path_m"] = distance_to_path(log["north_m"], log["east_m"], shapes)
+    profile = str(log["profile"][0]) if "profile" in log and len(log["profile"]) else ""
+    plot_track(trace, shapes, args.output, title=f"{Path(args.log).name} ({profile})")
+    sys.stdout.write(f"{args.output}\n")
+    return 0

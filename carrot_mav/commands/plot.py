@@ -18,14 +18,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
+def plot_log(log_path: str | Path, png_path: str | Path) -> Path:
+    """Draw a flight log's track against its legs; returns the PNG's path."""
     from carrot_mav.plots import plot_track
 
-    log = read_flight_log(args.log)
+    log = read_flight_log(log_path)
     shapes = shapes_from_log(log)
     trace = dict(log)
     trace["path_m"] = distance_to_path(log["north_m"], log["east_m"], shapes)
     profile = str(log["profile"][0]) if "profile" in log and len(log["profile"]) else ""
-    plot_track(trace, shapes, args.output, title=f"{Path(args.log).name} ({profile})")
-    sys.stdout.write(f"{args.output}\n")
+    return plot_track(trace, shapes, png_path, title=f"{Path(log_path).name} ({profile})")
+
+
+def run(args: argparse.Namespace) -> int:
+    sys.stdout.write(f"{plot_log(args.log, args.output)}\n")
     return 0

@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("simulate", help="fly a mission offline on the point-mass model")
     parser.add_argument("mission", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
     parser.add_argument("--config", help="YAML config overriding the defaults")
-    parser.add_argument("--law", choices=("carrot", "carrot-paper"), help="guidance law (default: config)")
+    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), help="guidance law (default: config)")
     add_wind_args(parser)
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",
                         help="follow DO_JUMP 'forever' N times (default: config, 1)")
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         emit_json(summary)
     else:
-        _print_summary(summary)
+        print_summary(summary)
     return EXIT_OK if summary["completed"] else EXIT_FAILED
 
 
@@ -76,7 +76,7 @@ def _fmt(value) -> str:
     return "n/a" if value is None else f"{value:.2f}"
 
 
-def _print_summary(s: dict) -> None:
+def print_summary(s: dict) -> None:
     out = sys.stdout
     out.write(f"{s['mission']}: {'completed' if s['completed'] else 'NOT completed'} "
               f"({s['legs_completed']}/{s['legs_total']} legs) in {s['flight_time_s']:.1f} s simulated\n")

@@ -134,7 +134,6 @@ def shapes_from_log(log: Mapping[str, np.ndarray]) -> list[Line | Orbit]:
             shape = Orbit(centre=a, radius_m=abs(radius), clockwise=radius > 0)
         else:
             continue
-        if not shapes or shapes[-1] != shape:
-            if shape not in shapes:
-                shapes.append(shape)
+        if shape not in shapes:
+            shapes.append(shape)
     return shapes

@@ -68,6 +68,21 @@ def guide(nav: NavState, leg: Leg, config: Config) -> Guidance:
     return follow_orbit(nav, leg.orbit, gains)
 
 
+def make_pilot(mission: Mission, origin: GeoPoint, config: Config, start: PointNE, start_alt_m: float):
+    """The sequencer and the law ``(nav, leg, time_s) -> Guidance`` for ``guidance.law``:
+    the carrot laws use the plain sequencer; ``l1`` ArduPlane's switching and controller."""
+    settings = config.sequencer
+    if config.get("guidance.law") == "l1":
+        from carrot_mav.l1 import L1Pilot, L1Sequencer
+
+        l1 = config.l1
+        l1_sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m, l1=l1)
+        pilot = L1Pilot(l1)
+        return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
+    sequencer = Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m)
+    return sequencer, lambda nav, leg, t: guide(nav, leg, config)
+
+
 def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftState:
     start = mission.start
     north = start.north_m if start else 0.0
@@ -97,7 +112,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         plan = plan_legs(mission, origin, settings, start_point, plan.legs[0].alt_m)
     legs = list(plan.legs)
     state = _start_state(mission, legs, config)
-    sequencer = Sequencer(mission, origin, settings, start=start_point, start_alt_m=state.alt_m)
+    sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
     params = model_params(config)
     dt = config.get("simulation.dt_s")
     limit_s = mission.duration_s or config.get("simulation.max_time_s")
@@ -106,7 +121,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     rows: list[tuple] = []
     t = 0.0
     complete_at: float | None = None
-    steps = int(math.ceil(limit_s / dt - 1e-9))
+    steps = math.ceil(limit_s / dt - 1e-9)
     for k in range(steps + 1):
         t = k * dt
         vn, ve = state.ground_velocity(wind)
@@ -117,7 +132,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
             complete_at = t
         nav = NavState(position=position, course_rad=state.course_rad(wind), ground_speed_m_s=ground_speed,
                        heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s)
-        g = guide(nav, leg, config)
+        g = law(nav, leg, t)
         rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,
                      g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
                      leg.item_seq, g.vtp.north_m, g.vtp.east_m))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 
 from carrot_mav.errors import CarrotMavError
 
@@ -27,3 +28,22 @@ def wind_from_args(args: argparse.Namespace) -> tuple[float, float]:
 
 class UsageError(CarrotMavError):
     """A flag value is out of range (exit 2)."""
+
+
+def _fmt(value) -> str:
+    return "n/a" if value is None else f"{value:.2f}"
+
+
+def print_summary(s: dict) -> None:
+    out = sys.stdout
+    out.write(f"{s['mission']}: {'completed' if s['completed'] else 'NOT completed'} "
+              f"({s['legs_completed']}/{s['legs_total']} legs) in {s['flight_time_s']:.1f} s simulated\n")
+    out.write(f"  cross-track to active leg: rms {_fmt(s['xtrack_rms_m'])} m, max {_fmt(s['xtrack_max_m'])} m, "
+              f"final {_fmt(s['final_xtrack_m'])} m\n")
+    out.write(f"  distance to planned path:  rms {_fmt(s['path_rms_m'])} m, max {_fmt(s['path_max_m'])} m\n")
+    out.write(f"  waypoints reached: {s['waypoints_reached']}\n")
+    if s.get("jump_capped"):
+        out.write("  DO_JUMP 'repeat forever' was capped (--max-jump-repeats)\n")
+    for key in ("csv", "plot"):
+        if key in s:
+            out.write(f"  {key}: {s[key]}\n")

@@ -9,10 +9,10 @@ import sys
 from pathlib import Path
 
 from carrot_mav.cli import EXIT_FAILED, EXIT_OK, emit_json
-from carrot_mav.commands._common import UsageError
+from carrot_mav.commands._common import UsageError, print_summary
 from carrot_mav.companion import Companion, FlyOptions
 from carrot_mav.config import load_config
-from carrot_mav.errors import ProtocolError
+from carrot_mav.errors import CarrotMavError, ProtocolError
 from carrot_mav.mission import Mission
 
 log = logging.getLogger("carrot_mav.fly")
@@ -74,14 +74,13 @@ def flight_config(args: argparse.Namespace, mission: Mission | None):
     return load_config(args.config, merged, overrides_source="mission config and flags")
 
 
-def _terminate(signum, frame):  # noqa: ARG001
+def _terminate(signum, frame):
     raise KeyboardInterrupt
 
 
 def run(args: argparse.Namespace) -> int:
-    from carrot_mav.link import Link, signing_key_from_file
+    from carrot_mav.link import signing_key_from_file
     from carrot_mav.mission_files import load_mission
-    from carrot_mav.mission_transfer import download_mission, upload_and_verify
 
     if args.upload and not args.mission:
         raise UsageError("--upload needs --mission")
@@ -91,26 +90,37 @@ def run(args: argparse.Namespace) -> int:
     config = flight_config(args, mission)
     key = signing_key_from_file(args.signing_key_file) if args.signing_key_file else None
     out_dir = Path(args.out) if args.out else None
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
     options = FlyOptions(output=config.get("companion.output"), take_control=args.take_control,
                          exit_on_complete=args.exit_on_complete, on_exit=config.get("companion.on_exit"),
                          resume_after_pilot=config.get("companion.resume_after_pilot"),
                          max_flight_s=args.max_flight_s, out_dir=out_dir,
                          status_line=sys.stderr.isatty() and not args.json)
+    summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key)
+    return report(summary, args.json, out_dir, args.mission or "vehicle mission")
+
+
+def fly_session(url: str, mission: Mission | None, config, options: FlyOptions, *, upload: bool,
+                signing_key: bytes | None = None) -> dict:
+    """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
+    from carrot_mav.link import Link
+    from carrot_mav.mission_transfer import download_mission, upload_and_verify
+
+    out_dir = options.out_dir
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
     previous = signal.signal(signal.SIGTERM, _terminate)
-    link = Link.connect(args.connect, source_component=config.get("companion.component_id"), signing_key=key,
+    link = Link.connect(url, source_component=config.get("companion.component_id"), signing_key=signing_key,
                         heartbeat_timeout_s=3.0,
                         tlog_path=out_dir / "flight.tlog" if out_dir is not None else None)
     try:
         vehicle = link.wait_heartbeat(config.get("companion.heartbeat_timeout_s"))
         log.info("autopilot %s, vehicle type %d, system %d", vehicle.autopilot.value, vehicle.mav_type,
                  vehicle.system_id)
-        if args.upload:
-            report = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home)
-            if not report.ok:
-                raise ProtocolError(f"upload not verified: {report.error or '; '.join(report.mismatches)}")
-            log.info("mission uploaded and verified (%d items)", report.items)
+        if upload:
+            result = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home)
+            if not result.ok:
+                raise ProtocolError(f"upload not verified: {result.error or '; '.join(result.mismatches)}")
+            log.info("mission uploaded and verified (%d items)", result.items)
         if mission is None:
             items = download_mission(link)
             mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
@@ -121,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGTERM, previous)
         link.close()
     summary["tlog"] = str(out_dir / "flight.tlog") if out_dir is not None else None
-    return _report(summary, args, out_dir)
+    return summary
 
 
 def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
@@ -138,20 +148,19 @@ def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
     return companion.summary()
 
 
-def _report(summary: dict, args: argparse.Namespace, out_dir: Path | None) -> int:
+def report(summary: dict, as_json: bool, out_dir: Path | None, mission_name: str) -> int:
+    """Plot (when there is an out dir), print the summary, and give the exit code."""
     if out_dir is not None and summary.get("log_csv"):
         try:
             from carrot_mav.commands.plot import plot_log
 
             summary["plot"] = str(plot_log(summary["log_csv"], out_dir / "track.png"))
-        except Exception as exc:  # a plot must never lose a flight's summary
+        except CarrotMavError as exc:  # a plot must never lose a flight's summary
             log.warning("no plot: %s", exc)
-    if args.json:
+    if as_json:
         emit_json(summary)
     else:
-        from carrot_mav.commands.simulate import print_summary
-
-        print_summary({"mission": getattr(args, "mission", None) or "vehicle mission", **summary})
+        print_summary({"mission": mission_name, **summary})
         sys.stdout.write(f"  profile: {summary['profile']}  paused {summary['paused_s']:.1f} s  "
                          f"stop: {summary['stop_reason']}\n")
     return EXIT_OK if summary["completed"] else EXIT_FAILED

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
 from pathlib import Path
 
 from carrot_mav.cli import EXIT_FAILED, EXIT_OK, emit_json
-from carrot_mav.commands._common import UsageError, add_wind_args, wind_from_args
+from carrot_mav.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
 from carrot_mav.config import load_config
 from carrot_mav.metrics import planned_shapes
 from carrot_mav.mission_files import load_mission
@@ -70,22 +69,3 @@ def _deep_merge(base: dict, extra: dict) -> dict:
         merged.setdefault(section, {})
         merged[section].update(values)
     return merged
-
-
-def _fmt(value) -> str:
-    return "n/a" if value is None else f"{value:.2f}"
-
-
-def print_summary(s: dict) -> None:
-    out = sys.stdout
-    out.write(f"{s['mission']}: {'completed' if s['completed'] else 'NOT completed'} "
-              f"({s['legs_completed']}/{s['legs_total']} legs) in {s['flight_time_s']:.1f} s simulated\n")
-    out.write(f"  cross-track to active leg: rms {_fmt(s['xtrack_rms_m'])} m, max {_fmt(s['xtrack_max_m'])} m, "
-              f"final {_fmt(s['final_xtrack_m'])} m\n")
-    out.write(f"  distance to planned path:  rms {_fmt(s['path_rms_m'])} m, max {_fmt(s['path_max_m'])} m\n")
-    out.write(f"  waypoints reached: {s['waypoints_reached']}\n")
-    if s.get("jump_capped"):
-        out.write("  DO_JUMP 'repeat forever' was capped (--max-jump-repeats)\n")
-    for key in ("csv", "plot"):
-        if key in s:
-            out.write(f"  {key}: {s[key]}\n")

@@ -70,8 +70,8 @@ def _read_bytes(path: Path) -> bytes:
     try:
         with path.open("rb") as stream:
             data = stream.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        fail(f"cannot read the file: {exc.strerror or exc}", str(path))
+    except (OSError, ValueError) as exc:  # ValueError: a NUL in the name
+        fail(f"cannot read the file: {getattr(exc, 'strerror', None) or exc}", str(path))
     if len(data) > MAX_FILE_BYTES:
         fail(f"file is too large (over {MAX_FILE_BYTES} bytes)", str(path))
     return data
@@ -93,5 +93,5 @@ def save_mission(mission: Mission, path: str | os.PathLike[str]) -> None:
     try:
         with path.open("w", encoding="utf-8", newline="") as stream:
             stream.write(text)
-    except OSError as exc:
-        fail(f"cannot write the file: {exc.strerror or exc}", str(path))
+    except (OSError, ValueError) as exc:
+        fail(f"cannot write the file: {getattr(exc, 'strerror', None) or exc}", str(path))

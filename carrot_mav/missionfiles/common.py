@@ -65,6 +65,11 @@ def decode_text(data: str | bytes, source: str) -> str:
             fail(f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})", source, line=line)
     else:
         text = data.removeprefix("\ufeff")
+        try:
+            text.encode("utf-8")
+        except UnicodeEncodeError as exc:
+            fail(f"text is not valid Unicode (lone surrogate at offset {exc.start})", source,
+                 line=text.count("\n", 0, exc.start) + 1)
     nul = text.find("\x00")
     if nul >= 0:
         fail("binary data (NUL byte) in a text file", source, line=text.count("\n", 0, nul) + 1)

@@ -36,6 +36,7 @@ from carrot_mav.missionfiles.common import (
     decode_text,
     fail,
     make_item,
+    unknown_home,
     whole,
 )
 from carrot_mav.missionfiles.jsontext import parse_json
@@ -239,15 +240,15 @@ def _json_number(value: float) -> float | None:
 def _item_json(item: MissionItem) -> dict:
     values = (item.param1, item.param2, item.param3, item.param4, item.lat_deg, item.lon_deg, item.alt_m)
     entry = {
-        "autoContinue": item.autocontinue,
-        "command": item.command,
-        "doJumpId": item.seq,
-        "frame": item.frame,
+        "autoContinue": bool(item.autocontinue),
+        "command": int(item.command),
+        "doJumpId": int(item.seq),
+        "frame": int(item.frame),
         "params": [_json_number(float(v)) for v in values],
         "type": "SimpleItem",
     }
     if item.command in LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES:
-        entry.update(AMSLAltAboveTerrain=None, Altitude=_json_number(item.alt_m),
+        entry.update(AMSLAltAboveTerrain=None, Altitude=_json_number(float(item.alt_m)),
                      AltitudeMode=_ALT_MODE_FOR_FRAME[item.frame])
     return entry
 
@@ -255,7 +256,7 @@ def _item_json(item: MissionItem) -> dict:
 def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 1,
                cruise_speed_m_s: float = 15.0, hover_speed_m_s: float = 5.0) -> str:
     """Write a Mission as a ``.plan`` (default firmware ArduPilot = 3, vehicle fixed wing = 1)."""
-    home = mission.items[0]
+    home = mission.items[0] if mission.items else unknown_home()
     document = {
         "fileType": "Plan",
         "geoFence": {"circles": [], "polygons": [], "version": 2},
@@ -265,8 +266,8 @@ def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 
             "firmwareType": firmware_type,
             "hoverSpeed": hover_speed_m_s,
             "items": [_item_json(item) for item in mission.items[1:]],
-            "plannedHomePosition": [_json_number(home.lat_deg), _json_number(home.lon_deg),
-                                    _json_number(home.alt_m)],
+            "plannedHomePosition": [_json_number(float(value)) for value in (home.lat_deg, home.lon_deg,
+                                                                            home.alt_m)],
             "vehicleType": vehicle_type,
             "version": 2,
         },

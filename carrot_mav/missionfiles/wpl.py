@@ -154,7 +154,7 @@ def loads_wpl(data: str | bytes, source: str = "<string>") -> Mission:
 
 def _row(item: MissionItem) -> str:
     numbers = (item.param1, item.param2, item.param3, item.param4, item.lat_deg, item.lon_deg, item.alt_m)
-    fields = [str(item.seq), str(int(item.current)), str(item.frame), str(item.command)]
+    fields = [str(int(item.seq)), str(int(item.current)), str(int(item.frame)), str(int(item.command))]
     fields += [repr(float(x)) for x in numbers]
     fields.append(str(int(item.autocontinue)))
     return "\t".join(fields)

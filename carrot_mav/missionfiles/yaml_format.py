@@ -52,25 +52,36 @@ _START_KEYS = ("north_m", "east_m", "course_deg", "alt_m", "airspeed_m_s")
 
 
 class _LineMap(dict):
-    """A mapping that remembers the line it starts on."""
+    """A mapping that remembers the line it starts on and the line of each key."""
 
-    __slots__ = ("line",)
+    __slots__ = ("key_lines", "line")
 
 
-class _Loader(yaml.SafeLoader):
-    """Safe YAML loader: no aliases, no duplicate keys, mappings carry their line."""
+def line_of(mapping: object, key: object = None) -> int | None:
+    """The line of ``key`` in a loaded mapping, else of the mapping itself."""
+    key_lines = getattr(mapping, "key_lines", {})
+    if key is not None and key in key_lines:
+        return key_lines[key]
+    return getattr(mapping, "line", None)
 
-    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
-        if self.check_event(yaml.AliasEvent):
-            mark = self.peek_event().start_mark
-            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed here", mark)
-        return super().compose_node(parent, index)
+
+class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
+    """Safe YAML loader (libyaml's parser when present): no aliases, no duplicate keys,
+    mappings carry their lines."""
+
+    def construct_object(self, node, deep=False):  # type: ignore[no-untyped-def]
+        # An alias is the same node met a second time.
+        if node in self.constructed_objects or node in self.recursive_objects:
+            raise yaml.constructor.ConstructorError(
+                None, None, "aliases (*name) are not allowed; this anchored value is used again",
+                node.start_mark)
+        return super().construct_object(node, deep)
 
 
 def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _LineMap:
     loader.flatten_mapping(node)
     data = _LineMap()
-    data.line = node.start_mark.line + 1
+    data.line, data.key_lines = node.start_mark.line + 1, {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
         try:
@@ -81,6 +92,7 @@ def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _LineMap:
         if duplicate:
             raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
         data[key] = loader.construct_object(value_node, deep=True)
+        data.key_lines[key] = key_node.start_mark.line + 1
     return data
 
 
@@ -89,7 +101,7 @@ _Loader.add_constructor("tag:yaml.org,2002:map", _construct_map)
 
 def _parse(text: str, source: str) -> object:
     try:
-        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+        return yaml.load(text, Loader=_Loader)  # a safe loader: plain data only
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         fail(f"YAML syntax error: {exc.problem or exc.context}", source, line=mark.line + 1 if mark else None)
@@ -97,38 +109,47 @@ def _parse(text: str, source: str) -> object:
         fail(f"YAML error: {type(exc).__name__}: {str(exc)[:100]}", source)
 
 
-def _mapping(value: object, path: str, source: str, keys: tuple[str, ...], line: int | None) -> Mapping:
+def _mapping(parent: Mapping, key: str, source: str, keys: tuple[str, ...]) -> Mapping:
+    """``parent[key]`` checked to be a mapping holding only ``keys``."""
+    value = parent[key]
     if not isinstance(value, Mapping):
-        fail(f"{path}: must be a mapping, got {type(value).__name__}", source, line=line)
-    where = getattr(value, "line", line)
-    for key in value:
-        if key not in keys:
-            fail(f"{path}: unknown key {key!r} (allowed: {', '.join(keys)})"[:300], source, line=where)
+        fail(f"{key}: must be a mapping, got {type(value).__name__}", source, line=line_of(parent, key))
+    _known_keys(value, key, source, keys)
     return value
+
+
+def _known_keys(mapping: Mapping, path: str, source: str, keys: tuple[str, ...]) -> None:
+    for key in mapping:
+        if key not in keys:
+            fail(f"{path}: unknown key {key!r} (allowed: {', '.join(keys)})"[:300], source,
+                 line=line_of(mapping, key))
 
 
 def _number(mapping: Mapping, key: str, path: str, source: str, *, positive: bool = False) -> float:
     value = as_float(mapping[key])
     if value is None or not math.isfinite(value) or (positive and value <= 0):
         need = "a finite number > 0" if positive else "a finite number"
-        message = f"{path}.{key}: must be {need}, got {mapping[key]!r}"[:200]
-        fail(message, source, line=getattr(mapping, "line", None))
+        fail(f"{path}{key}: must be {need}, got {mapping[key]!r}"[:200], source, line=line_of(mapping, key))
     return value
+
+
+def _flag(mapping: Mapping, key: str, path: str, source: str) -> bool:
+    if not isinstance(mapping[key], bool):
+        fail(f"{path}{key}: must be true or false, got {mapping[key]!r}"[:200], source, line=line_of(mapping, key))
+    return mapping[key]
 
 
 def _origin(document: Mapping, source: str) -> tuple[GeoPoint | None, MissionItem]:
     if "origin" not in document:
         return None, unknown_home()
-    origin = _mapping(document["origin"], "origin", source, _ORIGIN_KEYS, getattr(document, "line", None))
-    line = getattr(origin, "line", None)
+    origin = _mapping(document, "origin", source, _ORIGIN_KEYS)
+    line = line_of(origin)
     for key in ("lat_deg", "lon_deg"):
         if key not in origin:
             fail(f"origin: missing key '{key}'", source, line=line)
-    lat, lon = (_number(origin, key, "origin", source) for key in ("lat_deg", "lon_deg"))
-    alt = _number(origin, "alt_m", "origin", source) if "alt_m" in origin else 0.0
-    current = origin.get("current", False)
-    if not isinstance(current, bool):
-        fail("origin.current: must be true or false", source, line=line)
+    lat, lon = (_number(origin, key, "origin.", source) for key in ("lat_deg", "lon_deg"))
+    alt = _number(origin, "alt_m", "origin.", source) if "alt_m" in origin else 0.0
+    current = _flag(origin, "current", "origin.", source) if "current" in origin else False
     try:
         point = GeoPoint(lat_deg=lat, lon_deg=lon, alt_m=alt)
     except ValueError as exc:
@@ -141,8 +162,8 @@ def _origin(document: Mapping, source: str) -> tuple[GeoPoint | None, MissionIte
 def _start(document: Mapping, source: str) -> StartState | None:
     if "start" not in document:
         return None
-    start = _mapping(document["start"], "start", source, _START_KEYS, getattr(document, "line", None))
-    values = {key: _number(start, key, "start", source, positive=key == "airspeed_m_s") for key in start}
+    start = _mapping(document, "start", source, _START_KEYS)
+    values = {key: _number(start, key, "start.", source, positive=key == "airspeed_m_s") for key in start}
     course = values.pop("course_deg", None)
     return StartState(course_rad=None if course is None else math.radians(course), **values)
 
@@ -160,16 +181,32 @@ def _options(document: Mapping, source: str) -> dict:
     options: dict = {}
     for flag in ("hold_last_leg", "first_item_is_leg_start"):
         if flag in document:
-            if not isinstance(document[flag], bool):
-                fail(f"{flag}: must be true or false", source, line=document.line)
-            options[flag] = document[flag]
+            options[flag] = _flag(document, flag, "", source)
     if "duration_s" in document:
-        options["duration_s"] = _number(document, "duration_s", "<top>", source, positive=True)
+        options["duration_s"] = _number(document, "duration_s", "", source, positive=True)
     if "config" in document:
         if not isinstance(document["config"], Mapping):
-            fail("config: must be a mapping of config overrides", source, line=document.line)
+            fail("config: must be a mapping of config overrides", source, line=line_of(document, "config"))
         options["config_overrides"] = _plain(document["config"])
     return options
+
+
+def _items(document: Mapping, source: str, origin: GeoPoint | None, home: MissionItem) -> list[MissionItem]:
+    if "items" not in document:
+        fail("missing key 'items'", source, line=line_of(document))
+    entries = document["items"]
+    if not isinstance(entries, list):
+        fail("items: must be a list of items", source, line=line_of(document, "items"))
+    if len(entries) > MAX_ITEMS:
+        fail(f"too many items ({len(entries)}; the limit is {MAX_ITEMS})", source, line=line_of(document, "items"))
+    items, lines = [home], [line_of(document.get("origin"))]
+    for index, entry in enumerate(entries):
+        context = ItemContext(source=source, index=index, line=line_of(entry), origin=origin,
+                              key_lines=getattr(entry, "key_lines", {}))
+        items.append(decode_item(entry, context))
+        lines.append(context.line)
+    check_items(items, source, lines)
+    return items
 
 
 def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
@@ -177,22 +214,12 @@ def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
     document = _parse(decode_text(data, source), source)
     if document is None:
         fail("the file is empty", source)
-    document = _mapping(document, "<top>", source, _TOP_KEYS, 1)
-    if "items" not in document:
-        fail("missing key 'items'", source, line=document.line)
-    entries = document["items"]
-    if not isinstance(entries, list):
-        fail("items: must be a list of items", source, line=document.line)
-    if len(entries) > MAX_ITEMS:
-        fail(f"too many items ({len(entries)}; the limit is {MAX_ITEMS})", source)
+    if not isinstance(document, Mapping):
+        fail(f"the file must hold a mapping (origin, items, ...), got {type(document).__name__}", source, line=1)
+    _known_keys(document, "<top>", source, _TOP_KEYS)
     origin, home = _origin(document, source)
     start, options = _start(document, source), _options(document, source)
-    items, lines = [home], [getattr(document.get("origin"), "line", None)]
-    for index, entry in enumerate(entries):
-        line = getattr(entry, "line", None)
-        items.append(decode_item(entry, ItemContext(source=source, index=index, line=line, origin=origin)))
-        lines.append(line)
-    check_items(items, source, lines)
+    items = _items(document, source, origin, home)
     return Mission(items=tuple(items), source=source, start=start, **options)
 
 
@@ -212,17 +239,18 @@ def _set(value: float) -> bool:
 
 
 def _item_document(item: MissionItem) -> dict:
-    entry: dict = {"command": command_name(item.command) if is_known_command(item.command) else item.command}
+    command = int(item.command)
+    entry: dict = {"command": command_name(command) if is_known_command(command) else command}
     if item.frame != Frame.GLOBAL_RELATIVE_ALT:
-        entry["frame"] = item.frame
-    positioned = item.command in NAV_POSITION_COMMANDS or _set(item.lat_deg) or _set(item.lon_deg)
+        entry["frame"] = int(item.frame)
+    positioned = command in NAV_POSITION_COMMANDS or _set(item.lat_deg) or _set(item.lon_deg)
     if positioned:
-        entry["lat_deg"], entry["lon_deg"] = item.lat_deg, item.lon_deg
+        entry["lat_deg"], entry["lon_deg"] = float(item.lat_deg), float(item.lon_deg)
     if positioned or _set(item.alt_m):
-        entry["alt_m"] = item.alt_m
+        entry["alt_m"] = float(item.alt_m)
     for index, value in enumerate(item.params, start=1):
         if _set(value):
-            entry[f"param{index}"] = value
+            entry[f"param{index}"] = float(value)
     if not item.autocontinue:
         entry["autocontinue"] = False
     if item.current:
@@ -231,21 +259,21 @@ def _item_document(item: MissionItem) -> dict:
 
 
 def _start_document(start: StartState) -> dict:
-    entry: dict = {"north_m": start.north_m, "east_m": start.east_m}
+    entry: dict = {"north_m": float(start.north_m), "east_m": float(start.east_m)}
     if start.course_rad is not None:
-        entry["course_deg"] = _degrees_for(start.course_rad)
+        entry["course_deg"] = _degrees_for(float(start.course_rad))
     for key in ("alt_m", "airspeed_m_s"):
         if getattr(start, key) is not None:
-            entry[key] = getattr(start, key)
+            entry[key] = float(getattr(start, key))
     return entry
 
 
 def dumps_yaml(mission: Mission) -> str:
     """Write a Mission as our YAML (home -> ``origin``; home's frame/params are not kept)."""
     document: dict = {}
-    home = mission.items[0]
+    home = mission.items[0] if mission.items else unknown_home()
     if _set(home.lat_deg) or _set(home.lon_deg) or _set(home.alt_m) or home.current:
-        document["origin"] = {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg, "alt_m": home.alt_m}
+        document["origin"] = {key: float(getattr(home, key)) for key in ("lat_deg", "lon_deg", "alt_m")}
         if home.current:
             document["origin"]["current"] = True
     if mission.start is not None:
@@ -255,7 +283,7 @@ def dumps_yaml(mission: Mission) -> str:
     if mission.first_item_is_leg_start:
         document["first_item_is_leg_start"] = True
     if mission.duration_s is not None:
-        document["duration_s"] = mission.duration_s
+        document["duration_s"] = float(mission.duration_s)
     if mission.config_overrides is not None:
         document["config"] = mission.config_overrides
     document["items"] = [_item_document(item) for item in mission.items[1:]]

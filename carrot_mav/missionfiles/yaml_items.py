@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NoReturn
 
 from carrot_mav.geo import GeoPoint, ne_to_geodetic
@@ -39,6 +39,8 @@ _BASE_KEYS = ("command", "frame", "lat_deg", "lon_deg", "north_m", "east_m", "al
 _SPEED_TYPES = {"airspeed": 0.0, "groundspeed": 1.0}  # MAVLink SPEED_TYPE
 _DIRECTIONS = {"cw": 1.0, "clockwise": 1.0, "ccw": -1.0, "counter-clockwise": -1.0, "counterclockwise": -1.0}
 _FRAME_NAMES = {frame.name: int(frame) for frame in Frame}
+MAX_LOCAL_M = 1.0e6
+"""Largest north/east distance from the origin accepted [m] (1000 km)."""
 
 
 def _command_names() -> dict[str, int]:
@@ -66,14 +68,18 @@ class ItemContext:
     index: int
     line: int | None
     origin: GeoPoint | None
+    key_lines: Mapping[object, int] = field(default_factory=dict)
 
     @property
     def seq(self) -> int:
         return self.index + 1
 
-    def fail(self, key: str | None, message: str) -> NoReturn:
+    def fail(self, key: object, message: str, *, at: object = None) -> NoReturn:
+        """Fail at ``items[index].key``, on the line of key ``at`` (default ``key``) when known."""
         path = f"items[{self.index}]" + (f".{key}" if key else "")
-        fail(f"{path}: {message}", self.source, line=self.line, item=self.seq)
+        at = key if at is None else at
+        line = self.key_lines.get(at, self.line) if at is not None else self.line
+        fail(f"{path}: {message}", self.source, line=line, item=self.seq)
 
 
 def _number(ctx: ItemContext, entry: Mapping, key: str, *, allow_nan: bool = False) -> float:
@@ -130,7 +136,11 @@ def _position(ctx: ItemContext, entry: Mapping, command: int) -> tuple[float, fl
     if all(has_ne):
         if ctx.origin is None:
             ctx.fail(None, "north_m/east_m need an 'origin' at the top of the file")
-        lat, lon = ne_to_geodetic(_number(ctx, entry, "north_m"), _number(ctx, entry, "east_m"), ctx.origin)
+        north, east = _number(ctx, entry, "north_m"), _number(ctx, entry, "east_m")
+        for key, value in (("north_m", north), ("east_m", east)):
+            if abs(value) > MAX_LOCAL_M:
+                ctx.fail(key, f"{value!r} m is too far from the origin (the limit is {MAX_LOCAL_M:.0f} m)")
+        lat, lon = ne_to_geodetic(north, east, ctx.origin)
         return float(lat), float(lon)
     if command in NAV_POSITION_COMMANDS:
         ctx.fail(None, f"a {MAV_CMD_NAMES.get(command)} needs a position (lat_deg/lon_deg or north_m/east_m)")
@@ -184,7 +194,7 @@ def _check_keys(ctx: ItemContext, entry: Mapping, command: int) -> None:
     for key in entry:
         if key not in allowed:
             name = MAV_CMD_NAMES.get(command, f"command {command}")
-            ctx.fail(None, f"unknown key {key!r} for {name} (allowed: {', '.join(allowed)})"[:400])
+            ctx.fail(None, f"unknown key {key!r} for {name} (allowed: {', '.join(allowed)})"[:400], at=key)
 
 
 def _flag(ctx: ItemContext, entry: Mapping, key: str, default: bool) -> bool:

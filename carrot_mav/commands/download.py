@@ -2,7 +2,8 @@
 
 The format comes from the extension (.plan, .waypoints/.txt, .yaml/.yml); item 0 is
 whatever the vehicle holds there (its home, on ArduPilot). Exit 0 when saved, 1 when
-the link times out or the vehicle refuses, 2 for a bad flag or output name.
+the link times out, the vehicle refuses or holds no mission, 2 for a bad flag or
+output name.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from carrot_mav.cli import EXIT_OK, emit_json
+from carrot_mav.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.commands._connect import add_link_args, json_on_failure, vehicle_link
 from carrot_mav.errors import LinkTimeout, MissionFileError, ProtocolError
 from carrot_mav.mission import Mission
@@ -38,14 +39,26 @@ def run(args: argparse.Namespace) -> int:
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
         items = _download(link, deadline)
+        summary.update(items=len(items), link=link.stats.as_dict())
+        if len(items) <= 1:
+            return _no_mission(args, summary)
         save_mission(Mission(items=tuple(items), source=args.connect), out)
-        summary.update(ok=True, items=len(items), link=link.stats.as_dict())
+        summary.update(ok=True)
     if args.json:
         emit_json(summary)
     else:
         sys.stdout.write(f"{out}: {len(items)} items from system {vehicle.system_id} "
                          f"({vehicle.autopilot.value}), item 0 = home\n")
     return EXIT_OK
+
+
+def _no_mission(args: argparse.Namespace, summary: dict) -> int:
+    """Nothing but (at most) home on the vehicle: nothing to save, the operation failed."""
+    summary["error"] = "the vehicle holds no mission (nothing after home): no file written"
+    if args.json:
+        emit_json(summary)
+    sys.stderr.write(f"carrot-mav download: error: {summary['error']}\n")
+    return EXIT_FAILED
 
 
 def _download(link, deadline: float) -> list:

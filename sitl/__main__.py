@@ -1,0 +1,163 @@
+"""``python -m sitl``: the fake vehicle, a MAVLink point-mass fixed-wing aircraft.
+
+Starts airborne and armed, 100 m above home, in LOITER (80 m radius), so a companion can
+take over at once. Runs until SIGINT / SIGTERM, or for ``--duration-s`` simulated seconds.
+Exit codes: 0 clean stop, 2 bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import logging
+import math
+import signal
+import sys
+from pathlib import Path
+
+from carrot_mav.geo import GeoPoint
+from sitl.params import NAMES, SPECS, ParamStore, Tuning
+from sitl.personality import PERSONALITIES, personality
+
+log = logging.getLogger("sitl")
+DEFAULT_HOME = "-35.363261,149.165230,584"  # ArduPilot SITL's CMAC field
+
+
+def _home(text: str) -> GeoPoint:
+    parts = text.split(",")
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(f"expected LAT,LON[,ALT_M], got {text!r}")
+    try:
+        values = [float(p) for p in parts]
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError("not finite")
+        return GeoPoint(lat_deg=values[0], lon_deg=values[1], alt_m=values[2] if len(values) == 3 else 0.0)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"bad --home {text!r}: {exc}") from None
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    name = name.strip().upper()
+    if not sep or name not in SPECS:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with NAME one of {', '.join(NAMES)}, got {text!r}")
+    try:
+        return name, float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"bad value in {text!r}") from None
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m sitl", description=__doc__.split("\n\n")[0],
+                                epilog="Parameters: " + ", ".join(f"{s.name} ({s.doc}, default {s.default:g})"
+                                                                  for s in SPECS.values()))
+    p.add_argument("--endpoint", action="append", metavar="URL",
+                   help="pymavlink connection string (udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT, "
+                        "serial device...); repeat for several links; default udpout:127.0.0.1:14550")
+    p.add_argument("--home", type=_home, default=_home(DEFAULT_HOME), metavar="LAT,LON,ALT_M",
+                   help=f"home position, degrees and metres AMSL (default {DEFAULT_HOME}); "
+                        "a negative latitude may follow --home directly")
+    p.add_argument("--heading-deg", type=_finite_float, default=0.0, help="initial heading [deg] (default 0)")
+    p.add_argument("--airspeed-m-s", type=_finite_float, default=None,
+                   help="cruise airspeed [m/s] (default: AIRSPEED_CRUISE, 22)")
+    p.add_argument("--speedup", type=_finite_float, default=1.0, help="simulated seconds per wall second (default 1)")
+    p.add_argument("--wind-speed-m-s", type=_finite_float, default=None, help="wind speed [m/s] (default 0)")
+    p.add_argument("--wind-from-deg", type=_finite_float, default=None,
+                   help="direction the wind blows from [deg] (meteorological; default 180)")
+    p.add_argument("--personality", choices=sorted(PERSONALITIES), default="generic",
+                   help="generic (the project's contract) or arduplane (behaves as a measured ArduPlane)")
+    p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1)")
+    p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter at start (repeatable)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the simulated sensor noise")
+    p.add_argument("--signing-key-file", type=Path, default=None, metavar="F",
+                   help="file holding a signing passphrase; the MAVLink 2 key is its SHA-256 "
+                        "(as MAVProxy's 'signing setup'); unsigned commands are then refused")
+    p.add_argument("--duration-s", type=_finite_float, default=None,
+                   help="stop after this many simulated seconds (default: run until stopped)")
+    return p
+
+
+def preprocess_argv(argv: list[str]) -> list[str]:
+    """Join ``--home -35.3,149.1,584`` into ``--home=...`` so argparse does not take the
+    negative latitude for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] == "--home" and i + 1 < len(argv) and argv[i + 1].startswith("-"):
+            out.append("--home=" + argv[i + 1])
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+def read_signing_key(path: Path) -> bytes:
+    """SHA-256 of the passphrase in ``path`` (surrounding white space removed)."""
+    passphrase = path.read_text(encoding="utf-8").strip()
+    if not passphrase:
+        raise ValueError(f"{path}: the signing passphrase is empty")
+    return hashlib.sha256(passphrase.encode("utf-8")).digest()
+
+
+def build_params(args: argparse.Namespace) -> ParamStore:
+    overrides: dict[str, float] = {"SIM_TURN_EFF": personality(args.personality).turn_efficiency}
+    for flag, name in (("airspeed_m_s", "AIRSPEED_CRUISE"), ("wind_speed_m_s", "SIM_WIND_SPD"),
+                       ("wind_from_deg", "SIM_WIND_DIR"), ("sysid", "SYSID_THISMAV")):
+        if getattr(args, flag) is not None:
+            overrides[name] = float(getattr(args, flag))
+    overrides.update(dict(args.param))
+    return ParamStore(overrides)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(preprocess_argv(sys.argv[1:] if argv is None else argv))
+    logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="sitl: %(message)s")
+    try:
+        if args.speedup <= 0:
+            raise ValueError("--speedup must be > 0")
+        params = build_params(args)
+        key = read_signing_key(args.signing_key_file) if args.signing_key_file else None
+    except (ValueError, OSError) as exc:
+        print(f"python -m sitl: error: {exc}", file=sys.stderr)
+        return 2
+    from sitl.autopilot import Autopilot  # imported late: keeps --help fast
+    from sitl.server import SitlServer
+    from sitl.vehicle import Vehicle
+
+    pers = personality(args.personality)
+    vehicle = Vehicle(home=args.home, personality=pers, tuning=Tuning.from_params(params),
+                      heading_rad=math.radians(args.heading_deg))
+    sysid = int(params["SYSID_THISMAV"])
+    autopilot = Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
+    try:
+        server = SitlServer(autopilot, args.endpoint or ["udpout:127.0.0.1:14550"], speedup=args.speedup,
+                            signing_key=key, duration_s=args.duration_s)
+    except (OSError, ValueError) as exc:
+        print(f"python -m sitl: error: cannot open endpoint: {exc}", file=sys.stderr)
+        return 2
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: server.stop())
+    log.info("%s vehicle, system %d, home %.7f,%.7f,%.1f, speedup %g%s", pers.name, sysid, args.home.lat_deg,
+             args.home.lon_deg, args.home.alt_m, args.speedup, ", signing on" if key else "")
+    try:
+        server.run()
+    finally:
+        server.close()
+        s = autopilot.stats
+        log.info("stopped at %.1f s simulated; received %d, malformed %d, refused (signing) %d",
+                 vehicle.time_s, s.received, s.malformed, s.signing_rejected)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

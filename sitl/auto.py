@@ -1,0 +1,157 @@
+"""AUTO mode: the fake vehicle flies its stored mission with the project's core
+(carrot_mav.sequencer for the legs, carrot_mav.guidance's carrot chaser for steering).
+
+The vehicle's AUTO is the autopilot's own, tuned independently of the companion's
+config (gains below). After the last item it orbits the last point, as the sequencer
+says, and reports "Mission complete" once. Pure: time comes in as an argument.
+"""
+
+from __future__ import annotations
+
+import math
+
+from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
+from carrot_mav.guidance import CarrotGains, Guidance, NavState, follow_line, follow_orbit
+from carrot_mav.mission import Frame, Mission, MissionItem
+from carrot_mav.sequencer import Leg, Sequencer, SequencerSettings
+from sitl.model import AircraftState
+from sitl.params import Tuning
+
+_NOOP_COMMAND = 0  # not a MAV_CMD the sequencer flies: passed over
+
+
+class MissionRunner:
+    """The stored mission, the current item and, while in AUTO, the sequencer."""
+
+    def __init__(self, home: GeoPoint) -> None:
+        self.home = home
+        self.mission: Mission | None = None
+        self.current_seq = 1
+        self.sequencer: Sequencer | None = None
+        self.speed_m_s: float | None = None
+        self._reached_reported = 0
+        self._complete_reported = False
+        self._start: tuple[PointNE, float] | None = None
+        self.started = False  # flown since the mission was loaded (PAUSED once AUTO is left)
+
+    @property
+    def has_mission(self) -> bool:
+        return self.mission is not None and len(self.mission.items) > 1
+
+    @property
+    def count(self) -> int:
+        return 0 if self.mission is None else len(self.mission.items)
+
+    @property
+    def active(self) -> bool:
+        return self.sequencer is not None
+
+    @property
+    def complete(self) -> bool:
+        return self.sequencer is not None and self.sequencer.complete
+
+    def local(self, lat_deg: float, lon_deg: float) -> PointNE:
+        north, east = geodetic_to_ne(lat_deg, lon_deg, self.home)
+        return PointNE(north_m=float(north), east_m=float(east))
+
+    def load(self, items: tuple[MissionItem, ...]) -> None:
+        """A new stored mission (item 0 = home). Restarts the sequencer if flying it."""
+        self.mission = Mission(items=tuple(items), source="<vehicle>") if items else None
+        self.started = self.active
+        if self.current_seq >= self.count or self.current_seq < 1:
+            self.current_seq = 1
+        if self.active and self._start is not None:
+            if self.has_mission:
+                self.start(*self._start)
+            else:
+                self.stop()
+
+    def set_current(self, seq: int, position: PointNE, alt_m: float) -> None:
+        self.current_seq = seq
+        if self.active:
+            self.start(position, alt_m)
+
+    def start(self, position: PointNE, alt_m: float) -> None:
+        """Fly from ``position`` toward the current item."""
+        assert self.mission is not None
+        self._start = (position, alt_m)
+        self.started = True
+        self.sequencer = None
+        self.speed_m_s = None
+        self._reached_reported = 0
+        self._complete_reported = False
+        self._mission_from_current()
+
+    def _mission_from_current(self) -> None:
+        assert self.mission is not None
+        items = list(self.mission.items)
+        start = max(1, min(self.current_seq, len(items) - 1))
+        for seq in range(1, start):  # the sequencer always starts at item 1
+            items[seq] = MissionItem(seq=seq, frame=Frame.MISSION, command=_NOOP_COMMAND)
+        self._flown = Mission(items=tuple(items), source="<vehicle>")
+
+    def stop(self) -> None:
+        self.sequencer = None
+        self.speed_m_s = None
+
+    def update(self, state: AircraftState, tuning: Tuning, time_s: float) -> Guidance:
+        """Advance the sequencer to this position and steer along the active leg."""
+        wind = tuning.wind
+        position = PointNE(north_m=state.north_m, east_m=state.east_m)
+        if self.sequencer is None:
+            settings = SequencerSettings(
+                acceptance_radius_m=tuning.acceptance_radius_m, loiter_radius_m=tuning.loiter_radius_m,
+                bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s)
+            self.sequencer = Sequencer(self._flown, self.home, settings, start=position, start_alt_m=state.alt_m)
+        leg = self.sequencer.update(position, state.alt_m, time_s, state.ground_speed_m_s(wind))
+        self.current_seq = leg.item_seq
+        self.speed_m_s = leg.speed_m_s
+        nav = NavState(position=position, course_rad=state.course_rad(wind),
+                       ground_speed_m_s=state.ground_speed_m_s(wind), heading_rad=state.heading_rad,
+                       airspeed_m_s=state.airspeed_m_s)
+        gains = _gains(tuning)
+        if leg.line is not None:
+            return follow_line(nav, leg.line, gains)
+        assert leg.orbit is not None
+        return follow_orbit(nav, leg.orbit, gains)
+
+    @property
+    def leg(self) -> Leg | None:
+        return None if self.sequencer is None else self.sequencer.leg
+
+    def alt_m(self, default_m: float) -> float:
+        leg = self.leg
+        return default_m if leg is None else leg.alt_m
+
+    def target_bearing(self, position: PointNE) -> float:
+        leg = self.leg
+        if leg is None:
+            return 0.0
+        end = leg.end_point
+        return math.atan2(end.east_m - position.east_m, end.north_m - position.north_m)
+
+    def target_dist(self, position: PointNE) -> float:
+        leg = self.leg
+        if leg is None:
+            return 0.0
+        end = leg.end_point
+        return math.hypot(end.east_m - position.east_m, end.north_m - position.north_m)
+
+    def take_reached(self) -> list[int]:
+        if self.sequencer is None:
+            return []
+        new = self.sequencer.reached[self._reached_reported:]
+        self._reached_reported = len(self.sequencer.reached)
+        return list(new)
+
+    def just_completed(self) -> bool:
+        if self.complete and not self._complete_reported:
+            self._complete_reported = True
+            return True
+        return False
+
+
+def _gains(tuning: Tuning) -> CarrotGains:
+    return CarrotGains(lookahead_m=20.0, lookahead_time_s=2.5, k1=0.8, k2=0.0,
+                       orbit_lookahead_rad=math.radians(30.0), bank_limit_rad=min(tuning.bank_limit_rad, 1.4),
+                       intercept_limit_rad=math.radians(45.0), curvature_feedforward=True)

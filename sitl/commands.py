@@ -1,0 +1,211 @@
+"""COMMAND_LONG / COMMAND_INT handling: one function per MAV_CMD, one table.
+
+Each handler gets the decoded arguments and returns the MAV_RESULT for the COMMAND_ACK,
+plus any messages to send after it. Results follow what ArduPlane answers
+(AUTOPILOTS.md): guided-only commands FAILED outside GUIDED, bad arguments DENIED,
+DO_REPOSITION only as COMMAND_INT, anything not in the table UNSUPPORTED.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from sitl.mission_codec import GLOBAL_FRAMES
+from sitl.setpoints import alt_above_home
+from sitl.telemetry import ON_REQUEST, STREAMS
+from sitl.vehicle import GUIDED, SEVERITY_WARNING, HeadingHold
+
+if TYPE_CHECKING:
+    from sitl.autopilot import Autopilot
+
+M = mavlink2
+ACCEPTED, DENIED, FAILED, UNSUPPORTED = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED, M.MAV_RESULT_FAILED,
+                                         M.MAV_RESULT_UNSUPPORTED)
+FORCE_DISARM_MAGIC = 21196
+MIN_HEADING_ACCEL_M_S2 = 0.05
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class CommandArgs:
+    """A command as received: p1..p4, then p5 / p6 (degrees for COMMAND_INT in a global
+    frame), p7; the frame (COMMAND_LONG: taken as relative altitude); the link it came on."""
+
+    command: int
+    p: tuple[float, float, float, float, float, float, float]
+    frame: int
+    is_int: bool
+    link: int
+    source: tuple[int, int]
+
+
+def decode_command(msg, link: int) -> CommandArgs:
+    is_int = msg.get_type() == "COMMAND_INT"
+    if is_int:
+        frame = int(msg.frame)
+        scale = 1e-7 if frame in GLOBAL_FRAMES else 1.0
+        p5, p6, p7 = float(msg.x) * scale, float(msg.y) * scale, float(msg.z)
+    else:
+        frame = M.MAV_FRAME_GLOBAL_RELATIVE_ALT
+        p5, p6, p7 = float(msg.param5), float(msg.param6), float(msg.param7)
+    p = (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4), p5, p6, p7)
+    return CommandArgs(command=int(msg.command), p=p, frame=frame, is_int=is_int, link=link,
+                       source=(msg.get_srcSystem(), msg.get_srcComponent()))
+
+
+Result = tuple[int, list]
+Handler = Callable[["Autopilot", CommandArgs], Result]
+
+
+def do_set_mode(ap: Autopilot, a: CommandArgs) -> Result:
+    if not math.isfinite(a.p[1]) or not int(a.p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+        return DENIED, []
+    return (ACCEPTED if ap.vehicle.set_mode(int(a.p[1])) else FAILED), []
+
+
+def arm_disarm(ap: Autopilot, a: CommandArgs) -> Result:
+    if a.p[0] == 1.0:
+        ap.vehicle.arm(True)
+        return ACCEPTED, []
+    if a.p[0] != 0.0:
+        return DENIED, []
+    if a.p[1] != FORCE_DISARM_MAGIC and ap.vehicle.state.alt_m > 1.0:
+        return FAILED, [ap.text(SEVERITY_WARNING, "Disarm rejected: flying")]
+    ap.vehicle.arm(False)
+    return ACCEPTED, []
+
+
+def set_mission_current(ap: Autopilot, a: CommandArgs) -> Result:
+    if not math.isfinite(a.p[0]) or not ap.set_mission_current(int(a.p[0])):
+        return DENIED, []
+    return ACCEPTED, []
+
+
+def set_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
+    msg_id, interval_us = int(a.p[0]) if math.isfinite(a.p[0]) else -1, a.p[1]
+    if msg_id not in STREAMS or not math.isfinite(interval_us):
+        return DENIED, []
+    if interval_us < 0:
+        interval = None
+    elif interval_us == 0:
+        interval = 1.0
+    else:
+        interval = interval_us * 1e-6
+        limit_hz = ap.personality.max_stream_hz
+        if 1.0 / interval > limit_hz * (1.0 + 1e-6):
+            return DENIED, [ap.text(SEVERITY_WARNING, f"Message {msg_id} rate above {limit_hz:g} Hz refused")]
+    ap.schedule(a.link).set_interval(msg_id, interval, ap.vehicle.time_s)
+    return ACCEPTED, []
+
+
+def get_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
+    msg_id = int(a.p[0]) if math.isfinite(a.p[0]) else -1
+    if msg_id not in STREAMS:
+        return ACCEPTED, [M.MAVLink_message_interval_message(msg_id, 0)]
+    interval = ap.schedule(a.link).interval_s[msg_id]
+    return ACCEPTED, [M.MAVLink_message_interval_message(msg_id, -1 if interval is None else round(interval * 1e6))]
+
+
+def request_message(ap: Autopilot, a: CommandArgs) -> Result:
+    msg_id = int(a.p[0]) if math.isfinite(a.p[0]) else -1
+    if msg_id not in ON_REQUEST:
+        return DENIED, []
+    return ACCEPTED, [ap.encode(msg_id)]
+
+
+def request_capabilities(ap: Autopilot, a: CommandArgs) -> Result:
+    return ACCEPTED, [ap.encode(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)]
+
+
+def get_home_position(ap: Autopilot, a: CommandArgs) -> Result:
+    return ACCEPTED, [ap.encode(M.MAVLINK_MSG_ID_HOME_POSITION)]
+
+
+def guided_change_heading(ap: Autopilot, a: CommandArgs) -> Result:
+    v = ap.vehicle
+    if v.mode != GUIDED:
+        return FAILED, []
+    kind = a.p[0]
+    if kind == 2.0:
+        v.set_heading_hold(None)
+        return ACCEPTED, []
+    heading_deg, accel = a.p[1], a.p[2]
+    if kind not in (0.0, 1.0) or not 0.0 <= heading_deg < 360.0 or math.isnan(accel):
+        return DENIED, []
+    v.set_heading_hold(HeadingHold(target_rad=math.radians(heading_deg), use_course=kind == 0.0,
+                                   accel_limit_m_s2=max(accel, MIN_HEADING_ACCEL_M_S2)))
+    return ACCEPTED, []
+
+
+def guided_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
+    v = ap.vehicle
+    if v.mode != GUIDED:
+        return FAILED, []
+    if a.p[0] != M.SPEED_TYPE_AIRSPEED or not _airspeed_ok(ap, a.p[1]):
+        return DENIED, []
+    v.set_guided_speed(a.p[1])
+    return ACCEPTED, []
+
+
+def guided_change_altitude(ap: Autopilot, a: CommandArgs) -> Result:
+    v = ap.vehicle
+    if v.mode != GUIDED:
+        return FAILED, []
+    if not math.isfinite(a.p[6]):
+        return DENIED, []
+    v.set_alt_target(alt_above_home(v, a.p[6], a.frame))
+    return ACCEPTED, []
+
+
+def do_reposition(ap: Autopilot, a: CommandArgs) -> Result:
+    v = ap.vehicle
+    lat, lon, alt = a.p[4], a.p[5], a.p[6]
+    if a.frame not in GLOBAL_FRAMES or not (abs(lat) <= 90.0 and abs(lon) <= 180.0) or (lat == 0 and lon == 0):
+        return DENIED, []
+    change_mode = math.isfinite(a.p[1]) and int(a.p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+    if v.mode != GUIDED and not change_mode:
+        return FAILED, []
+    v.reposition(v.local(lat, lon), alt_above_home(v, alt, a.frame) if math.isfinite(alt) else None)
+    return ACCEPTED, []
+
+
+def do_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
+    kind, speed = a.p[0], a.p[1]
+    if kind not in (M.SPEED_TYPE_AIRSPEED, M.SPEED_TYPE_GROUNDSPEED) or not _airspeed_ok(ap, speed):
+        return DENIED, []
+    ap.vehicle.set_speed(speed)  # ground speed is taken as airspeed (no wind estimator here)
+    return ACCEPTED, []
+
+
+def _airspeed_ok(ap: Autopilot, speed: float) -> bool:
+    t = ap.vehicle.tuning
+    return math.isfinite(speed) and t.airspeed_min_m_s <= speed <= t.airspeed_max_m_s
+
+
+COMMANDS: dict[int, Handler] = {
+    M.MAV_CMD_DO_SET_MODE: do_set_mode,
+    M.MAV_CMD_COMPONENT_ARM_DISARM: arm_disarm,
+    M.MAV_CMD_DO_SET_MISSION_CURRENT: set_mission_current,
+    M.MAV_CMD_SET_MESSAGE_INTERVAL: set_message_interval,
+    M.MAV_CMD_GET_MESSAGE_INTERVAL: get_message_interval,
+    M.MAV_CMD_REQUEST_MESSAGE: request_message,
+    M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: request_capabilities,
+    M.MAV_CMD_GET_HOME_POSITION: get_home_position,
+    M.MAV_CMD_GUIDED_CHANGE_HEADING: guided_change_heading,
+    M.MAV_CMD_GUIDED_CHANGE_SPEED: guided_change_speed,
+    M.MAV_CMD_GUIDED_CHANGE_ALTITUDE: guided_change_altitude,
+    M.MAV_CMD_DO_REPOSITION: do_reposition,
+    M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
+}
+INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION})
+
+
+def run_command(ap: Autopilot, args: CommandArgs) -> Result:
+    handler = COMMANDS.get(args.command)
+    if handler is None or (args.command in INT_ONLY and not args.is_int):
+        return UNSUPPORTED, []
+    return handler(ap, args)

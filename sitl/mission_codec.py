@@ -1,0 +1,84 @@
+"""Mission items on the wire: MISSION_ITEM_INT / MISSION_ITEM <-> carrot_mav MissionItem.
+
+The only place in sitl where degE7 appears. x / y are latitude / longitude in the global
+frames (degE7 in MISSION_ITEM_INT, degrees in MISSION_ITEM); in MAV_FRAME_MISSION (2) they
+are plain parameters 5 and 6, carried unscaled (as QGroundControl sends them). NaN cannot
+travel in an int32: an item whose x / y is NaN goes out as 0 in MISSION_ITEM_INT.
+"""
+
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from carrot_mav.mission import MISSION_FRAMES, NAV_POSITION_COMMANDS, Frame, MissionItem, is_known_command
+
+GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
+_INT32_MAX = 2**31 - 1
+_PARAM_ERRORS = (
+    mavlink2.MAV_MISSION_INVALID_PARAM1,
+    mavlink2.MAV_MISSION_INVALID_PARAM2,
+    mavlink2.MAV_MISSION_INVALID_PARAM3,
+    mavlink2.MAV_MISSION_INVALID_PARAM4,
+)
+
+
+def _scale(frame: int, is_int: bool) -> float:
+    return 1e-7 if is_int and frame in GLOBAL_FRAMES else 1.0
+
+
+def decode_item(msg) -> tuple[MissionItem | None, int]:
+    """A received MISSION_ITEM_INT or MISSION_ITEM as (item, MAV_MISSION_ACCEPTED), or
+    (None, the MAV_MISSION_RESULT that says what is wrong with it)."""
+    is_int = msg.get_type() == "MISSION_ITEM_INT"
+    frame, command = int(msg.frame), int(msg.command)
+    if frame not in MISSION_FRAMES:
+        return None, mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
+    if not is_known_command(command):
+        return None, mavlink2.MAV_MISSION_UNSUPPORTED
+    params = (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4))
+    for value, error in zip(params, _PARAM_ERRORS):
+        if math.isinf(value):
+            return None, error
+    scale = _scale(frame, is_int)
+    lat, lon, alt = float(msg.x) * scale, float(msg.y) * scale, float(msg.z)
+    if math.isinf(lat):
+        return None, mavlink2.MAV_MISSION_INVALID_PARAM5_X
+    if math.isinf(lon):
+        return None, mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    if math.isinf(alt):
+        return None, mavlink2.MAV_MISSION_INVALID_PARAM7
+    if frame in GLOBAL_FRAMES:
+        needs_position = command in NAV_POSITION_COMMANDS
+        if (math.isnan(lat) and needs_position) or abs(lat) > 90.0:
+            return None, mavlink2.MAV_MISSION_INVALID_PARAM5_X
+        if (math.isnan(lon) and needs_position) or abs(lon) > 180.0:
+            return None, mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    item = MissionItem(seq=int(msg.seq), frame=frame, command=command, param1=params[0], param2=params[1],
+                       param3=params[2], param4=params[3], lat_deg=lat, lon_deg=lon, alt_m=alt,
+                       autocontinue=bool(msg.autocontinue), current=bool(msg.current))
+    return item, mavlink2.MAV_MISSION_ACCEPTED
+
+
+def _to_int32(value: float) -> int:
+    if math.isnan(value):
+        return 0
+    return max(-_INT32_MAX, min(_INT32_MAX, round(value)))
+
+
+def encode_item_int(item: MissionItem, target_system: int, target_component: int, mission_type: int = 0,
+                    *, current: bool = False) -> mavlink2.MAVLink_mission_item_int_message:
+    scale = 1.0 / _scale(item.frame, True)
+    return mavlink2.MAVLink_mission_item_int_message(
+        target_system, target_component, item.seq, item.frame, item.command, int(current),
+        int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,
+        _to_int32(item.lat_deg * scale), _to_int32(item.lon_deg * scale), item.alt_m, mission_type)
+
+
+def encode_item_float(item: MissionItem, target_system: int, target_component: int, mission_type: int = 0,
+                      *, current: bool = False) -> mavlink2.MAVLink_mission_item_message:
+    return mavlink2.MAVLink_mission_item_message(
+        target_system, target_component, item.seq, item.frame, item.command, int(current),
+        int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,
+        item.lat_deg, item.lon_deg, item.alt_m, mission_type)

@@ -1,0 +1,151 @@
+"""The fake vehicle's parameters: a small real set, served over the parameter protocol.
+
+Names follow ArduPlane where ArduPlane has the parameter (AIRSPEED_CRUISE, ROLL_LIMIT_DEG,
+WP_LOITER_RAD, RTL_ALTITUDE, NAVL1_*, SYSID_THISMAV, SIM_WIND_*); the rest are this
+simulator's own. Values are plain floats (all sent as MAV_PARAM_TYPE_REAL32). Units at
+this edge are the parameter's own (degrees, metres); ``Tuning`` converts them to SI.
+Pure: no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from sitl.model import Wind
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class ParamSpec:
+    """One parameter: default, allowed range (inclusive), unit and meaning."""
+
+    name: str
+    default: float
+    minimum: float
+    maximum: float
+    unit: str
+    doc: str
+
+
+_SPECS = (
+    ParamSpec(name="SYSID_THISMAV", default=1, minimum=1, maximum=255, unit="",
+              doc="MAVLink system id (takes effect on restart)"),
+    ParamSpec(name="AIRSPEED_CRUISE", default=22.0, minimum=5.0, maximum=60.0, unit="m/s",
+              doc="cruise airspeed"),
+    ParamSpec(name="AIRSPEED_MIN", default=12.0, minimum=5.0, maximum=60.0, unit="m/s",
+              doc="lowest airspeed a speed command may ask for"),
+    ParamSpec(name="AIRSPEED_MAX", default=32.0, minimum=5.0, maximum=60.0, unit="m/s",
+              doc="highest airspeed a speed command may ask for"),
+    ParamSpec(name="ROLL_LIMIT_DEG", default=45.0, minimum=5.0, maximum=80.0, unit="deg",
+              doc="bank limit"),
+    ParamSpec(name="WP_LOITER_RAD", default=80.0, minimum=-1000.0, maximum=1000.0, unit="m",
+              doc="loiter radius; negative = counter-clockwise"),
+    ParamSpec(name="WP_RADIUS", default=30.0, minimum=1.0, maximum=500.0, unit="m",
+              doc="waypoint acceptance radius in AUTO"),
+    ParamSpec(name="RTL_ALTITUDE", default=100.0, minimum=-1.0, maximum=5000.0, unit="m",
+              doc="RTL altitude above home; -1 = keep the present altitude"),
+    ParamSpec(name="NAVL1_PERIOD", default=17.0, minimum=5.0, maximum=60.0, unit="s",
+              doc="period of the loiter controller"),
+    ParamSpec(name="NAVL1_DAMPING", default=0.75, minimum=0.5, maximum=1.0, unit="",
+              doc="damping of the loiter controller"),
+    ParamSpec(name="GUID_TIMEOUT", default=1.0, minimum=0.1, maximum=30.0, unit="s",
+              doc="yaw-rate setpoint timeout in GUIDED (attitude setpoints: 3 s, as ArduPlane)"),
+    ParamSpec(name="SIM_WIND_SPD", default=0.0, minimum=0.0, maximum=40.0, unit="m/s",
+              doc="simulated wind speed"),
+    ParamSpec(name="SIM_WIND_DIR", default=180.0, minimum=-360.0, maximum=360.0, unit="deg",
+              doc="direction the simulated wind blows from"),
+    ParamSpec(name="SIM_TURN_EFF", default=1.0, minimum=0.1, maximum=1.0, unit="",
+              doc="achieved / ideal coordinated turn rate (personality default)"),
+    ParamSpec(name="SIM_GPS_NOISE", default=0.0, minimum=0.0, maximum=50.0, unit="m",
+              doc="1-sigma horizontal noise added to reported positions (seeded by --seed)"),
+)
+
+SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in _SPECS}
+NAMES: tuple[str, ...] = tuple(spec.name for spec in _SPECS)
+
+
+class ParamStore:
+    """Current values, in a fixed order (the index used by PARAM_REQUEST_READ)."""
+
+    def __init__(self, overrides: dict[str, float] | None = None) -> None:
+        self._values = {spec.name: float(spec.default) for spec in _SPECS}
+        self.revision = 0
+        for name, value in (overrides or {}).items():
+            if not self.set(name, value):
+                spec = SPECS.get(name)
+                if spec is None:
+                    raise ValueError(f"unknown parameter {name!r}")
+                raise ValueError(f"{name}: must be within [{spec.minimum:g}, {spec.maximum:g}], got {value}")
+
+    def __getitem__(self, name: str) -> float:
+        return self._values[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._values
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def index(self, name: str) -> int:
+        return NAMES.index(name)
+
+    def items(self) -> list[tuple[str, float]]:
+        return [(name, self._values[name]) for name in NAMES]
+
+    def set(self, name: str, value: float) -> bool:
+        """Set a value; False (nothing changed) for an unknown name or a bad value."""
+        spec = SPECS.get(name)
+        if spec is None or not isinstance(value, (int, float)) or not math.isfinite(value):
+            return False
+        if not spec.minimum <= value <= spec.maximum:
+            return False
+        self._values[name] = float(value)
+        self.revision += 1
+        return True
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Tuning:
+    """The parameters as the vehicle uses them, in SI units.
+
+    cruise_airspeed_m_s, airspeed_min_m_s, airspeed_max_m_s [m/s]; bank_limit_rad [rad];
+    loiter_radius_m [m] (> 0) with loiter_clockwise; acceptance_radius_m [m];
+    rtl_alt_m: above home [m] or None (keep altitude); l1_period_s [s]; l1_damping [-];
+    yaw_rate_timeout_s [s]; wind; turn_efficiency [-]; gps_noise_m [m].
+    """
+
+    cruise_airspeed_m_s: float
+    airspeed_min_m_s: float
+    airspeed_max_m_s: float
+    bank_limit_rad: float
+    loiter_radius_m: float
+    loiter_clockwise: bool
+    acceptance_radius_m: float
+    rtl_alt_m: float | None
+    l1_period_s: float
+    l1_damping: float
+    yaw_rate_timeout_s: float
+    wind: Wind
+    turn_efficiency: float
+    gps_noise_m: float
+
+    @classmethod
+    def from_params(cls, params: ParamStore) -> Tuning:
+        radius = params["WP_LOITER_RAD"]
+        rtl = params["RTL_ALTITUDE"]
+        return cls(
+            cruise_airspeed_m_s=params["AIRSPEED_CRUISE"],
+            airspeed_min_m_s=params["AIRSPEED_MIN"],
+            airspeed_max_m_s=params["AIRSPEED_MAX"],
+            bank_limit_rad=math.radians(params["ROLL_LIMIT_DEG"]),
+            loiter_radius_m=max(abs(radius), 1.0),
+            loiter_clockwise=radius >= 0.0,
+            acceptance_radius_m=params["WP_RADIUS"],
+            rtl_alt_m=None if rtl < 0.0 else rtl,
+            l1_period_s=params["NAVL1_PERIOD"],
+            l1_damping=params["NAVL1_DAMPING"],
+            yaw_rate_timeout_s=params["GUID_TIMEOUT"],
+            wind=Wind.from_meteo(params["SIM_WIND_SPD"], math.radians(params["SIM_WIND_DIR"])),
+            turn_efficiency=params["SIM_TURN_EFF"],
+            gps_noise_m=params["SIM_GPS_NOISE"],
+        )

@@ -1,0 +1,64 @@
+"""What differs between the fake vehicle's two personalities, in one place.
+
+``generic`` is the project's own contract (DESIGN.md): it obeys yaw-rate
+``SET_POSITION_TARGET_LOCAL_NED`` setpoints and turns at the ideal coordinated rate.
+``arduplane`` behaves as a real ArduPlane was measured to behave (AUTOPILOTS.md): it
+ignores yaw-rate setpoints (frame 7 only moves the altitude target), turns at about
+74 % of g tan(bank) / V, caps telemetry at 40 Hz, asks for mission items with the
+legacy MISSION_REQUEST and keeps its own home as mission item 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Personality:
+    """name: "generic" or "arduplane"
+    turn_efficiency: achieved / ideal coordinated turn rate at a held bank [-], (0, 1]
+    max_stream_hz: highest rate SET_MESSAGE_INTERVAL grants [Hz]
+    obeys_yaw_rate: SET_POSITION_TARGET_LOCAL_NED yaw rate (frame 1) turns the aircraft
+    legacy_mission_requests: upload asks with MISSION_REQUEST instead of MISSION_REQUEST_INT
+    home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
+    """
+
+    name: str
+    turn_efficiency: float
+    max_stream_hz: float
+    obeys_yaw_rate: bool
+    legacy_mission_requests: bool
+    home_is_item0: bool
+
+    @property
+    def is_arduplane(self) -> bool:
+        return self.name == "arduplane"
+
+
+GENERIC = Personality(
+    name="generic",
+    turn_efficiency=1.0,
+    max_stream_hz=50.0,
+    obeys_yaw_rate=True,
+    legacy_mission_requests=False,
+    home_is_item0=False,
+)
+
+ARDUPLANE = Personality(
+    name="arduplane",
+    turn_efficiency=0.74,
+    max_stream_hz=40.0,
+    obeys_yaw_rate=False,
+    legacy_mission_requests=True,
+    home_is_item0=True,
+)
+
+PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE)}
+
+
+def personality(name: str) -> Personality:
+    """The personality called ``name``; ValueError for an unknown one."""
+    try:
+        return PERSONALITIES[name]
+    except KeyError:
+        raise ValueError(f"unknown personality {name!r} (choose from {', '.join(PERSONALITIES)})") from None

@@ -1,0 +1,236 @@
+"""Outgoing telemetry: one encoder per MAVLink message type, and per-link stream rates.
+
+Units are converted here and nowhere else in sitl (degE7, mm, cm/s, centidegrees).
+Every timestamp is simulated time since boot. Default rates are 1 Hz for every stream
+(as a freshly booted ArduPlane); SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change them
+per link.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from sitl.vehicle import AUTO, FBWA, MANUAL, Vehicle
+
+M = mavlink2
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Identity:
+    """What the vehicle says it is: MAV_AUTOPILOT, capability bits, versions."""
+
+    autopilot: int
+    capabilities: int
+    flight_sw_version: int
+    uid: int
+
+
+def identity_for(personality_name: str, sysid: int) -> Identity:
+    caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+            | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+            | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+    if personality_name == "arduplane":
+        return Identity(autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA, capabilities=caps,
+                        flight_sw_version=(4 << 24) | (7 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_DEV,
+                        uid=0x5349544C00000000 | sysid)
+    return Identity(autopilot=M.MAV_AUTOPILOT_GENERIC,
+                    capabilities=caps | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
+                    flight_sw_version=(0 << 24) | (1 << 16) | M.FIRMWARE_VERSION_TYPE_OFFICIAL,
+                    uid=0x5349544C00000000 | sysid)
+
+
+@dataclass(slots=True)
+class LinkStats:
+    """Receive counters of one link (or of all links together)."""
+
+    received: int = 0
+    malformed: int = 0
+    signing_rejected: int = 0
+    unknown: int = 0
+
+
+def base_mode(vehicle: Vehicle) -> int:
+    """ArduPlane's base_mode flags for the mode (GCS_MAVLink_Plane::base_mode)."""
+    flags = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+    if vehicle.mode != MANUAL:
+        flags |= M.MAV_MODE_FLAG_STABILIZE_ENABLED
+    if vehicle.mode not in (MANUAL, FBWA):
+        flags |= M.MAV_MODE_FLAG_GUIDED_ENABLED
+    if vehicle.armed:
+        flags |= M.MAV_MODE_FLAG_SAFETY_ARMED
+    return flags
+
+
+class Encoder:
+    """Builds telemetry messages from the vehicle's present state."""
+
+    def __init__(self, vehicle: Vehicle, identity: Identity, stats: LinkStats, seed: int | None = None) -> None:
+        self.vehicle = vehicle
+        self.identity = identity
+        self.stats = stats
+        self._rng = random.Random(seed)
+        self._noise: tuple[int, float, float] = (-1, 0.0, 0.0)
+        self.mission_total: Callable[[], int] = lambda: 0
+
+    def _ms(self) -> int:
+        return int(round(self.vehicle.time_s * 1000.0)) & 0xFFFFFFFF
+
+    def _us(self) -> int:
+        return int(round(self.vehicle.time_s * 1e6))
+
+    def _latlon_e7(self) -> tuple[int, int]:
+        lat, lon = self.vehicle.latlon()
+        sigma = self.vehicle.tuning.gps_noise_m
+        if sigma > 0.0:
+            if self._noise[0] != self.vehicle.steps:
+                self._noise = (self.vehicle.steps, self._rng.gauss(0.0, sigma), self._rng.gauss(0.0, sigma))
+            lat += math.degrees(self._noise[1] / 6378137.0)
+            lon += math.degrees(self._noise[2] / (6378137.0 * max(math.cos(math.radians(lat)), 1e-6)))
+        return round(lat * 1e7), round(lon * 1e7)
+
+    def heartbeat(self):
+        v = self.vehicle
+        status = M.MAV_STATE_ACTIVE if v.armed else M.MAV_STATE_STANDBY
+        return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, self.identity.autopilot, base_mode(v),
+                                           v.mode, status, 3)
+
+    def sys_status(self):
+        sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+                   | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | M.MAV_SYS_STATUS_SENSOR_GPS
+                   | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+                   | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL)
+        s = self.stats
+        # errors_comm: malformed frames / garbage received; errors_count1: refused for signing.
+        return M.MAVLink_sys_status_message(sensors, sensors, sensors, 100, 12600, 1000, 90, 0,
+                                            min(s.malformed, 65535), min(s.signing_rejected, 65535),
+                                            min(s.unknown, 65535), 0, 0)
+
+    def gps_raw_int(self):
+        v = self.vehicle
+        lat, lon = self._latlon_e7()
+        speed = v.state.ground_speed_m_s(v.tuning.wind)
+        cog = math.degrees(v.state.course_rad(v.tuning.wind)) % 360.0
+        return M.MAVLink_gps_raw_int_message(self._us(), M.GPS_FIX_TYPE_3D_FIX, lat, lon,
+                                             round(v.alt_amsl_m * 1000.0), 121, 200, round(speed * 100.0),
+                                             round(cog * 100.0) % 36000, 12)
+
+    def global_position_int(self):
+        v = self.vehicle
+        lat, lon = self._latlon_e7()
+        vn, ve = v.ground_velocity()
+        hdg = round(math.degrees(v.state.heading_rad) % 360.0 * 100.0) % 36000
+        return M.MAVLink_global_position_int_message(
+            self._ms(), lat, lon, round(v.alt_amsl_m * 1000.0), round(v.state.alt_m * 1000.0),
+            round(vn * 100.0), round(ve * 100.0), round(-v.state.climb_rate_m_s * 100.0), hdg)
+
+    def attitude(self):
+        v = self.vehicle
+        s = v.state
+        pitch = math.asin(max(-1.0, min(1.0, s.climb_rate_m_s / max(s.airspeed_m_s, 1.0))))
+        return M.MAVLink_attitude_message(self._ms(), s.bank_rad, pitch, s.heading_rad, 0.0, 0.0,
+                                          s.turn_rate_rad_s)
+
+    def vfr_hud(self):
+        v = self.vehicle
+        s = v.state
+        heading = round(math.degrees(s.heading_rad) % 360.0) % 360
+        return M.MAVLink_vfr_hud_message(s.airspeed_m_s, s.ground_speed_m_s(v.tuning.wind), heading,
+                                         round(v.throttle * 100.0), v.alt_amsl_m, s.climb_rate_m_s)
+
+    def home_position(self):
+        h = self.vehicle.home
+        return M.MAVLink_home_position_message(round(h.lat_deg * 1e7), round(h.lon_deg * 1e7),
+                                               round(h.alt_m * 1000.0), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
+                                               0.0, 0.0, 0.0, self._us())
+
+    def mission_current(self):
+        v = self.vehicle
+        total = self.mission_total()
+        runner = v.runner
+        if total <= 1:
+            state = M.MISSION_STATE_NO_MISSION
+        elif runner.complete:
+            state = M.MISSION_STATE_COMPLETE
+        elif v.mode == AUTO:
+            state = M.MISSION_STATE_ACTIVE
+        else:
+            state = M.MISSION_STATE_PAUSED if runner.started else M.MISSION_STATE_NOT_STARTED
+        mode = 1 if v.mode == AUTO else 2  # mission_mode: 1 in mission mode, 2 suspended
+        return M.MAVLink_mission_current_message(runner.current_seq if total > 1 else 0,
+                                                 max(total - 1, 0) if total else 65535, state, mode)
+
+    def nav_controller_output(self):
+        v = self.vehicle
+        n = v.nav
+        return M.MAVLink_nav_controller_output_message(
+            math.degrees(n.bank_rad), math.degrees(n.pitch_rad),
+            round(math.degrees(n.desired_course_rad)), round(math.degrees(n.target_bearing_rad)),
+            min(round(n.target_dist_m), 65535), v.alt_target_m - v.state.alt_m,
+            v.airspeed_target_m_s - v.state.airspeed_m_s, n.xtrack_m)
+
+    def autopilot_version(self):
+        ident = self.identity
+        return M.MAVLink_autopilot_version_message(ident.capabilities, ident.flight_sw_version, 0, 0, 0,
+                                                   [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5349, ident.uid)
+
+    def statustext(self, severity: int, text: str):
+        return M.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50])
+
+
+STREAMS: dict[int, str] = {
+    M.MAVLINK_MSG_ID_HEARTBEAT: "heartbeat",
+    M.MAVLINK_MSG_ID_SYS_STATUS: "sys_status",
+    M.MAVLINK_MSG_ID_GPS_RAW_INT: "gps_raw_int",
+    M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: "global_position_int",
+    M.MAVLINK_MSG_ID_ATTITUDE: "attitude",
+    M.MAVLINK_MSG_ID_VFR_HUD: "vfr_hud",
+    M.MAVLINK_MSG_ID_HOME_POSITION: "home_position",
+    M.MAVLINK_MSG_ID_MISSION_CURRENT: "mission_current",
+    M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: "nav_controller_output",
+}
+"""Messages that stream (message id -> Encoder method)."""
+
+ON_REQUEST: dict[int, str] = {**STREAMS, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: "autopilot_version"}
+"""Messages MAV_CMD_REQUEST_MESSAGE can ask for."""
+
+DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
+    M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
+                                        M.MAVLINK_MSG_ID_MISSION_CURRENT,
+                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
+    M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
+    M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
+    M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_HOME_POSITION,),
+}
+"""REQUEST_DATA_STREAM groups as ArduPilot maps them (only the messages we have)."""
+
+DEFAULT_INTERVAL_S = 1.0
+
+
+class StreamSchedule:
+    """When each stream is next due on one link, in simulated time."""
+
+    def __init__(self, now_s: float = 0.0) -> None:
+        self.interval_s: dict[int, float | None] = {msg_id: DEFAULT_INTERVAL_S for msg_id in STREAMS}
+        self._due_s: dict[int, float] = {msg_id: now_s for msg_id in STREAMS}
+
+    def set_interval(self, msg_id: int, interval_s: float | None, now_s: float) -> None:
+        """``None`` stops the stream."""
+        self.interval_s[msg_id] = interval_s
+        self._due_s[msg_id] = now_s
+
+    def due(self, now_s: float) -> list[int]:
+        """Streams due at ``now_s`` (each is then rescheduled one interval on)."""
+        due = []
+        for msg_id, interval in self.interval_s.items():
+            if interval is None or now_s + 1e-9 < self._due_s[msg_id]:
+                continue
+            due.append(msg_id)
+            nxt = self._due_s[msg_id] + interval
+            self._due_s[msg_id] = nxt if nxt > now_s else now_s + interval
+        return due

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+import resource
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,6 +64,8 @@ class FlightRecord:
     east_m: list[float] = field(default_factory=list)
     first_time_s: float | None = None
     last_time_s: float | None = None
+    first_wall_s: float | None = None
+    last_wall_s: float | None = None
     paused_s: float = 0.0
     stop_reason: str = ""
 
@@ -228,7 +231,9 @@ class Companion:
         rec = self.record
         if rec.first_time_s is None:
             rec.first_time_s = sample.time_s
+            rec.first_wall_s = self.link.now()
         rec.last_time_s = sample.time_s
+        rec.last_wall_s = self.link.now()
         rec.xtrack_m.append(out.guidance.xtrack_m)
         rec.north_m.append(sample.position.north_m)
         rec.east_m.append(sample.position.east_m)
@@ -302,6 +307,8 @@ class Companion:
             "profile": self.profile,
             "log_csv": str(self.log_csv) if self.log_csv else None,
             "paused_s": round(rec.paused_s, 3),
+            "wall_time_s": (rec.last_wall_s - rec.first_wall_s) if rec.first_wall_s is not None else 0.0,
+            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
             "stop_reason": rec.stop_reason,
             "setpoints_sent": self.sender.sent if self.sender else 0,
             "link": self.link.stats.as_dict(),

@@ -54,12 +54,16 @@ class UdpProxy:
     """Start with ``with UdpProxy(...) as proxy:``; ``proxy.vehicle_port`` and
     ``proxy.companion_port`` are the two ends."""
 
-    def __init__(self, *, seed: int = 1, max_s: float = 120.0) -> None:
+    def __init__(self, *, seed: int = 1, max_s: float = 120.0, record_downlink: bool = False) -> None:
         self.vehicle_port = free_udp_port()
         self.companion_port = free_udp_port()
         self.down = Direction()  # vehicle -> companion
         self.up = Direction()  # companion -> vehicle
         self.uplink_log: list[tuple[float, str, object]] = []
+        self.downlink_log: list[tuple[float, str, object]] = []
+        self._record_downlink = record_downlink
+        self._down_parser = mavlink2.MAVLink(None)
+        self._down_parser.robust_parsing = True
         self._rng = random.Random(seed)
         self._max_s = max_s
         self._stop = threading.Event()
@@ -111,8 +115,11 @@ class UdpProxy:
                 except (BlockingIOError, OSError):
                     continue
                 if sock is self._vehicle_sock:
+                    received = time.monotonic()
                     self._vehicle_addr = addr
                     self._forward(self.down, self._companion_sock, data, ("127.0.0.1", self.companion_port))
+                    if self._record_downlink:
+                        self._observe_down(data, received)
                 elif self._vehicle_addr is not None:
                     self._observe(data)
                     self._forward(self.up, self._vehicle_sock, data, self._vehicle_addr)
@@ -128,6 +135,14 @@ class UdpProxy:
             for msg in messages:
                 self.uplink_log.append((now, msg.get_type(), msg))
             self._uplink_seen.notify_all()
+
+    def _observe_down(self, data: bytes, now: float) -> None:
+        try:
+            messages = self._down_parser.parse_buffer(data) or []
+        except mavlink2.MAVError:
+            return
+        with self._lock:
+            self.downlink_log.extend((now, msg.get_type(), msg) for msg in messages)
 
     def _forward(self, way: Direction, sock: socket.socket, data: bytes, addr: tuple[str, int]) -> None:
         f = way.faults

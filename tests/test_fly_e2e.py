@@ -5,6 +5,7 @@ where a test must see what reaches the vehicle, a UDP relay in between."""
 from __future__ import annotations
 
 import json
+from collections import Counter
 import math
 import signal
 import subprocess
@@ -71,6 +72,25 @@ def test_a_mission_with_a_loiter_and_a_jump_is_flown_to_completion(tmp_path, per
     assert np.all(log["leg_radius_m"][orbit] < 0) and np.median(log["yaw_rate_cmd_rad_s"][orbit]) < 0
     for name in ("flight.csv", "flight.tlog", "track.png"):
         assert (tmp_path / name).stat().st_size > 1000
+    counts = _tlog_counts(tmp_path / "flight.tlog")
+    setpoint = "SET_POSITION_TARGET_LOCAL_NED" if profile == "yaw-rate" else "SET_ATTITUDE_TARGET"
+    assert counts[(setpoint, 191)] == summary["setpoints_sent"]  # both directions are in the session log
+    assert counts[("GLOBAL_POSITION_INT", 1)] >= len(log["time_s"])
+
+
+def _tlog_counts(path: Path) -> Counter:
+    """(message, source component) counts, read back as MAVExplorer reads a .tlog."""
+    from pymavlink import mavutil
+
+    reader = mavutil.mavlink_connection(str(path))
+    counts: Counter = Counter()
+    for _ in range(1_000_000):
+        msg = reader.recv_match()
+        if msg is None:
+            break
+        counts[(msg.get_type(), msg.get_srcComponent())] += 1
+    reader.close()
+    return counts
 
 
 def _start_fly(port: int, out: Path, *extra: str) -> subprocess.Popen:

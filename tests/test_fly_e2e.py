@@ -5,12 +5,12 @@ where a test must see what reaches the vehicle, a UDP relay in between."""
 from __future__ import annotations
 
 import json
-from collections import Counter
 import math
 import signal
 import subprocess
 import sys
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np

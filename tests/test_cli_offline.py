@@ -1,0 +1,94 @@
+"""The offline commands end to end (in-process): check, simulate, plot; the public
+missions simulate to completion; exit codes and --json follow DESIGN.md."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from carrot_mav.cli import main
+from carrot_mav.config import load_config
+from carrot_mav.flightlog import read_flight_log
+from carrot_mav.mission_files import load_mission
+from carrot_mav.simulate import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+PUBLIC = ROOT.parent / "shared" / "missions-public"
+PUBLIC_FILES = sorted(p for p in PUBLIC.rglob("*") if p.suffix in (".txt", ".plan"))
+
+
+def _json(capsys) -> dict:
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1
+    return json.loads(out[0])
+
+
+@pytest.mark.parametrize("path", PUBLIC_FILES, ids=lambda p: p.name)
+def test_every_public_mission_simulates_to_completion(path):
+    mission = load_mission(path)
+    result = simulate(mission, load_config())
+    s = result.summary
+    assert s["completed"] and s["legs_completed"] == s["legs_total"]
+    assert s["path_rms_m"] is not None and s["path_rms_m"] < 40.0
+    if path.name == "CMAC-turns.txt":  # DO_JUMP repeat -1: stopped by the cap, and said so
+        assert s["jump_capped"] is True and any("capped" in n for n in s["notes"])
+    else:
+        assert s["jump_capped"] is False
+
+
+def test_check_lists_items_legs_and_notes(capsys):
+    path = PUBLIC / "ardupilot/Tools/autotest/ArduPlane-Missions/CMAC-turns.txt"
+    assert main(["check", str(path), "--json"]) == 0
+    report = _json(capsys)
+    assert report["valid"] and len(report["items"]) == len(load_mission(path).items)
+    kinds = [leg["kind"] for leg in report["legs"]]
+    assert kinds[-1] == "orbit" and "line" in kinds
+    assert any("NAV_TAKEOFF" in note for note in report["notes"])
+
+
+def test_simulate_writes_a_log_that_plot_reads_back(tmp_path, capsys):
+    csv, png = tmp_path / "f.csv", tmp_path / "f.png"
+    assert main(["simulate", str(ROOT / "missions/demo.plan"), "--csv", str(csv), "--json"]) == 0
+    summary = _json(capsys)
+    log = read_flight_log(csv)
+    assert len(log["time_s"]) == round(summary["flight_time_s"] / 0.05) + 1
+    assert set(log["leg_kind"]) == {"line", "orbit"}
+    assert main(["plot", str(csv), "-o", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_simulate_exit_1_when_the_mission_cannot_be_completed_in_time(tmp_path, capsys):
+    config = tmp_path / "short.yaml"
+    config.write_text("simulation:\n  max_time_s: 20\n")
+    assert main(["simulate", str(ROOT / "missions/demo.plan"), "--config", str(config), "--json"]) == 1
+    assert _json(capsys)["completed"] is False
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "missing.plan"],
+    ["simulate", "missions/demo.plan", "--wind-speed-m-s", "-3"],
+    ["simulate", "missions/demo.plan", "--max-jump-repeats", "-2"],
+    ["simulate", "missions/demo.plan", "--law", "rocket"],
+    ["check", "tests/data/e2e/loop_jump.yaml", "--config", "missions/demo.plan"],
+])
+def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own refusal of a bad choice
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in err[0]
+
+
+def test_in_8ms_wind_the_demo_completes_and_its_final_orbit_holds_within_5m():
+    mission = load_mission(ROOT / "missions/demo.plan")
+    from sitl.model import Wind
+
+    calm = simulate(mission, load_config()).summary
+    windy = simulate(mission, load_config(), Wind.from_meteo(8.0, 1.0)).summary
+    assert windy["completed"] and windy["path_rms_m"] > calm["path_rms_m"]
+    assert abs(windy["final_xtrack_m"]) < 5.0  # ground speed varies round the circle in wind

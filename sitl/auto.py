@@ -31,7 +31,7 @@ class MissionRunner:
         self.speed_m_s: float | None = None
         self._reached_reported = 0
         self._complete_reported = False
-        self._start: tuple[PointNE, float] | None = None
+        self._flying = False
         self.started = False  # flown since the mission was loaded (PAUSED once AUTO is left)
 
     @property
@@ -44,7 +44,8 @@ class MissionRunner:
 
     @property
     def active(self) -> bool:
-        return self.sequencer is not None
+        """Flying the mission (in AUTO)."""
+        return self._flying
 
     @property
     def complete(self) -> bool:
@@ -60,21 +61,21 @@ class MissionRunner:
         self.started = self.active
         if self.current_seq >= self.count or self.current_seq < 1:
             self.current_seq = 1
-        if self.active and self._start is not None:
+        if self.active:
             if self.has_mission:
-                self.start(*self._start)
+                self.start()
             else:
                 self.stop()
 
-    def set_current(self, seq: int, position: PointNE, alt_m: float) -> None:
+    def set_current(self, seq: int) -> None:
         self.current_seq = seq
         if self.active:
-            self.start(position, alt_m)
+            self.start()
 
-    def start(self, position: PointNE, alt_m: float) -> None:
-        """Fly from ``position`` toward the current item."""
+    def start(self) -> None:
+        """Fly toward the current item from wherever the aircraft is at the next update."""
         assert self.mission is not None
-        self._start = (position, alt_m)
+        self._flying = True
         self.started = True
         self.sequencer = None
         self.speed_m_s = None
@@ -91,6 +92,7 @@ class MissionRunner:
         self._flown = Mission(items=tuple(items), source="<vehicle>")
 
     def stop(self) -> None:
+        self._flying = False
         self.sequencer = None
         self.speed_m_s = None
 

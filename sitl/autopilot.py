@@ -11,6 +11,7 @@ PARAM_SET and MISSION_ITEM_REACHED go to every link (as ArduPilot).
 from __future__ import annotations
 
 import logging
+from collections import Counter
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -61,6 +62,8 @@ class Autopilot:
         self._current_seq = vehicle.runner.current_seq
         self._reported = (0, 0)
         self._next_report_s = LINK_REPORT_INTERVAL_S
+        self.received: Counter[str] = Counter()  # accepted messages by type (for tests and logs)
+        self.last_received_s: dict[str, float] = {}  # simulated time each type last arrived
         self._sync_mission()
 
     # ---- helpers used by sitl.commands --------------------------------------------
@@ -78,8 +81,7 @@ class Autopilot:
     def set_mission_current(self, seq: int) -> bool:
         if not self.mission.set_current(seq):
             return False
-        v = self.vehicle
-        v.runner.set_current(seq, v.position, v.state.alt_m)
+        self.vehicle.runner.set_current(seq)
         return True
 
     # ---- input ---------------------------------------------------------------------
@@ -91,6 +93,8 @@ class Autopilot:
         if not self._for_us(msg):
             return []
         kind = msg.get_type()
+        self.received[kind] += 1
+        self.last_received_s[kind] = self.vehicle.time_s
         if kind in _MISSION_MESSAGES:
             return self._mission_message(msg, link)
         if kind in ("COMMAND_LONG", "COMMAND_INT"):

@@ -57,12 +57,17 @@ def decode_command(msg, link: int) -> CommandArgs:
                        source=(msg.get_srcSystem(), msg.get_srcComponent()))
 
 
+def _int(value: float, default: int = -1) -> int:
+    """A float parameter as an int; ``default`` for NaN or infinity."""
+    return int(value) if math.isfinite(value) else default
+
+
 Result = tuple[int, list]
 Handler = Callable[["Autopilot", CommandArgs], Result]
 
 
 def do_set_mode(ap: Autopilot, a: CommandArgs) -> Result:
-    if not math.isfinite(a.p[1]) or not int(a.p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+    if not math.isfinite(a.p[1]) or not _int(a.p[0], 0) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, []
     return (ACCEPTED if ap.vehicle.set_mode(int(a.p[1])) else FAILED), []
 
@@ -80,13 +85,13 @@ def arm_disarm(ap: Autopilot, a: CommandArgs) -> Result:
 
 
 def set_mission_current(ap: Autopilot, a: CommandArgs) -> Result:
-    if not math.isfinite(a.p[0]) or not ap.set_mission_current(int(a.p[0])):
+    if not ap.set_mission_current(_int(a.p[0])):
         return DENIED, []
     return ACCEPTED, []
 
 
 def set_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
-    msg_id, interval_us = int(a.p[0]) if math.isfinite(a.p[0]) else -1, a.p[1]
+    msg_id, interval_us = _int(a.p[0]), a.p[1]
     if msg_id not in STREAMS or not math.isfinite(interval_us):
         return DENIED, []
     if interval_us < 0:
@@ -103,7 +108,9 @@ def set_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
 
 
 def get_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
-    msg_id = int(a.p[0]) if math.isfinite(a.p[0]) else -1
+    msg_id = _int(a.p[0])
+    if not 0 <= msg_id <= 0xFFFF:
+        return DENIED, []
     if msg_id not in STREAMS:
         return ACCEPTED, [M.MAVLink_message_interval_message(msg_id, 0)]
     interval = ap.schedule(a.link).interval_s[msg_id]
@@ -111,7 +118,7 @@ def get_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
 
 
 def request_message(ap: Autopilot, a: CommandArgs) -> Result:
-    msg_id = int(a.p[0]) if math.isfinite(a.p[0]) else -1
+    msg_id = _int(a.p[0])
     if msg_id not in ON_REQUEST:
         return DENIED, []
     return ACCEPTED, [ap.encode(msg_id)]
@@ -166,7 +173,7 @@ def do_reposition(ap: Autopilot, a: CommandArgs) -> Result:
     lat, lon, alt = a.p[4], a.p[5], a.p[6]
     if a.frame not in GLOBAL_FRAMES or not (abs(lat) <= 90.0 and abs(lon) <= 180.0) or (lat == 0 and lon == 0):
         return DENIED, []
-    change_mode = math.isfinite(a.p[1]) and int(a.p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+    change_mode = _int(a.p[1], 0) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
     if v.mode != GUIDED and not change_mode:
         return FAILED, []
     v.reposition(v.local(lat, lon), alt_above_home(v, alt, a.frame) if math.isfinite(alt) else None)

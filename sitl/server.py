@@ -18,16 +18,17 @@ from __future__ import annotations
 import logging
 import os
 import select
+import struct
 import time
 from dataclasses import dataclass, field
 
 os.environ["MAVLINK20"] = "1"
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from sitl.autopilot import Autopilot, Outgoing  # noqa: E402
-from sitl.telemetry import LinkStats  # noqa: E402
-from sitl.vehicle import PHYSICS_DT_S  # noqa: E402
+from sitl.autopilot import Autopilot, Outgoing
+from sitl.telemetry import LinkStats
+from sitl.vehicle import PHYSICS_DT_S
 
 log = logging.getLogger(__name__)
 MAX_SLIP_S = 0.25  # simulated seconds the loop may fall behind before it lets time slip
@@ -178,6 +179,10 @@ class SitlServer:
                     endpoint.conn.mav.send(out.msg)
                 except (OSError, mavutil.mavlink.MAVError) as exc:
                     log.debug("send error on %s: %s", endpoint.url, exc)
+                except struct.error as exc:  # a value that does not fit its field: a bug, never fatal
+                    self.handler_errors += 1
+                    log.warning("cannot pack %s: %s", out.msg.get_type(), exc)
+                    break
 
 
 def _allow_unsigned(mav, msg_id: int) -> bool:

@@ -78,10 +78,10 @@ class Encoder:
         self.mission_total: Callable[[], int] = lambda: 0
 
     def _ms(self) -> int:
-        return int(round(self.vehicle.time_s * 1000.0)) & 0xFFFFFFFF
+        return round(self.vehicle.time_s * 1000.0) & 0xFFFFFFFF
 
     def _us(self) -> int:
-        return int(round(self.vehicle.time_s * 1e6))
+        return round(self.vehicle.time_s * 1e6)
 
     def _latlon_e7(self) -> tuple[int, int]:
         lat, lon = self.vehicle.latlon()
@@ -105,8 +105,9 @@ class Encoder:
                    | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
                    | M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL)
         s = self.stats
+        health = sensors | M.MAV_SYS_STATUS_GEOFENCE  # no fence, so never breached (as ArduPilot)
         # errors_comm: malformed frames / garbage received; errors_count1: refused for signing.
-        return M.MAVLink_sys_status_message(sensors, sensors, sensors, 100, 12600, 1000, 90, 0,
+        return M.MAVLink_sys_status_message(sensors, sensors, health, 100, 12600, 1000, 90, 0,
                                             min(s.malformed, 65535), min(s.signing_rejected, 65535),
                                             min(s.unknown, 65535), 0, 0)
 
@@ -162,7 +163,7 @@ class Encoder:
             state = M.MISSION_STATE_PAUSED if runner.started else M.MISSION_STATE_NOT_STARTED
         mode = 1 if v.mode == AUTO else 2  # mission_mode: 1 in mission mode, 2 suspended
         return M.MAVLink_mission_current_message(runner.current_seq if total > 1 else 0,
-                                                 max(total - 1, 0) if total else 65535, state, mode)
+                                                 total - 1 if total > 1 else 65535, state, mode)
 
     def nav_controller_output(self):
         v = self.vehicle

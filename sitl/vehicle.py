@@ -157,7 +157,7 @@ class Vehicle:
             rtl = self.tuning.rtl_alt_m
             self.alt_target_m = self.state.alt_m if rtl is None else rtl
         elif mode == AUTO:
-            self.runner.start(here, self.state.alt_m)
+            self.runner.start()
         if mode != previous:
             self._say(SEVERITY_INFO, f"Mode {MODE_NAMES[mode]}")
         return True

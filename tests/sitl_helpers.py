@@ -22,10 +22,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 os.environ["MAVLINK20"] = "1"
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import ardupilotmega as M  # noqa: E402
+import itertools
 
-from carrot_mav.mission import MissionItem  # noqa: E402
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as M
+
+from carrot_mav.mission import MissionItem
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLIC_MISSIONS = ROOT.parent / "shared" / "missions-public"
@@ -197,22 +199,21 @@ def running_sitl(*args: str, personality: str = "generic", speedup: float = 20.0
     """A ``python -m sitl`` subprocess sending to a fresh Gcs (or ``gcs``); stopped on exit."""
     own = gcs is None
     gcs = gcs or Gcs()
-    log_file = tempfile.NamedTemporaryFile(prefix="sitl-", suffix=".log", delete=False)
     cmd = [sys.executable, "-m", "sitl", "--endpoint", f"udpout:127.0.0.1:{gcs.port}", "--speedup", str(speedup),
            "--duration-s", str(duration_s), "--personality", personality, *args]
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.DEVNULL, stdout=log_file, stderr=log_file)
-    handle = SitlProcess(proc=proc, log_path=Path(log_file.name))
-    try:
-        if wait_heartbeat:
-            gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target[0], timeout_s=15.0)
-        yield gcs, handle
-    finally:
-        stop_process(proc)
-        log_file.close()
-        if own:
-            gcs.close()
-        with contextlib.suppress(OSError):
-            os.unlink(log_file.name)
+    with tempfile.TemporaryDirectory(prefix="sitl-") as tmp:
+        log_path = Path(tmp) / "sitl.log"
+        with log_path.open("wb") as log_file:
+            proc = subprocess.Popen(cmd, cwd=ROOT, stdin=subprocess.DEVNULL, stdout=log_file, stderr=log_file)
+        handle = SitlProcess(proc=proc, log_path=log_path)
+        try:
+            if wait_heartbeat:
+                gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target[0], timeout_s=15.0)
+            yield gcs, handle
+        finally:
+            stop_process(proc)
+            if own:
+                gcs.close()
 
 
 def stop_process(proc: subprocess.Popen, timeout_s: float = 5.0) -> int:
@@ -232,6 +233,36 @@ def wrap_deg(angle_deg: float) -> float:
 
 def turn_rate_deg_s(samples: list) -> float:
     """Mean heading rate [deg/s] of ATTITUDE samples over their simulated time span."""
-    total = sum(wrap_deg(math.degrees(b.yaw - a.yaw)) for a, b in zip(samples, samples[1:]))
+    total = sum(wrap_deg(math.degrees(b.yaw - a.yaw)) for a, b in itertools.pairwise(samples))
     span = (samples[-1].time_boot_ms - samples[0].time_boot_ms) / 1000.0
     return total / span
+
+
+@contextlib.contextmanager
+def threaded_sitl(*urls: str, personality: str = "generic", speedup: float = 20.0,
+                  params: dict[str, float] | None = None):
+    """The fake vehicle's server object running in a thread of this process (so a test can
+    read ``server.autopilot.received`` / ``last_received_s`` / ``server.stats``); stopped on exit."""
+    import threading
+
+    from carrot_mav.geo import GeoPoint
+    from sitl.autopilot import Autopilot
+    from sitl.params import ParamStore, Tuning
+    from sitl.personality import personality as lookup
+    from sitl.server import SitlServer
+    from sitl.vehicle import Vehicle
+
+    pers = lookup(personality)
+    store = ParamStore({"SIM_TURN_EFF": pers.turn_efficiency, **(params or {})})
+    home = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
+    vehicle = Vehicle(home=home, personality=pers, tuning=Tuning.from_params(store))
+    server = SitlServer(Autopilot(vehicle=vehicle, params=store, personality=pers, sysid=1), list(urls),
+                        speedup=speedup)
+    thread = threading.Thread(target=server.run, name="sitl", daemon=True)
+    thread.start()
+    try:
+        yield server
+    finally:
+        server.stop()
+        thread.join(5.0)
+        server.close()

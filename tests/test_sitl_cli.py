@@ -17,8 +17,8 @@ FLAGS = ["--endpoint", "--home", "--heading-deg", "--airspeed-m-s", "--speedup",
 
 
 def _run(*args, timeout_s=20.0):
-    return subprocess.run([sys.executable, "-m", "sitl", *args], cwd=ROOT, capture_output=True, text=True,
-                          timeout=timeout_s, stdin=subprocess.DEVNULL)
+    return subprocess.run([sys.executable, "-m", "sitl", *args], check=False, cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout_s, stdin=subprocess.DEVNULL)
 
 
 def test_help_documents_every_flag():

@@ -5,6 +5,7 @@ loiter, and the GUIDED_CHANGE_* commands. Setpoints are sent on each ATTITUDE me
 (10 Hz simulated), as a companion steps on each new sample; rates are measured in
 simulated time."""
 
+import itertools
 import math
 
 import pytest
@@ -150,7 +151,7 @@ def test_given_setpoints_stop_then_after_the_timeout_it_loiters_around_the_guide
         m.lat * 1e-7))) for m in track]
     assert all(70.0 < d < 90.0 for d in dist), dist
     headings = [m.hdg / 100.0 for m in track]
-    assert sum(wrap_deg(b - a) for a, b in zip(headings, headings[1:])) > 150.0  # clockwise
+    assert sum(wrap_deg(b - a) for a, b in itertools.pairwise(headings)) > 150.0  # clockwise
 
 
 def test_given_guided_change_heading_then_it_holds_the_course_until_cancelled(arduplane):

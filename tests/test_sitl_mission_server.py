@@ -9,15 +9,15 @@ import math
 import os
 
 os.environ["MAVLINK20"] = "1"
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
-from pymavlink.dialects.v20 import ardupilotmega as M  # noqa: E402
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.geo import GeoPoint  # noqa: E402
-from carrot_mav.mission import MissionItem  # noqa: E402
-from sitl.mission_server import MissionServer  # noqa: E402
-from sitl.personality import ARDUPLANE, GENERIC  # noqa: E402
-from tests.sitl_helpers import decode_item, encode_item  # noqa: E402
+from carrot_mav.geo import GeoPoint
+from carrot_mav.mission import MissionItem
+from sitl.mission_server import MissionServer
+from sitl.personality import ARDUPLANE, GENERIC
+from tests.sitl_helpers import decode_item, encode_item
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 CLIENT = (255, 190)

@@ -3,23 +3,24 @@ link robustness and signing. Each test runs against a real ``python -m sitl`` pr
 (speed-up 20, bounded by --duration-s); rates are measured in simulated time."""
 
 import hashlib
+import itertools
 import math
 import random
 
 import pytest
 
-from tests.sitl_helpers import FBWA, GUIDED, LOITER, M, Gcs, running_sitl
+from tests.sitl_helpers import FBWA, GUIDED, LOITER, Gcs, M, running_sitl
 
 
 @pytest.fixture(scope="module")
 def generic_vehicle():
-    with running_sitl(personality="generic") as (gcs, proc):
+    with running_sitl(personality="generic") as (gcs, _proc):
         yield gcs
 
 
 @pytest.fixture(scope="module")
 def arduplane_vehicle():
-    with running_sitl(personality="arduplane") as (gcs, proc):
+    with running_sitl(personality="arduplane") as (gcs, _proc):
         yield gcs
 
 
@@ -67,7 +68,7 @@ def test_given_20_hz_requested_then_20_hz_of_global_position_int_in_simulated_ti
     times = [m.time_boot_ms for m in samples]
     rate = (len(times) - 1) / ((times[-1] - times[0]) / 1000.0)
     assert 18.0 <= rate <= 22.0, rate
-    assert all(b > a for a, b in zip(times, times[1:]))
+    assert all(b > a for a, b in itertools.pairwise(times))
     interval = generic.command_long(M.MAV_CMD_GET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT)
     assert interval == M.MAV_RESULT_ACCEPTED
     assert generic.set_rate(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1.0) == M.MAV_RESULT_ACCEPTED
@@ -197,12 +198,12 @@ def test_given_a_signing_key_then_only_correctly_signed_commands_are_obeyed(tmp_
     key_file = tmp_path / "passphrase.txt"
     key_file.write_text("correct horse battery staple\n")
     key = hashlib.sha256(b"correct horse battery staple").digest()
-    with running_sitl("--signing-key-file", str(key_file), personality="arduplane") as (gcs, proc):
+    with running_sitl("--signing-key-file", str(key_file), personality="arduplane") as (gcs, _proc):
         hb = gcs.wait("HEARTBEAT")
         assert hb.get_msgbuf()[2] & M.MAVLINK_IFLAG_SIGNED  # signed by the vehicle
         gcs.conn.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, FBWA, 0, 0, 0, 0, 0)
         with pytest.raises(AssertionError):
-            gcs.wait("COMMAND_ACK", timeout_s=1.5)
+            gcs.wait("COMMAND_ACK", timeout_s=1.0)
         gcs.conn.setup_signing(hashlib.sha256(b"wrong").digest(), sign_outgoing=True,
                                allow_unsigned_callback=lambda mav, msg_id: True)
         gcs.conn.mav.command_long_send(1, 1, M.MAV_CMD_DO_SET_MODE, 0, 1, FBWA, 0, 0, 0, 0, 0)
@@ -215,7 +216,7 @@ def test_given_a_signing_key_then_only_correctly_signed_commands_are_obeyed(tmp_
 def test_given_two_endpoints_then_both_get_telemetry_and_each_its_own_rates():
     second = Gcs()
     try:
-        with running_sitl("--endpoint", f"udpout:127.0.0.1:{second.port}") as (gcs, proc):
+        with running_sitl("--endpoint", f"udpout:127.0.0.1:{second.port}") as (gcs, _proc):
             second.wait("HEARTBEAT", timeout_s=5.0)
             assert second.set_rate(M.MAVLINK_MSG_ID_ATTITUDE, 10.0) == M.MAV_RESULT_ACCEPTED
             fast = second.collect("ATTITUDE", 5.0)

@@ -23,8 +23,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from tests.sitl_helpers import running_sitl  # noqa: E402
-from tests.udp_proxy import UdpProxy, free_udp_port  # noqa: E402
+from tests.sitl_helpers import running_sitl
+from tests.udp_proxy import UdpProxy, free_udp_port
 
 MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
 FLY = [sys.executable, "-m", "carrot_mav.cli", "fly", "--mission", str(MISSION), "--take-control", "--json"]

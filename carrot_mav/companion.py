@@ -10,6 +10,15 @@ profile sends the command. Safety rules (DESIGN.md):
   heartbeats at the control rate so that a pilot's mode change stops it within a period;
 - every wait is bounded; SIGINT/SIGTERM stop the sending and optionally hand back a mode.
 Time for the law comes from the vehicle's time_boot_ms; staleness is judged on the wall clock.
+
+A vehicle restart (its time_boot_ms starts again, ``link.reboot_count``) is not a pilot's
+decision: the companion keeps its own time going, asks for its streams again, re-syncs the
+mission (``FlyOptions.resync``: "upload" = it uploaded the mission, so it uploads it again if
+the vehicle came back without it; "check" = it flies the vehicle's own mission, so it only
+warns if that changed; "none"), takes GUIDED again if ``take_control``, and follows on. A
+restarted vehicle's first heartbeat, in its boot mode, may come before the telemetry that
+shows the restart, so a lost GUIDED ends the flight only after ``MODE_LOSS_GRACE_S`` with no
+restart seen (setpoints stop at once either way).
 """
 
 from __future__ import annotations
@@ -31,6 +40,7 @@ from carrot_mav.follower import Follower, Sample
 from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.mission import Mission
+from carrot_mav.mission_transfer import resync_mission
 from carrot_mav.profiles import ProfileSender, resolve_profile
 from carrot_mav.sequencer import plan_legs
 
@@ -38,6 +48,10 @@ log = logging.getLogger(__name__)
 
 GUIDED = 15
 HAND_BACK_MODES = {"loiter": 12, "rtl": 11}
+MODE_LOSS_GRACE_S = 2.0
+"""Wall seconds a lost GUIDED waits for a vehicle restart to explain it before the flight ends."""
+RESYNC_TIMEOUT_S = 30.0
+RESYNC_MODES = ("none", "upload", "check")  # see carrot_mav.mission_transfer.resync_mission
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +67,11 @@ class FlyOptions:
     wait_guided_s: float = 600.0
     out_dir: Path | None = None
     status_line: bool = False
+    resync: str = "none"
+
+    def __post_init__(self) -> None:
+        if self.resync not in RESYNC_MODES:
+            raise ValueError(f"resync must be one of {RESYNC_MODES}, got {self.resync!r}")
 
 
 @dataclass
@@ -89,7 +108,10 @@ class Companion:
         self._start_alt = 0.0
         self._paused_since: float | None = None
         self._last_sample_boot_s = -math.inf
+        self._time_offset_s = 0.0  # added to the vehicle's boot time: grows at each restart
         self._reboots_seen = 0
+        self._mode_lost_since: float | None = None
+        self.resyncs = 0
         self._last_status = -math.inf
 
     # -- set-up -------------------------------------------------------------------------
@@ -164,11 +186,16 @@ class Companion:
                 if self.link.age_s("GLOBAL_POSITION_INT") > stale_s or self.link.vehicle_lost:
                     self._pause("telemetry stale")
                     continue
-                if self._mode() != GUIDED:
-                    if not self._pause("pilot took another mode"):
+                mode = self._mode()  # None: not known since a restart
+                if mode != GUIDED:
+                    resumable = self._pause("pilot took another mode")
+                    if mode is not None and not resumable and self._mode_lost_for() >= MODE_LOSS_GRACE_S:
                         self.record.stop_reason = "pilot took control"
                         return
                     continue
+                if self._mode_lost_since is not None:  # GUIDED is back, but no restart explained its loss
+                    self.record.stop_reason = "pilot took control"
+                    return
                 if msg is None or msg.get_type() != "GLOBAL_POSITION_INT":
                     continue
                 if self._step(writer) and self.options.exit_on_complete:
@@ -193,11 +220,37 @@ class Companion:
             self._paused_since = None
             self.state = "following"
 
+    def _mode_lost_for(self) -> float:
+        now = self.link.now()
+        if self._mode_lost_since is None:
+            self._mode_lost_since = now
+        return now - self._mode_lost_since
+
     def _watch_reboot(self) -> None:
-        if self.link.reboot_count != self._reboots_seen:
-            self._reboots_seen = self.link.reboot_count
-            log.warning("the vehicle restarted: asking for the streams again")
-            self._request_streams()
+        if self.link.reboot_count == self._reboots_seen:
+            return
+        self._reboots_seen = self.link.reboot_count
+        self._mode_lost_since = None  # the restart, not a pilot, changed the mode
+        if math.isfinite(self._last_sample_boot_s):
+            self._time_offset_s = self._last_sample_boot_s  # the vehicle's clock starts again; ours goes on
+        log.warning("the vehicle restarted: asking for the streams again")
+        if self.sender is not None:
+            self.sender.forget()
+        self._request_streams()
+        self._resync_mission()
+        if self.options.take_control and self._mode() != GUIDED:
+            try:
+                self.link.set_mode(GUIDED)
+                self._wait(lambda: self._mode() == GUIDED, 3.0, "the vehicle did not report GUIDED")
+            except CarrotMavError as exc:
+                log.warning("could not take control again after the restart: %s", exc)
+
+    def _resync_mission(self) -> None:
+        vehicle = self.link.vehicle
+        keeps_home = vehicle is not None and vehicle.keeps_own_home
+        if resync_mission(self.link, self.mission.items, self.options.resync, keeps_home=keeps_home,
+                          timeout_s=RESYNC_TIMEOUT_S):
+            self.resyncs += 1
 
     def _sample(self) -> Sample:
         pos = self.link.position
@@ -207,8 +260,8 @@ class Companion:
         heading = att.yaw_rad if fresh_att else (pos.heading_rad if pos.heading_rad is not None else pos.course_rad)
         hud = self.link.latest.get("VFR_HUD")
         airspeed = hud.airspeed_m_s if hud is not None and hud.airspeed_m_s > 1.0 else pos.ground_speed_m_s
-        return Sample(time_s=pos.time_boot_s, position=PointNE(north_m=float(north), east_m=float(east)),
-                      alt_m=pos.rel_alt_m, course_rad=pos.course_rad, ground_speed_m_s=pos.ground_speed_m_s,
+        return Sample(time_s=pos.time_boot_s + self._time_offset_s,
+                      position=PointNE(north_m=float(north), east_m=float(east)), alt_m=pos.rel_alt_m, course_rad=pos.course_rad, ground_speed_m_s=pos.ground_speed_m_s,
                       heading_rad=heading, airspeed_m_s=airspeed)
 
     def _step(self, writer: FlightLogWriter | None) -> bool:
@@ -311,6 +364,7 @@ class Companion:
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
             "stop_reason": rec.stop_reason,
             "setpoints_sent": self.sender.sent if self.sender else 0,
+            "mission_resyncs": self.resyncs,
             "link": self.link.stats.as_dict(),
             "notes": list(seq.notes) if seq else [],
         }

@@ -18,6 +18,7 @@ import yaml
 
 from carrot_mav.errors import ConfigError
 from carrot_mav.guidance import CarrotGains
+from carrot_mav.l1 import L1Params
 from carrot_mav.sequencer import SequencerSettings
 
 _POSITIVE = (lambda v: v > 0, "must be > 0")
@@ -28,7 +29,7 @@ _BANK = (lambda v: 0 < v <= 80, "must be in (0, 80]")
 
 # key path -> (type, (check, message) or None, allowed values or None)
 SCHEMA: dict[str, tuple[type | tuple[type, ...], Any, tuple | None]] = {
-    "guidance.law": (str, None, ("carrot", "carrot-paper")),
+    "guidance.law": (str, None, ("carrot", "carrot-paper", "l1")),
     "guidance.lookahead_m": (float, _POSITIVE, None),
     "guidance.lookahead_time_s": (float, _NON_NEGATIVE, None),
     "guidance.k1": (float, _POSITIVE, None),
@@ -38,12 +39,24 @@ SCHEMA: dict[str, tuple[type | tuple[type, ...], Any, tuple | None]] = {
     "guidance.intercept_limit_deg": (float, _ANGLE_180, None),
     "guidance.curvature_feedforward": (bool, None, None),
     "guidance.min_ground_speed_m_s": (float, _NON_NEGATIVE, None),
+    "guidance.orbit_tangent": (bool, None, None),
+    "guidance.wind_rate_correction": (bool, None, None),
+    "guidance.reversal_upwind": (bool, None, None),
+    "l1.period_s": (float, _POSITIVE, None),
+    "l1.damping": (float, (lambda v: 0 < v <= 2, "must be in (0, 2]"), None),
+    "l1.xtrack_i_gain": (float, _NON_NEGATIVE, None),
+    "l1.wp_radius_m": (float, _POSITIVE, None),
     "sequencer.acceptance_radius_m": (float, _POSITIVE, None),
     "sequencer.loiter_radius_m": (float, _POSITIVE, None),
     "sequencer.turn_anticipation": (bool, None, None),
     "sequencer.max_jump_repeats": ((int, type(None)), (lambda v: v is None or v >= 0, "must be >= 0 or null"),
                                    None),
     "sequencer.alt_tolerance_m": (float, _POSITIVE, None),
+    "sequencer.orbit_entry_anticipation": (bool, None, None),
+    "sequencer.loiter_exit_alignment": (bool, None, None),
+    "sequencer.anticipation_wind": (bool, None, None),
+    "sequencer.anticipation_lead_s": (float, _NON_NEGATIVE, None),
+    "sequencer.anticipation_max_turn_deg": (float, (lambda v: 0 < v <= 175, "must be in (0, 175]"), None),
     "model.cruise_airspeed_m_s": (float, _POSITIVE, None),
     "model.bank_tau_s": (float, _NON_NEGATIVE, None),
     "model.turn_efficiency": (float, _FRACTION, None),
@@ -91,7 +104,17 @@ class Config:
             intercept_limit_rad=math.radians(g["intercept_limit_deg"]),
             curvature_feedforward=g["curvature_feedforward"],
             min_ground_speed_m_s=g["min_ground_speed_m_s"],
+            orbit_tangent=g["orbit_tangent"],
+            wind_rate_correction=g["wind_rate_correction"],
+            reversal_upwind=g["reversal_upwind"],
         )
+
+    @property
+    def l1(self) -> L1Params:
+        p = self.values["l1"]
+        return L1Params(period_s=p["period_s"], damping=p["damping"], xtrack_i_gain=p["xtrack_i_gain"],
+                        wp_radius_m=p["wp_radius_m"],
+                        bank_limit_rad=math.radians(self.values["guidance"]["bank_limit_deg"]))
 
     @property
     def sequencer(self) -> SequencerSettings:
@@ -105,6 +128,11 @@ class Config:
             cruise_speed_m_s=self.values["model"]["cruise_airspeed_m_s"],
             max_jump_repeats=s["max_jump_repeats"],
             alt_tolerance_m=s["alt_tolerance_m"],
+            orbit_entry_anticipation=s["orbit_entry_anticipation"] and self.values["guidance"]["law"] != "carrot-paper",
+            loiter_exit_alignment=s["loiter_exit_alignment"] and self.values["guidance"]["law"] != "carrot-paper",
+            anticipation_max_turn_rad=math.radians(s["anticipation_max_turn_deg"]),
+            anticipation_wind=s["anticipation_wind"],
+            anticipation_lead_s=s["anticipation_lead_s"],
         )
 
 

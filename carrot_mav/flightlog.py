@@ -94,6 +94,8 @@ def read_flight_log(path: str | Path) -> dict[str, np.ndarray]:
             if header is None or "north_m" not in header or "east_m" not in header:
                 raise CarrotMavError(f"{source}: not a carrot-mav flight log (no north_m/east_m header)")
             rows = list(reader)
+    except csv.Error as exc:
+        raise CarrotMavError(f"{source}:{reader.line_num}: not a readable CSV line ({exc})") from None
     except OSError as exc:
         raise CarrotMavError(f"{source}: cannot read: {exc.strerror}") from None
     except UnicodeDecodeError:
@@ -112,10 +114,19 @@ def read_flight_log(path: str | Path) -> dict[str, np.ndarray]:
         try:
             out[name] = np.asarray([float(v) if v != "" else math.nan for v in values], dtype=float)
         except ValueError:
-            raise CarrotMavError(f"{source}: column {name} has a value that is not a number") from None
+            line_no, value = next((n, v) for n, v in enumerate(values, start=2) if not _is_number(v))
+            raise CarrotMavError(f"{source}:{line_no}: column {name}: {value[:40]!r} is not a number") from None
     if not len(out["north_m"]):
         raise CarrotMavError(f"{source}: the log has no rows")
     return out
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text or "nan")
+    except ValueError:
+        return False
+    return True
 
 
 def shapes_from_log(log: Mapping[str, np.ndarray]) -> list[Line | Orbit]:

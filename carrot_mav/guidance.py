@@ -16,7 +16,9 @@ cross-track ``e`` positive = right of the track looking along it; lateral accele
     u = K1 wrap(psi_d - psi) V - K2 e,   |u| <= g tan(bank_max),   rate = u / V
 
 Options beyond the paper (all off in ``CarrotGains.paper()``): a lookahead that grows with
-ground speed, a cap on the intercept angle, curvature feed-forward on orbits.
+ground speed, a cap on the intercept angle, curvature feed-forward on orbits, the orbit
+flown as a line bent round the circle (``orbit_tangent``), and a turn rate corrected for
+the wind (``wind_rate_correction``); measured one by one in README "Tuning".
 Every function is pure: no clock, no I/O.
 """
 
@@ -30,6 +32,9 @@ from carrot_mav.geo import PointNE
 GRAVITY_M_S2 = 9.80665
 _EPS_M = 1e-6
 _MIN_SPEED_M_S = 1.0  # below this, rates are computed as if flying at 1 m/s
+_MIN_CRAB_COS = 0.5  # wind_rate_correction: crab angles beyond 60 degrees count as 60
+_REVERSAL_RAD = math.radians(150.0)  # reversal_upwind: course errors beyond this
+_REVERSAL_WIND_M_S = 0.5  # reversal_upwind: crosswinds below this do not choose
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -107,6 +112,16 @@ class CarrotGains:
         at the tangent rather than the chord when on the circle
     min_ground_speed_m_s: below this ground speed the law steers the heading, not the
         course [m/s], >= 0
+    orbit_tangent: fly an orbit like a line bent round the circle: desired course = the
+        tangent at the aircraft's bearing from the centre, turned toward the circle by
+        atan(e_r / delta) within the intercept limit (delta as on lines, in metres); with
+        ``curvature_feedforward`` the feed-forward is V V_t / max(r/2, distance)
+        (V_t = ground speed along the tangent), exact for that course field
+    wind_rate_correction: output the heading rate that gives the course rate u / V_ground
+        in wind, u / (V_air cos(course - heading)), instead of u / V_ground
+    reversal_upwind: when the desired course is more than 150 degrees away, turn toward the
+        side the wind comes from (estimated as ground velocity minus airspeed along the
+        heading): the drift then shrinks the loop instead of stretching it
     """
 
     lookahead_m: float = 5.0
@@ -118,6 +133,9 @@ class CarrotGains:
     intercept_limit_rad: float = math.pi
     curvature_feedforward: bool = False
     min_ground_speed_m_s: float = 3.0
+    orbit_tangent: bool = False
+    wind_rate_correction: bool = False
+    reversal_upwind: bool = False
 
     def __post_init__(self) -> None:
         _check(self.lookahead_m > 0.0, "lookahead_m must be > 0", self.lookahead_m)
@@ -151,7 +169,8 @@ def _check(ok: bool, message: str, value: float) -> None:
 class Guidance:
     """The law's output.
 
-    yaw_rate_rad_s: commanded course rate u / V [rad/s], + = right
+    yaw_rate_rad_s: commanded turn rate [rad/s], + = right: the course rate u / V, or with
+        ``wind_rate_correction`` the heading rate that gives it, u / (V_air cos crab)
     lateral_accel_m_s2: u [m/s^2], + = right, within the bank limit
     desired_course_rad: bearing to the VTP [rad]
     vtp: the virtual target point (local metres)
@@ -180,12 +199,32 @@ def _steering(nav: NavState, gains: CarrotGains) -> tuple[float, float]:
     return nav.heading_rad, max(nav.airspeed_m_s, nav.ground_speed_m_s, 0.0)
 
 
-def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains: CarrotGains):
-    """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V."""
-    u = gains.k1 * wrap_pi(psi_d - psi) * speed - gains.k2 * e + ff
+def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains: CarrotGains,
+             nav: NavState | None = None):
+    """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V
+    (or, with ``wind_rate_correction`` while steering the course, u / (V_air cos crab))."""
+    error = wrap_pi(psi_d - psi)
+    if gains.reversal_upwind and nav is not None and abs(error) > _REVERSAL_RAD:
+        error = _upwind_turn(error, psi, nav)
+    u = gains.k1 * error * speed - gains.k2 * e + ff
     limit = gains.accel_limit_m_s2
     u = min(max(u, -limit), limit)
+    if gains.wind_rate_correction and nav is not None and nav.ground_speed_m_s >= gains.min_ground_speed_m_s:
+        crab_cos = max(math.cos(nav.course_rad - nav.heading_rad), _MIN_CRAB_COS)
+        return u, u / (max(nav.airspeed_m_s, _MIN_SPEED_M_S) * crab_cos)
     return u, u / max(speed, _MIN_SPEED_M_S)
+
+
+def _upwind_turn(error: float, psi: float, nav: NavState) -> float:
+    """The course error taken the long way round when that turns into the crosswind."""
+    wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
+    wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
+    cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)  # + = blowing toward the right
+    if cross > _REVERSAL_WIND_M_S and error > 0.0:
+        return error - 2.0 * math.pi
+    if cross < -_REVERSAL_WIND_M_S and error < 0.0:
+        return error + 2.0 * math.pi
+    return error
 
 
 def follow_line(nav: NavState, line: Line, gains: CarrotGains) -> Guidance:
@@ -215,7 +254,7 @@ def follow_line(nav: NavState, line: Line, gains: CarrotGains) -> Guidance:
         relative = wrap_pi(psi_d - theta)
         limit = gains.intercept_limit_rad
         psi_d = wrap_pi(theta + min(max(relative, -limit), limit))
-    u, rate = _command(psi_d, psi, speed, e, 0.0, gains)
+    u, rate = _command(psi_d, psi, speed, e, 0.0, gains, nav)
     return Guidance(yaw_rate_rad_s=rate, lateral_accel_m_s2=u, desired_course_rad=psi_d,
                     vtp=vtp, xtrack_m=e, along_track_m=along)
 
@@ -232,6 +271,8 @@ def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains) -> Guidance:
     c, p = orbit.centre, nav.position
     d_n, d_e = p.north_m - c.north_m, p.east_m - c.east_m
     dist = math.hypot(d_n, d_e)
+    if gains.orbit_tangent:
+        return _follow_orbit_tangent(nav, orbit, gains, psi, speed, d_n, d_e, dist)
     phi = math.atan2(d_e, d_n) if dist > _EPS_M else psi
     if dist > _EPS_M:
         target = phi + d * gains.orbit_lookahead_rad
@@ -247,7 +288,30 @@ def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains) -> Guidance:
         # loop settles where the chord is tangent (radius r cos(lambda)).
         psi_d = wrap_pi(psi_d - d * 0.5 * gains.orbit_lookahead_rad)
         ff = d * speed * speed / r
-    u, rate = _command(psi_d, psi, speed, e, ff, gains)
+    u, rate = _command(psi_d, psi, speed, e, ff, gains, nav)
+    along = r * ((d * phi) % (2.0 * math.pi))
+    return Guidance(yaw_rate_rad_s=rate, lateral_accel_m_s2=u, desired_course_rad=psi_d,
+                    vtp=vtp, xtrack_m=e, along_track_m=along)
+
+
+def _follow_orbit_tangent(nav: NavState, orbit: Orbit, gains: CarrotGains, psi: float, speed: float,
+                          d_n: float, d_e: float, dist: float) -> Guidance:
+    """The ``orbit_tangent`` variant of ``follow_orbit`` (see CarrotGains)."""
+    d, r, c = orbit.direction, orbit.radius_m, orbit.centre
+    phi = math.atan2(d_e, d_n) if dist > _EPS_M else psi - d * 0.5 * math.pi
+    tangent = phi + d * 0.5 * math.pi
+    delta = max(gains.lookahead_m, gains.lookahead_time_s * speed)
+    intercept = min(math.atan2(dist - r, delta) * 1.0, gains.intercept_limit_rad)
+    intercept = max(intercept, -gains.intercept_limit_rad)
+    psi_d = wrap_pi(tangent + d * intercept)
+    ff = 0.0
+    if gains.curvature_feedforward:
+        v_tangent = max(speed * math.cos(psi - tangent), 0.0)
+        ff = d * speed * v_tangent / max(0.5 * r, dist)
+    e = d * (r - dist)
+    u, rate = _command(psi_d, psi, speed, e, ff, gains, nav)
+    ahead = phi + d * min(delta / r, 0.5 * math.pi)
+    vtp = PointNE(north_m=c.north_m + r * math.cos(ahead), east_m=c.east_m + r * math.sin(ahead))
     along = r * ((d * phi) % (2.0 * math.pi))
     return Guidance(yaw_rate_rad_s=rate, lateral_accel_m_s2=u, desired_course_rad=psi_d,
                     vtp=vtp, xtrack_m=e, along_track_m=along)

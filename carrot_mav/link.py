@@ -331,7 +331,9 @@ class Link(LinkOps):
             return self.vehicle
         found = self.wait_for(lambda m: m.get_type() == "HEARTBEAT", timeout_s)
         if found is None or self.vehicle is None:
-            raise LinkTimeout(f"no autopilot heartbeat on {self.url} within {timeout_s:g} s")
+            refused = self.state.counts["bad_signature"]
+            why = f" ({refused} packets dropped: unsigned or wrongly signed)" if self.signed and refused else ""
+            raise LinkTimeout(f"no autopilot heartbeat on {self.url} within {timeout_s:g} s{why}")
         return self.vehicle
 
     def _read_available(self) -> Any | None:

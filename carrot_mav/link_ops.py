@@ -88,6 +88,7 @@ class LinkOps:
     now: Callable[[], float]
     wait_for: Callable[[Callable[[Any], bool], float], Any]
     time_boot_ms: Callable[[], int]
+    age_s: Callable[[str], float]
     target: encode.Target
 
     # -- commands -----------------------------------------------------------------------
@@ -137,12 +138,23 @@ class LinkOps:
         return self.command_int(msg, timeout_s=wait_s, retries=0)
 
     def set_mode(self, custom_mode: int, *, timeout_s: float = 3.0) -> telemetry.CommandAck:
-        """MAV_CMD_DO_SET_MODE (param1 = 1, param2 = mode); ProtocolError unless ACCEPTED."""
-        per_try = max(0.2, timeout_s / 3.0)
-        ack = self.command_long(
-            encode.MAV_CMD_DO_SET_MODE, (encode.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode),
-            timeout_s=per_try, retries=2,
-        )
+        """MAV_CMD_DO_SET_MODE (param1 = 1, param2 = mode); ProtocolError unless ACCEPTED.
+
+        Up to 5 tries within ``timeout_s``. On a lossy link the command may get through while
+        every ACK is lost: a heartbeat in the new mode, heard after the first try, counts as
+        the ACK then (LinkTimeout only when neither came)."""
+        started = self.now()
+        try:
+            ack = self.command_long(
+                encode.MAV_CMD_DO_SET_MODE, (encode.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode),
+                timeout_s=max(0.2, timeout_s / 5.0), retries=4,
+            )
+        except LinkTimeout:
+            beat = self.latest.get("HEARTBEAT")
+            if beat is None or beat.custom_mode != custom_mode or self.age_s("HEARTBEAT") > self.now() - started:
+                raise
+            log.info("mode %s: no ACK heard, but the heartbeat shows it", telemetry.plane_mode_name(custom_mode))
+            ack = telemetry.CommandAck(command=encode.MAV_CMD_DO_SET_MODE, result=MAV_RESULT_ACCEPTED)
         if not ack.accepted:
             raise ProtocolError(
                 f"DO_SET_MODE {telemetry.plane_mode_name(custom_mode)} refused: MAV_RESULT_{ack.result_name}"

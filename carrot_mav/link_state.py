@@ -12,7 +12,8 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
 - decoded values (carrot_mav.telemetry) become ``latest[name]``; impossible ones are
   counted as ``bad_values`` and dropped;
 - a ``time_boot_ms`` that goes back by more than 1 s to under half its last value is a
-  vehicle reboot (``reboots``); UDP reordering at a fake vehicle's speed-up does not
+  vehicle reboot (``reboots``), which forgets the latest HOME_POSITION and HEARTBEAT (its
+  mode is unknown until it says); UDP reordering at a fake vehicle's speed-up does not
   look like one. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
   one comes back (``link_losses``).
 """
@@ -165,7 +166,8 @@ class LinkState:
         rebooted = last is not None and boot_s < last - REBOOT_BACKSTEP_S and boot_s < 0.5 * last
         if rebooted:
             self.count("reboots")
-            self.latest.pop("HOME_POSITION", None)
+            for stale in ("HOME_POSITION", "HEARTBEAT"):  # its home and mode are unknown until it says again
+                self.latest.pop(stale, None)
             log.warning("vehicle rebooted (time_boot %.1f s -> %.1f s)", last, boot_s)
         if last is None or boot_s > last or rebooted:
             self._last_boot_s = boot_s

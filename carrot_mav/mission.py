@@ -175,7 +175,7 @@ class Mission:
 
     items: tuple[MissionItem, ...]
     source: str = "<mission>"
-    start: "StartState | None" = None
+    start: StartState | None = None
     hold_last_leg: bool = False
     first_item_is_leg_start: bool = False
     duration_s: float | None = None

@@ -15,7 +15,8 @@ Clear = MISSION_CLEAR_ALL -> MISSION_ACK. Timeouts per the spec: 1.5 s by defaul
 sends MISSION_ACK OPERATION_CANCELLED (so that the vehicle is idle again) and fails
 with LinkTimeout. A MISSION_ACK with an error fails with ProtocolError naming the
 MAV_MISSION_RESULT, except INVALID_SEQUENCE during an upload, which ArduPilot sends for
-a duplicated item without ending its upload (timeouts still bound the transaction).
+a duplicated item without ending its upload (timeouts still bound the transaction), and
+OPERATION_CANCELLED during an upload, which is the vehicle's own timeout: LinkTimeout.
 
 Which system sent a message is the link's business (it drops foreign packets);
 the client only checks the message type and mission_type.
@@ -297,6 +298,11 @@ class MissionClient:
             # answer from an earlier attempt: either way not the end of this upload.
             self.ignored += 1
             return []
+        if result == MAV_MISSION_OPERATION_CANCELLED:
+            # The vehicle gave up waiting for an item (ArduPilot after 8 s of silence): a
+            # link failure, not a verdict on the mission, so a timeout (which may be retried).
+            return self._fail(LinkTimeout("mission upload: the vehicle timed out and cancelled it "
+                                          f"(last item it asked for: {self._highest_requested})"))
         return self._fail(ProtocolError(f"vehicle rejected the mission upload: {mission_result_name(result)}"))
 
     def _on_count(self, msg: Any, now_s: float) -> list[Any]:

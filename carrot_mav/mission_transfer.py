@@ -182,3 +182,43 @@ def upload_and_verify(
         items=len(items), accepted=True, verified=False, read_attempts=read_attempts,
         error=f"read-back failed: {last_error or 'out of time'}",
     )
+
+
+def resync_mission(
+    link: MissionLink, items: Sequence[MissionItem], mode: str, *, keeps_home: bool, timeout_s: float = 30.0,
+    timing: MissionTiming = SPEC_TIMING,
+) -> bool:
+    """After a vehicle restart, make sure it holds ``items`` again; True when it was re-uploaded.
+
+    ``mode``: "upload" (the companion uploaded ``items``: read the vehicle's mission back and,
+    if it differs, e.g. empty after the restart, upload and verify again), "check" (``items``
+    are the vehicle's own mission: only warn if it changed), "none". Never raises for a
+    link or protocol failure: it is logged, and the flight goes on with the companion's copy.
+    """
+    if mode == "none":
+        return False
+    deadline = link.now() + timeout_s
+    try:
+        held = download_mission(link, timeout_s=timeout_s, timing=timing)
+    except (LinkTimeout, ProtocolError) as exc:
+        log.warning("could not read the mission back after the restart: %s", exc)
+        held = None
+    if held is not None and not compare_missions(items, held, keeps_home=keeps_home):
+        log.info("the vehicle still holds the mission")
+        return False
+    if mode == "check":
+        if held is not None:
+            log.warning("the vehicle's mission changed with its restart: following the copy read before it")
+        return False
+    log.warning("the vehicle does not hold the mission any more: uploading it again")
+    try:
+        report = upload_and_verify(link, items, keeps_home=keeps_home, timing=timing,
+                                   timeout_s=max(1.0, deadline - link.now()))
+    except (LinkTimeout, ProtocolError) as exc:
+        log.error("mission re-upload failed: %s", exc)
+        return False
+    if not report.ok:
+        log.error("mission re-upload not verified: %s", report.error or "; ".join(report.mismatches))
+        return False
+    log.info("mission uploaded again and verified (%d items)", report.items)
+    return True

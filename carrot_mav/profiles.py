@@ -88,6 +88,11 @@ class ProfileSender:
         self.sent += 1
         return command
 
+    def forget(self) -> None:
+        """Send the altitude and speed targets again with the next step (the vehicle restarted)."""
+        self._alt_sent = None
+        self._speed_sent = None
+
     def _keep_altitude(self, sample: Sample, out: StepOutput) -> None:
         last = self._alt_sent
         if last is None or last[0] != out.alt_m or sample.time_s - last[1] >= _REFRESH_S:

@@ -44,6 +44,21 @@ class SequencerSettings:
     cruise_speed_m_s: speed used for the anticipation radius before any speed change [m/s]
     max_jump_repeats: cap on DO_JUMP repeats (None = as the mission says, -1 forever)
     alt_tolerance_m: LOITER_TO_ALT is done within this of its altitude [m]
+    orbit_entry_anticipation: end a line that leads into an orbit (its loiter, RTL's orbit,
+        the final orbit round its end) within r + rho of the centre, rho = V^2 / (g tan(bank)),
+        so that the orbit law turns onto the circle instead of meeting it head-on
+    loiter_exit_alignment: once a loiter's exit condition is met, stay on the circle until
+        the aircraft is rho / r (radians, at most pi/2) short of the point where the next
+        line (which starts at the centre) leaves the circle, then switch: a fillet onto the
+        line instead of a cut back through the circle to its centre
+    anticipation_max_turn_rad: turn anticipation uses at most this turn angle in
+        r tan(turn / 2) (sharper turns overshoot a little instead of a long fillet) [rad]
+    anticipation_wind: with a wind estimate (``update(..., wind_m_s=)``), the anticipation
+        distance of the turn flown at the bank limit through that wind (a trochoid: the
+        air-frame arc at the airspeed setpoint plus the drift), instead of r tan(turn / 2)
+        from the present ground speed; the same in calm air
+    anticipation_lead_s: start anticipated turns this much earlier, in seconds of the
+        present ground speed (the time the aircraft takes to roll into the turn) [s]
     """
 
     acceptance_radius_m: float = 30.0
@@ -53,6 +68,11 @@ class SequencerSettings:
     cruise_speed_m_s: float = 22.0
     max_jump_repeats: int | None = None
     alt_tolerance_m: float = 5.0
+    orbit_entry_anticipation: bool = False
+    loiter_exit_alignment: bool = False
+    anticipation_max_turn_rad: float = math.radians(170.0)
+    anticipation_wind: bool = False
+    anticipation_lead_s: float = 0.0
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -257,6 +277,60 @@ class LegBuilder:
         return item.seq + 1
 
 
+def orbit_follows(leg: Leg, following: Leg | None) -> bool:
+    """The leg after this line is an orbit it leads into: its own item's loiter or RTL
+    orbit, or the final orbit around the line's end."""
+    if leg.line is None or following is None or following.orbit is None:
+        return False
+    if following.reaches_item and following.item_seq == leg.item_seq:
+        return True
+    centre, end = following.orbit.centre, leg.line.end
+    return following.endless and math.hypot(centre.north_m - end.north_m, centre.east_m - end.east_m) < 1e-6
+
+
+def wind_turn_anticipation_m(course1_rad: float, course2_rad: float, airspeed_m_s: float, accel_m_s2: float,
+                             wind_north_m_s: float, wind_east_m_s: float) -> float | None:
+    """How far before the corner a turn from course 1 to course 2 at ``accel`` must start
+    in this wind so that it ends on the second line: the heading turns at accel / V_air from
+    the crab angle of one leg to the other's; the ground track is that air-frame arc plus the
+    drift; split it into a part along leg 1 (returned, >= 0) and one along leg 2. None when
+    the wind is too strong for the legs or the legs are nearly parallel. Calm air gives
+    r tan(turn / 2), r = V_air^2 / accel."""
+    va = airspeed_m_s
+    turn = wrap_pi(course2_rad - course1_rad)
+    det = math.sin(turn)
+    cross1 = -wind_north_m_s * math.sin(course1_rad) + wind_east_m_s * math.cos(course1_rad)
+    cross2 = -wind_north_m_s * math.sin(course2_rad) + wind_east_m_s * math.cos(course2_rad)
+    if abs(det) < 1e-3 or va <= 0.0 or max(abs(cross1), abs(cross2)) >= 0.95 * va:
+        return None
+    side = 1.0 if turn >= 0.0 else -1.0
+    psi1 = course1_rad - math.asin(cross1 / va)
+    psi2 = course2_rad - math.asin(cross2 / va)
+    dpsi = (side * (psi2 - psi1)) % (2.0 * math.pi)
+    radius = va * va / accel_m_s2
+    duration = dpsi * va / accel_m_s2
+    psi_end = psi1 + side * dpsi
+    d_n = side * radius * (math.sin(psi_end) - math.sin(psi1)) + wind_north_m_s * duration
+    d_e = side * radius * (math.cos(psi1) - math.cos(psi_end)) + wind_east_m_s * duration
+    along1 = (d_n * math.sin(course2_rad) - d_e * math.cos(course2_rad)) / det
+    return max(along1, 0.0)
+
+
+_EXIT_LATE_RAD = 0.3  # loiter_exit_alignment: still switch this far past the exit point
+
+
+def loiter_exit_bearing(orbit: Orbit, following: Leg | None) -> float | None:
+    """Bearing from the centre of the point where the next line leaves the circle, when
+    that line starts at the centre and reaches beyond the circle; else None."""
+    if following is None or following.line is None:
+        return None
+    line, centre = following.line, orbit.centre
+    if (math.hypot(line.start.north_m - centre.north_m, line.start.east_m - centre.east_m) > 1e-6
+            or line.length_m <= orbit.radius_m):
+        return None
+    return line.bearing_rad
+
+
 _MAX_DRY_RUN_LEGS = 100_000
 
 
@@ -305,6 +379,7 @@ class Sequencer:
         self._leg_start_s: float | None = None
         self._orbit_phi: float | None = None
         self._orbit_turned_rad = 0.0
+        self._wind: tuple[float, float] | None = None
         self._mark_if_endless()
 
     @property
@@ -327,7 +402,9 @@ class Sequencer:
         return self._next
 
     def update(self, position: PointNE, alt_m: float, time_s: float,
-               ground_speed_m_s: float | None = None) -> Leg:
+               ground_speed_m_s: float | None = None, wind_m_s: tuple[float, float] | None = None) -> Leg:
+        """``wind_m_s``: a wind estimate (north, east) [m/s], used by ``anticipation_wind``."""
+        self._wind = wind_m_s
         for _ in range(16):  # several short legs can end in one step
             if self._leg_start_s is None:
                 self._leg_start_s = time_s
@@ -366,12 +443,29 @@ class Sequencer:
             self._orbit_turned_rad += leg.orbit.direction * wrap_pi(phi - self._orbit_phi)
         self._orbit_phi = phi
         if leg.exit == "turns":
-            return self._orbit_turned_rad >= 2.0 * math.pi * leg.exit_value - 1e-9
-        if leg.exit == "time":
-            return time_s - (self._leg_start_s or time_s) >= leg.exit_value
-        if leg.exit == "alt":
-            return abs(alt_m - leg.exit_value) <= self.settings.alt_tolerance_m
-        return False
+            met = self._orbit_turned_rad >= 2.0 * math.pi * leg.exit_value - 1e-9
+        elif leg.exit == "time":
+            start_s = time_s if self._leg_start_s is None else self._leg_start_s
+            met = time_s - start_s >= leg.exit_value
+        elif leg.exit == "alt":
+            met = abs(alt_m - leg.exit_value) <= self.settings.alt_tolerance_m
+        else:
+            return False
+        if met and self.settings.loiter_exit_alignment:
+            return self._aligned_for_exit(leg, phi, ground_speed_m_s)
+        return met
+
+    def _aligned_for_exit(self, leg: Leg, phi: float, ground_speed_m_s: float | None) -> bool:
+        following = self.peek_next()
+        orbit = leg.orbit
+        assert orbit is not None
+        bearing = loiter_exit_bearing(orbit, following)
+        if bearing is None:
+            return True
+        speed = ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
+        rho = speed * speed / (GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad))
+        ahead = wrap_pi(orbit.direction * (bearing - phi))
+        return -_EXIT_LATE_RAD <= ahead <= min(rho / orbit.radius_m, 0.5 * math.pi)
 
     def _line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None) -> bool:
         line = leg.line
@@ -382,9 +476,22 @@ class Sequencer:
         length = line.length_m
         if length < 1e-6:
             return True
+        if self.settings.orbit_entry_anticipation and self._near_orbit_entry(leg, position, ground_speed_m_s):
+            return True
         theta = line.bearing_rad
         remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
         return remaining <= self._anticipation_m(leg, ground_speed_m_s)
+
+    def _near_orbit_entry(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None) -> bool:
+        following = self.peek_next()
+        if not orbit_follows(leg, following):
+            return False
+        assert following is not None and following.orbit is not None
+        centre = following.orbit.centre
+        speed = ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
+        radius = speed * speed / (GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad))
+        dist = math.hypot(position.north_m - centre.north_m, position.east_m - centre.east_m)
+        return dist <= following.orbit.radius_m + radius
 
     def _anticipation_m(self, leg: Leg, ground_speed_m_s: float | None) -> float:
         if not self.settings.turn_anticipation or leg.line is None:
@@ -393,7 +500,15 @@ class Sequencer:
         if following is None or following.line is None or following.line.length_m < 1e-6:
             return 0.0
         turn = abs(wrap_pi(following.line.bearing_rad - leg.line.bearing_rad))
-        turn = min(turn, math.radians(170.0))
+        capped = min(turn, self.settings.anticipation_max_turn_rad)
+        accel = GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad)
         speed = ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
-        radius = speed * speed / (GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad))
-        return radius * math.tan(turn / 2.0)
+        lead = self.settings.anticipation_lead_s * speed
+        if self.settings.anticipation_wind and self._wind is not None:
+            airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
+            x = wind_turn_anticipation_m(leg.line.bearing_rad, following.line.bearing_rad, airspeed, accel,
+                                         *self._wind)
+            if x is not None:
+                return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
+        radius = speed * speed / accel
+        return lead + radius * math.tan(capped / 2.0)

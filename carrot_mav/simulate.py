@@ -6,7 +6,7 @@ Used by ``carrot-mav simulate`` (and later ``compare``). Simulated time only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -76,6 +76,10 @@ def make_pilot(mission: Mission, origin: GeoPoint, config: Config, start: PointN
         from carrot_mav.l1 import L1Pilot, L1Sequencer
 
         l1 = config.l1
+        # ArduPlane leaves a loiter as soon as its condition is met (heading not required);
+        # the carrot-only switching options do not apply to it
+        settings = replace(settings, turn_anticipation=False, orbit_entry_anticipation=False,
+                           loiter_exit_alignment=False, anticipation_wind=False)
         l1_sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m, l1=l1)
         pilot = L1Pilot(l1)
         return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
@@ -127,7 +131,9 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         vn, ve = state.ground_velocity(wind)
         ground_speed = math.hypot(vn, ve)
         position = PointNE(north_m=state.north_m, east_m=state.east_m)
-        leg = sequencer.update(position, state.alt_m, t, ground_speed)
+        wind_estimate = (vn - state.airspeed_m_s * math.cos(state.heading_rad),
+                         ve - state.airspeed_m_s * math.sin(state.heading_rad))
+        leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate)
         if sequencer.complete and complete_at is None:
             complete_at = t
         nav = NavState(position=position, course_rad=state.course_rad(wind), ground_speed_m_s=ground_speed,

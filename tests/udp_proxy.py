@@ -16,6 +16,7 @@ import random
 import socket
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 os.environ["MAVLINK20"] = "1"
@@ -41,6 +42,8 @@ class Direction:
     dropped: int = 0
     corrupted: int = 0
     injected: int = 0
+    duplicated: int = 0
+    reordered: int = 0
     held: bytes | None = None
 
 
@@ -65,6 +68,9 @@ class UdpProxy:
         self._down_parser = mavlink2.MAVLink(None)
         self._down_parser.robust_parsing = True
         self._rng = random.Random(seed)
+        self._cut_when: Callable[[str, object], bool] | None = None
+        self.cut_at: float | None = None
+        """time.monotonic() when ``cut_when`` killed the link (None: not yet)."""
         self._max_s = max_s
         self._stop = threading.Event()
         self._lock = threading.Lock()
@@ -101,6 +107,12 @@ class UdpProxy:
         with self._uplink_seen:
             return self._uplink_seen.wait_for(lambda: predicate(self.uplink_log), timeout=timeout_s)
 
+    def cut_when(self, predicate: Callable[[str, object], bool]) -> None:
+        """Kill the link (drop everything, both ways) from the first companion message for
+        which ``predicate(type_name, msg)`` holds, that message included. Decided in the
+        relay's thread, so nothing slips through between the match and the cut."""
+        self._cut_when = predicate
+
     def _run(self) -> None:
         deadline = time.monotonic() + self._max_s
         for sock in (self._vehicle_sock, self._companion_sock):
@@ -121,20 +133,28 @@ class UdpProxy:
                     if self._record_downlink:
                         self._observe_down(data, received)
                 elif self._vehicle_addr is not None:
-                    self._observe(data)
+                    self._maybe_cut(self._observe(data))
                     self._forward(self.up, self._vehicle_sock, data, self._vehicle_addr)
             self._flush_delayed()
 
-    def _observe(self, data: bytes) -> None:
+    def _observe(self, data: bytes) -> list:
         try:
             messages = self._parser.parse_buffer(data) or []
         except mavlink2.MAVError:
-            return
+            return []
         now = time.monotonic()
         with self._lock:
             for msg in messages:
                 self.uplink_log.append((now, msg.get_type(), msg))
             self._uplink_seen.notify_all()
+        return messages
+
+    def _maybe_cut(self, messages: list) -> None:
+        if self._cut_when is None or self.cut_at is not None:
+            return
+        if any(self._cut_when(msg.get_type(), msg) for msg in messages):
+            self.cut_at = time.monotonic()
+            self.up.faults.drop = self.down.faults.drop = 1.0
 
     def _observe_down(self, data: bytes, now: float) -> None:
         try:
@@ -159,10 +179,12 @@ class UdpProxy:
             way.corrupted += 1
         if rng.random() < f.reorder and way.held is None:
             way.held = data
+            way.reordered += 1
             return
         self._send(sock, data, addr, f.delay_s)
         if rng.random() < f.duplicate:
             self._send(sock, data, addr, f.delay_s)
+            way.duplicated += 1
         if way.held is not None:
             self._send(sock, way.held, addr, f.delay_s)
             way.held = None

@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
-    config = load_config(args.config, mission.config_overrides)
+    config = load_config(args.config, mission.config_overrides, overrides_source=f"{args.mission} config")
     origin = mission_origin(mission)
     start = mission.start
     start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)

@@ -6,6 +6,7 @@ import argparse
 import logging
 import signal
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from carrot_mav.cli import EXIT_FAILED, EXIT_OK, emit_json
@@ -71,7 +72,8 @@ def flight_config(args: argparse.Namespace, mission: Mission | None):
     merged = {k: dict(v) for k, v in ((mission.config_overrides or {}) if mission else {}).items()}
     for section, values in overrides.items():
         merged.setdefault(section, {}).update(values)
-    return load_config(args.config, merged, overrides_source="mission config and flags")
+    source = f"{mission.source} config and flags" if mission is not None else "flags"
+    return load_config(args.config, merged, overrides_source=source)
 
 
 def _terminate(signum, frame):
@@ -121,11 +123,12 @@ def fly_session(url: str, mission: Mission | None, config, options: FlyOptions, 
             if not result.ok:
                 raise ProtocolError(f"upload not verified: {result.error or '; '.join(result.mismatches)}")
             log.info("mission uploaded and verified (%d items)", result.items)
+        resync = "upload" if upload else "check" if mission is None else "none"
         if mission is None:
             items = download_mission(link)
             mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
             log.info("flying the vehicle's mission (%d items)", len(items))
-        companion = Companion(link, mission, config, options)
+        companion = Companion(link, mission, config, replace(options, resync=resync))
         summary = _fly(companion, vehicle, out_dir)
     finally:
         signal.signal(signal.SIGTERM, previous)

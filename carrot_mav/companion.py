@@ -27,13 +27,13 @@ import logging
 import math
 import resource
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from carrot_mav import telemetry
-from carrot_mav.config import Config
+from carrot_mav.config import Config, law_choice
 from carrot_mav.errors import CarrotMavError, LinkTimeout
 from carrot_mav.flightlog import FlightLogWriter, leg_columns
 from carrot_mav.follower import Follower, Sample
@@ -48,6 +48,7 @@ log = logging.getLogger(__name__)
 
 GUIDED = 15
 HAND_BACK_MODES = {"loiter": 12, "rtl": 11}
+_AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
 MODE_LOSS_GRACE_S = 2.0
 """Wall seconds a lost GUIDED waits for a vehicle restart to explain it before the flight ends."""
 RESYNC_TIMEOUT_S = 30.0
@@ -89,6 +90,28 @@ class FlightRecord:
     stop_reason: str = ""
 
 
+ARDUPILOT_TURN_EFFICIENCY = 0.74
+"""Achieved / ideal turn rate of a real ArduPlane at a held bank (AUTOPILOTS.md)."""
+
+
+def planning_choice(config: Config, vehicle: telemetry.VehicleInfo):
+    """The law as configured, planning its turns with the acceleration the airframe can
+    really give: g tan(bank limit) x the turn efficiency (the bank command itself still
+    goes up to the bank limit; the turn-rate loop trims it to the rate asked for)."""
+    choice = law_choice(config)
+    efficiency = config.get("companion.planning_turn_efficiency")
+    if efficiency is None:
+        efficiency = ARDUPILOT_TURN_EFFICIENCY if vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT else 1.0
+    if efficiency >= 1.0:
+        return choice
+    bank = math.atan(efficiency * math.tan(choice.gains.bank_limit_rad))
+    log.info("planning turns at %.0f %% turn efficiency: %.1f deg of ideal bank", efficiency * 100,
+             math.degrees(bank))
+    return replace(choice, gains=replace(choice.gains, bank_limit_rad=bank),
+                   settings=replace(choice.settings, bank_limit_rad=bank),
+                   l1=replace(choice.l1, bank_limit_rad=bank))
+
+
 class Companion:
     """One flight over an open ``Link`` (see carrot_mav.link)."""
 
@@ -100,6 +123,7 @@ class Companion:
         self.state = "connecting"
         self.record = FlightRecord()
         self.follower: Follower | None = None
+        self.choice = law_choice(config)  # replaced in prepare() once the autopilot is known
         self.origin: GeoPoint | None = None
         self.profile = ""
         self.sender: ProfileSender | None = None
@@ -120,6 +144,7 @@ class Companion:
         """Pick the profile, ask for the streams, find the origin."""
         self.profile, why = resolve_profile(self.options.output, vehicle)
         log.info("output profile %s: %s", self.profile, why)
+        self.choice = planning_choice(self.config, vehicle)
         gains = self.config.gains
         self.sender = ProfileSender(self.profile, self.link, bank_limit_rad=gains.bank_limit_rad,
                                     accel_limit_m_s2=gains.accel_limit_m_s2,
@@ -259,10 +284,12 @@ class Companion:
         fresh_att = att is not None and self.link.age_s("ATTITUDE") <= self.config.get("companion.stale_timeout_s")
         heading = att.yaw_rad if fresh_att else (pos.heading_rad if pos.heading_rad is not None else pos.course_rad)
         hud = self.link.latest.get("VFR_HUD")
-        airspeed = hud.airspeed_m_s if hud is not None and hud.airspeed_m_s > 1.0 else pos.ground_speed_m_s
+        fresh_hud = hud is not None and hud.airspeed_m_s > 1.0 and self.link.age_s("VFR_HUD") <= _AIRSPEED_STALE_S
+        airspeed = hud.airspeed_m_s if fresh_hud else None
         return Sample(time_s=pos.time_boot_s + self._time_offset_s,
                       position=PointNE(north_m=float(north), east_m=float(east)), alt_m=pos.rel_alt_m, course_rad=pos.course_rad, ground_speed_m_s=pos.ground_speed_m_s,
-                      heading_rad=heading, airspeed_m_s=airspeed)
+                      heading_rad=heading, airspeed_m_s=airspeed,
+                      roll_rad=att.roll_rad if fresh_att else None)
 
     def _step(self, writer: FlightLogWriter | None) -> bool:
         sample = self._sample()
@@ -272,7 +299,7 @@ class Companion:
         self._resume_bookkeeping()
         if self.follower is None:
             self._start, self._start_alt = sample.position, sample.alt_m
-            self.follower = Follower(self.mission, self.origin, self.config.gains, self.config.sequencer,
+            self.follower = Follower(self.mission, self.origin, self.choice,
                                      start=sample.position, start_alt_m=sample.alt_m)
             log.info("following from (%.1f, %.1f) m", sample.position.north_m, sample.position.east_m)
         out = self.follower.step(sample)
@@ -341,7 +368,7 @@ class Companion:
         rec = self.record
         legs = []
         if self.origin is not None and self._start is not None:
-            legs = list(plan_legs(self.mission, self.origin, self.config.sequencer, self._start,
+            legs = list(plan_legs(self.mission, self.origin, self.choice.settings, self._start,
                                   self._start_alt).legs)
         xtrack = np.asarray(rec.xtrack_m, dtype=float)
         path = distance_to_path(np.asarray(rec.north_m), np.asarray(rec.east_m), planned_shapes(legs))

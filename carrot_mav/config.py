@@ -75,6 +75,8 @@ SCHEMA: dict[str, tuple[type | tuple[type, ...], Any, tuple | None]] = {
     "companion.heartbeat_timeout_s": (float, _POSITIVE, None),
     "companion.turn_rate_gain": (float, _NON_NEGATIVE, None),
     "companion.turn_trim_limit": (float, (lambda v: 0 <= v < 1, "must be in [0, 1)"), None),
+    "companion.planning_turn_efficiency": ((float, type(None)),
+                                           (lambda v: v is None or 0 < v <= 1, "must be in (0, 1] or null"), None),
 }
 
 
@@ -201,3 +203,10 @@ def load_config(path: str | Path | None = None, overrides: Mapping | None = None
         _merge(values, loaded, str(path))
     _merge(values, overrides, overrides_source)
     return Config(values=values)
+
+
+def law_choice(config: Config):
+    """The pilot selection (law, gains, sequencer settings, L1 parameters) of a config."""
+    from carrot_mav.pilot import LawChoice
+
+    return LawChoice(law=config.get("guidance.law"), gains=config.gains, settings=config.sequencer, l1=config.l1)

@@ -57,3 +57,6 @@ companion:
   heartbeat_timeout_s: 10.0   # give up waiting for the autopilot after this [s]
   turn_rate_gain: 0.5         # attitude profile: integral gain on the course-rate error [1/s]
   turn_trim_limit: 0.6        # attitude profile: largest fractional correction of the bank
+  planning_turn_efficiency: null  # achieved / ideal turn rate the law plans its turns with;
+                              # null = by autopilot: 0.74 for ArduPilot (measured on a real
+                              # ArduPlane at a held bank), 1.0 otherwise

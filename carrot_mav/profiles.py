@@ -75,8 +75,9 @@ class ProfileSender:
             self.link.send_yaw_rate(rate, out.alt_m)
             command = SentCommand(yaw_rate_rad_s=rate)
         elif self.profile == "attitude":
-            self.turn_loop.observe(sample.time_s, sample.course_rad)
-            bank = self.turn_loop.bank_for(rate, sample.airspeed_m_s)
+            self.turn_loop.observe(sample.time_s, sample.heading_rad, roll_rad=sample.roll_rad,
+                                   airspeed_m_s=sample.airspeed_m_s)
+            bank = self.turn_loop.bank_for(rate, sample.airspeed_or_ground_m_s)
             self.link.send_bank(bank, sample.heading_rad)
             self._keep_altitude(sample, out)
             command = SentCommand(yaw_rate_rad_s=rate, bank_rad=bank)

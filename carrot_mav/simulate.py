@@ -6,17 +6,19 @@ Used by ``carrot-mav simulate`` (and later ``compare``). Simulated time only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from carrot_mav.config import Config
+from carrot_mav import pilot
+from carrot_mav.config import Config, law_choice
 from carrot_mav.errors import MissionError
 from carrot_mav.geo import GeoPoint, PointNE
-from carrot_mav.guidance import Guidance, NavState, follow_line, follow_orbit
+from carrot_mav.guidance import Guidance, NavState
 from carrot_mav.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.mission import Mission, MissionItem
-from carrot_mav.sequencer import Leg, Sequencer, plan_legs
+from carrot_mav.pilot import carrot_steer
+from carrot_mav.sequencer import Leg, plan_legs
 from sitl.model import AircraftState, Command, ModelParams, Wind, step
 
 TRACE_FIELDS = (
@@ -60,31 +62,13 @@ def mission_origin(mission: Mission) -> GeoPoint:
 
 
 def guide(nav: NavState, leg: Leg, config: Config) -> Guidance:
-    """The law for the leg's shape."""
-    gains = config.gains
-    if leg.line is not None:
-        return follow_line(nav, leg.line, gains)
-    assert leg.orbit is not None
-    return follow_orbit(nav, leg.orbit, gains)
+    """The carrot law for the leg's shape (the ``carrot`` laws only)."""
+    return carrot_steer(nav, leg, config.gains)
 
 
 def make_pilot(mission: Mission, origin: GeoPoint, config: Config, start: PointNE, start_alt_m: float):
-    """The sequencer and the law ``(nav, leg, time_s) -> Guidance`` for ``guidance.law``:
-    the carrot laws use the plain sequencer; ``l1`` ArduPlane's switching and controller."""
-    settings = config.sequencer
-    if config.get("guidance.law") == "l1":
-        from carrot_mav.l1 import L1Pilot, L1Sequencer
-
-        l1 = config.l1
-        # ArduPlane leaves a loiter as soon as its condition is met (heading not required);
-        # the carrot-only switching options do not apply to it
-        settings = replace(settings, turn_anticipation=False, orbit_entry_anticipation=False,
-                           loiter_exit_alignment=False, anticipation_wind=False)
-        l1_sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m, l1=l1)
-        pilot = L1Pilot(l1)
-        return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
-    sequencer = Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m)
-    return sequencer, lambda nav, leg, t: guide(nav, leg, config)
+    """The sequencer and the law ``(nav, leg, time_s) -> Guidance`` for ``guidance.law``."""
+    return pilot.make_pilot(mission, origin, law_choice(config), start=start, start_alt_m=start_alt_m)
 
 
 def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftState:

@@ -109,7 +109,8 @@ def read_signing_key(path: Path) -> bytes:
 
 
 def build_params(args: argparse.Namespace) -> ParamStore:
-    overrides: dict[str, float] = {"SIM_TURN_EFF": personality(args.personality).turn_efficiency}
+    character = personality(args.personality)
+    overrides: dict[str, float] = {"SIM_TURN_EFF": character.turn_efficiency, "WP_RADIUS": character.wp_radius_m}
     for flag, name in (("airspeed_m_s", "AIRSPEED_CRUISE"), ("wind_speed_m_s", "SIM_WIND_SPD"),
                        ("wind_from_deg", "SIM_WIND_DIR"), ("sysid", "SYSID_THISMAV")):
         if getattr(args, flag) is not None:

@@ -1,5 +1,7 @@
 """AUTO mode: the fake vehicle flies its stored mission with the project's core
-(carrot_mav.sequencer for the legs, carrot_mav.guidance's carrot chaser for steering).
+(carrot_mav.pilot: the sequencer for the legs and a law to steer them). The arduplane
+personality flies it as ArduPlane does, with L1 and ArduPlane's waypoint switching;
+the generic vehicle with the carrot chaser.
 
 The vehicle's AUTO is the autopilot's own, tuned independently of the companion's
 config (gains below). After the last item it orbits the last point, as the sequencer
@@ -11,8 +13,10 @@ from __future__ import annotations
 import math
 
 from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.guidance import CarrotGains, Guidance, NavState, follow_line, follow_orbit
+from carrot_mav.guidance import CarrotGains, Guidance, NavState
+from carrot_mav.l1 import L1Params
 from carrot_mav.mission import Frame, Mission, MissionItem
+from carrot_mav.pilot import LawChoice, make_pilot
 from carrot_mav.sequencer import Leg, Sequencer, SequencerSettings
 from sitl.model import AircraftState
 from sitl.params import Tuning
@@ -23,8 +27,10 @@ _NOOP_COMMAND = 0  # not a MAV_CMD the sequencer flies: passed over
 class MissionRunner:
     """The stored mission, the current item and, while in AUTO, the sequencer."""
 
-    def __init__(self, home: GeoPoint) -> None:
+    def __init__(self, home: GeoPoint, *, law: str = "carrot") -> None:
         self.home = home
+        self.law = law
+        self._steer = None
         self.mission: Mission | None = None
         self.current_seq = 1
         self.sequencer: Sequencer | None = None
@@ -104,18 +110,19 @@ class MissionRunner:
             settings = SequencerSettings(
                 acceptance_radius_m=tuning.acceptance_radius_m, loiter_radius_m=tuning.loiter_radius_m,
                 bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s)
-            self.sequencer = Sequencer(self._flown, self.home, settings, start=position, start_alt_m=state.alt_m)
+            bank = min(tuning.bank_limit_rad, 1.4)
+            choice = LawChoice(law=self.law, gains=_gains(tuning), settings=settings,
+                               l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping,
+                                           wp_radius_m=tuning.acceptance_radius_m, bank_limit_rad=bank))
+            self.sequencer, self._steer = make_pilot(self._flown, self.home, choice, start=position,
+                                                     start_alt_m=state.alt_m)
         leg = self.sequencer.update(position, state.alt_m, time_s, state.ground_speed_m_s(wind))
         self.current_seq = leg.item_seq
         self.speed_m_s = leg.speed_m_s
         nav = NavState(position=position, course_rad=state.course_rad(wind),
                        ground_speed_m_s=state.ground_speed_m_s(wind), heading_rad=state.heading_rad,
                        airspeed_m_s=state.airspeed_m_s)
-        gains = _gains(tuning)
-        if leg.line is not None:
-            return follow_line(nav, leg.line, gains)
-        assert leg.orbit is not None
-        return follow_orbit(nav, leg.orbit, gains)
+        return self._steer(nav, leg, time_s)
 
     @property
     def leg(self) -> Leg | None:

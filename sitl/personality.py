@@ -21,6 +21,9 @@ class Personality:
     obeys_yaw_rate: SET_POSITION_TARGET_LOCAL_NED yaw rate (frame 1) turns the aircraft
     legacy_mission_requests: upload asks with MISSION_REQUEST instead of MISSION_REQUEST_INT
     home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
+    auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
+        navigation (L1 with its waypoint switching), "carrot" for the generic vehicle
+    wp_radius_m: default WP_RADIUS [m] (ArduPlane's is 90 m: L1 turns min(90 m, L1) early)
     """
 
     name: str
@@ -29,6 +32,8 @@ class Personality:
     obeys_yaw_rate: bool
     legacy_mission_requests: bool
     home_is_item0: bool
+    auto_law: str = "carrot"
+    wp_radius_m: float = 30.0
 
     @property
     def is_arduplane(self) -> bool:
@@ -51,6 +56,8 @@ ARDUPLANE = Personality(
     obeys_yaw_rate=False,
     legacy_mission_requests=True,
     home_is_item0=True,
+    auto_law="l1",
+    wp_radius_m=90.0,
 )
 
 PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE)}

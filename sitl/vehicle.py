@@ -104,7 +104,7 @@ class Vehicle:
         self.heading_hold: HeadingHold | None = None
         self.guided_speed_m_s: float | None = None
         self.speed_override_m_s: float | None = None
-        self.runner = MissionRunner(home)
+        self.runner = MissionRunner(home, law=personality.auto_law)
         self._geo_cache: tuple[int, float, float] | None = None
 
     # ---- queries -------------------------------------------------------------------

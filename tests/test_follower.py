@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from carrot_mav.config import load_config
+from carrot_mav.config import law_choice, load_config
 from carrot_mav.follower import Follower, Sample, TurnRateLoop
 from carrot_mav.geo import PointNE
 from carrot_mav.guidance import follow_line
@@ -16,14 +16,17 @@ from tests.mission_builders import HOME, mission
 DT = 0.05
 
 
-def _fly_rate(efficiency: float, rate_cmd: float, seconds: float, *, gain: float = 0.5):
+def _fly_rate(efficiency: float, rate_cmd: float, seconds: float, *, gain: float = 0.5, with_roll: bool = False):
     loop = TurnRateLoop(gain_per_s=gain, trim_limit=0.6, bank_limit_rad=math.radians(45.0))
     params = ModelParams(turn_efficiency=efficiency, bank_tau_s=0.5)
     state = AircraftState(north_m=0.0, east_m=0.0, alt_m=100.0, heading_rad=0.0, airspeed_m_s=22.0)
     rates = []
     for k in range(int(seconds / DT)):
         t = k * DT
-        loop.observe(t, state.course_rad())
+        if with_roll:
+            loop.observe(t, state.heading_rad, roll_rad=state.bank_rad, airspeed_m_s=state.airspeed_m_s)
+        else:
+            loop.observe(t, state.heading_rad)
         bank = loop.bank_for(rate_cmd, state.airspeed_m_s)
         state = step(state, Command(bank_rad=bank), params, Wind(), DT)
         rates.append(state.turn_rate_rad_s)
@@ -39,8 +42,16 @@ def test_at_74_percent_turn_efficiency_the_trim_restores_the_commanded_rate():
     assert sum(open_rates[-100:]) / 100 == pytest.approx(0.74 * 0.2, rel=0.02)
 
 
+def test_with_the_measured_roll_the_trim_learns_the_efficiency_in_seconds_even_at_the_bank_limit():
+    loop, rates = _fly_rate(0.74, 0.2, 6.0, with_roll=True)
+    assert loop.trim == pytest.approx(1.0 / 0.74 - 1.0, abs=0.02)
+    assert sum(rates[-20:]) / 20 == pytest.approx(0.2, rel=0.03)
+    saturated, _ = _fly_rate(0.74, 1.0, 6.0, with_roll=True)  # pinned at 45 degrees throughout
+    assert saturated.trim == pytest.approx(1.0 / 0.74 - 1.0, abs=0.02)
+
+
 def test_an_ideal_airframe_needs_no_trim_and_straight_flight_does_not_wind_it_up():
-    loop, rates = _fly_rate(1.0, 0.2, 30.0)
+    loop, _ = _fly_rate(1.0, 0.2, 30.0)
     assert abs(loop.trim) < 0.02
     straight, _ = _fly_rate(0.74, 0.0, 30.0)
     assert straight.trim == 0.0
@@ -64,7 +75,7 @@ def test_the_follower_runs_the_law_for_the_active_leg():
     config = load_config()
     m = mission((Cmd.NAV_WAYPOINT, 500, 0), (Cmd.NAV_WAYPOINT, 500, 500))
     start = PointNE(north_m=0.0, east_m=0.0)
-    follower = Follower(m, HOME, config.gains, config.sequencer, start=start, start_alt_m=100.0)
+    follower = Follower(m, HOME, law_choice(config), start=start, start_alt_m=100.0)
     sample = Sample(time_s=1.0, position=PointNE(north_m=100.0, east_m=30.0), alt_m=100.0, course_rad=0.2,
                     ground_speed_m_s=22.0, heading_rad=0.2, airspeed_m_s=22.0)
     out = follower.step(sample)
@@ -75,3 +86,17 @@ def test_the_follower_runs_the_law_for_the_active_leg():
                    airspeed_m_s=22.0)
     assert out.guidance == follow_line(nav, out.leg.line, config.gains)
     assert out.guidance.xtrack_m == pytest.approx(30.0, abs=1e-6)
+
+
+def test_the_follower_flies_l1_when_the_config_says_so_and_estimates_the_wind():
+    config = load_config(None, {"guidance": {"law": "l1"}})
+    m = mission((Cmd.NAV_WAYPOINT, 500, 0), (Cmd.NAV_WAYPOINT, 500, 500))
+    follower = Follower(m, HOME, law_choice(config), start=PointNE(north_m=0.0, east_m=0.0), start_alt_m=100.0)
+    sample = Sample(time_s=1.0, position=PointNE(north_m=100.0, east_m=30.0), alt_m=100.0, course_rad=0.0,
+                    ground_speed_m_s=22.0, heading_rad=-0.2, airspeed_m_s=22.0)
+    out = follower.step(sample)
+    assert type(follower.sequencer).__name__ == "L1Sequencer"
+    assert out.guidance.lateral_accel_m_s2 < 0.0  # 30 m right of the track: turn left
+    wind_n, wind_e = sample.wind_estimate()
+    assert wind_e == pytest.approx(22.0 * math.sin(0.2), abs=1e-9)  # crabbing left into a wind from the left
+    assert wind_n == pytest.approx(22.0 - 22.0 * math.cos(0.2), abs=1e-9)

@@ -4,7 +4,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CORE = ["carrot_mav/geo.py", "carrot_mav/guidance.py", "carrot_mav/sequencer.py", "carrot_mav/mission.py",
+CORE = ["carrot_mav/geo.py", "carrot_mav/pilot.py", "carrot_mav/guidance.py", "carrot_mav/sequencer.py", "carrot_mav/mission.py",
         "carrot_mav/mav_cmd.py", "carrot_mav/metrics.py", "carrot_mav/errors.py", "sitl/model.py",
         "carrot_mav/l1.py"]
 FORBIDDEN_IN_CORE = {"pymavlink", "yaml", "socket", "time", "matplotlib", "asyncio", "threading", "select"}

@@ -25,6 +25,8 @@ def add_flight_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--output", choices=("auto", "yaw-rate", "attitude", "heading"), default=None,
                         help="how commands reach the autopilot (default auto: ArduPilot -> attitude, "
                              "generic -> yaw-rate)")
+    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), default=None,
+                        help="guidance law (default: config, carrot); l1 = ArduPilot's L1 as a baseline")
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",
                         help="follow DO_JUMP 'forever' only N times")
     parser.add_argument("--out", metavar="DIR", help="write flight.csv and flight.tlog (and track.png) here")
@@ -56,6 +58,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def flight_config(args: argparse.Namespace, mission: Mission | None):
     overrides: dict = {}
+    if getattr(args, "law", None):
+        overrides.setdefault("guidance", {})["law"] = args.law
     if getattr(args, "output", None):
         overrides.setdefault("companion", {})["output"] = args.output
     if getattr(args, "on_exit", None):

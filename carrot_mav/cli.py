@@ -58,10 +58,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_emitted = False
+
+
 def emit_json(summary: dict) -> None:
     """Print ``summary`` as one JSON line on stdout (the only thing on stdout)."""
+    global _emitted
     sys.stdout.write(json.dumps(summary, allow_nan=False, default=_json_default) + "\n")
     sys.stdout.flush()
+    _emitted = True
 
 
 def _json_default(value: object) -> object:
@@ -86,8 +91,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except CarrotMavError as exc:
+        code = exit_code_for(exc)
+        if code == EXIT_FAILED and getattr(args, "json", False) and not _emitted:
+            # a failed operation still answers --json (bad input answers on stderr only)
+            emit_json({"ok": False, "completed": False, "error": str(exc)})
         sys.stderr.write(f"carrot-mav {args.command}: error: {exc}\n")
-        return exit_code_for(exc)
+        return code
     except KeyboardInterrupt:
         sys.stderr.write(f"carrot-mav {args.command}: interrupted\n")
         return EXIT_FAILED

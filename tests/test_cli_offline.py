@@ -92,3 +92,15 @@ def test_in_8ms_wind_the_demo_completes_and_its_final_orbit_holds_within_5m():
     windy = simulate(mission, load_config(), Wind.from_meteo(8.0, 1.0)).summary
     assert windy["completed"] and windy["path_rms_m"] > calm["path_rms_m"]
     assert abs(windy["final_xtrack_m"]) < 5.0  # ground speed varies round the circle in wind
+
+
+def test_a_failed_flight_still_answers_json_with_exit_1(tmp_path, capsys):
+    from tests.udp_proxy import free_udp_port
+
+    config = tmp_path / "quick.yaml"
+    config.write_text("companion:\n  heartbeat_timeout_s: 0.5\n")
+    code = main(["fly", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--mission",
+                 str(ROOT / "missions/demo.plan"), "--config", str(config), "--json"])
+    assert code == 1
+    answer = _json(capsys)
+    assert answer["ok"] is False and answer["completed"] is False and "heartbeat" in answer["error"]

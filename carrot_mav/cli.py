@@ -81,6 +81,8 @@ def exit_code_for(error: CarrotMavError) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    global _emitted
+    _emitted = False
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

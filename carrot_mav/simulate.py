@@ -18,7 +18,7 @@ from carrot_mav.guidance import Guidance, NavState
 from carrot_mav.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.mission import Mission, MissionItem
 from carrot_mav.pilot import carrot_steer
-from carrot_mav.sequencer import Leg, plan_legs
+from carrot_mav.sequencer import Leg, Plan, plan_legs
 from sitl.model import AircraftState, Command, ModelParams, Wind, step
 
 TRACE_FIELDS = (
@@ -86,10 +86,9 @@ def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftS
     return AircraftState(north_m=north, east_m=east, alt_m=alt, heading_rad=course, airspeed_m_s=speed)
 
 
-def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimResult:
-    """Fly ``mission`` from its start (home by default) until it is complete and has
-    settled on its final leg, its fixed duration has passed, or the time limit."""
-    wind = wind or Wind()
+def start_plan(mission: Mission, config: Config) -> tuple[GeoPoint, PointNE, Plan]:
+    """Where a simulated flight starts (the mission's start state, else home) and the dry
+    run of its legs from there, at the start altitude (else the first leg's)."""
     origin = mission_origin(mission)
     settings = config.sequencer
     start = mission.start
@@ -98,6 +97,14 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     plan = plan_legs(mission, origin, settings, start_point, first_alt or 0.0)
     if first_alt is None and plan.legs:
         plan = plan_legs(mission, origin, settings, start_point, plan.legs[0].alt_m)
+    return origin, start_point, plan
+
+
+def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimResult:
+    """Fly ``mission`` from its start (home by default) until it is complete and has
+    settled on its final leg, its fixed duration has passed, or the time limit."""
+    wind = wind or Wind()
+    origin, start_point, plan = start_plan(mission, config)
     legs = list(plan.legs)
     state = _start_state(mission, legs, config)
     sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)

@@ -17,12 +17,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from carrot_mav.config import Config
-from carrot_mav.geo import PointNE
 from carrot_mav.guidance import _REVERSAL_RAD, _REVERSAL_WIND_M_S, GRAVITY_M_S2, CarrotGains, Line, wrap_pi
 from carrot_mav.metrics import CAPTURE_M, planned_shapes
 from carrot_mav.mission import Mission
-from carrot_mav.sequencer import _EXIT_LATE_RAD, loiter_exit_bearing, orbit_follows, plan_legs
-from carrot_mav.simulate import _start_state, mission_origin, model_params
+from carrot_mav.sequencer import _EXIT_LATE_RAD, loiter_exit_bearing, orbit_follows
+from carrot_mav.simulate import _start_state, model_params, start_plan
 from sitl.model import Wind
 
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
@@ -139,14 +138,8 @@ def _gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:
 def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record: bool = False,
               block_steps: int = 200, progress: Callable[[float], None] | None = None) -> SweepResult:
     """Fly every lane; ``config`` gives the model, the time step and the sequencer radii."""
-    origin = mission_origin(mission)
+    _, _, plan = start_plan(mission, config)
     settings = config.sequencer
-    start = mission.start
-    start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
-    first_alt = start.alt_m if start and start.alt_m is not None else None
-    plan = plan_legs(mission, origin, settings, start_point, first_alt or 0.0)
-    if first_alt is None and plan.legs:
-        plan = plan_legs(mission, origin, settings, start_point, plan.legs[0].alt_m)
     if not plan.finite:
         raise ValueError("the mission repeats forever: set sequencer.max_jump_repeats")
     legs = list(plan.legs)

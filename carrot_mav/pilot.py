@@ -38,17 +38,19 @@ class LawChoice:
 
 
 def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE,
-               start_alt_m: float) -> tuple[Sequencer, Steer]:
-    """The sequencer and the steering function for ``choice.law``."""
+               start_alt_m: float, start_seq: int = 1) -> tuple[Sequencer, Steer]:
+    """The sequencer (flying from item ``start_seq``) and the steering function for ``choice.law``."""
     if choice.law == "l1":
         # ArduPlane leaves a loiter as soon as its condition is met (heading not required);
         # the carrot-only switching options do not apply to it
         settings = replace(choice.settings, turn_anticipation=False, orbit_entry_anticipation=False,
                            loiter_exit_alignment=False, anticipation_wind=False)
-        sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m, l1=choice.l1)
+        sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m,
+                                start_seq=start_seq, l1=choice.l1)
         pilot = L1Pilot(choice.l1)
         return sequencer, lambda nav, leg, t: pilot.guide(nav, leg, sequencer.peek_next(), t)
-    sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m)
+    sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
+                          start_seq=start_seq)
     gains = choice.gains
     return sequencer, lambda nav, leg, t: carrot_steer(nav, leg, gains)
 

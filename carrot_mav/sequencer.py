@@ -153,14 +153,14 @@ class LegBuilder:
         if message not in self.notes:
             self.notes.append(message)
 
-    def legs(self, start: PointNE, start_alt_m: float) -> Iterator[Leg]:
+    def legs(self, start: PointNE, start_alt_m: float, first_seq: int = 1) -> Iterator[Leg]:
         """Every leg in flying order, from ``start``; the last one is endless."""
         cursor = _Cursor(point=start, alt_m=start_alt_m)
         items = self.mission.items
         index = 0
-        seq = 1
+        seq = max(1, first_seq)  # DO_SET_MISSION_CURRENT: fly from that item
         guard = 0
-        if self.mission.first_item_is_leg_start and len(items) > 1 and items[1].has_position:
+        if self.mission.first_item_is_leg_start and seq == 1 and len(items) > 1 and items[1].has_position:
             cursor.point = self.local(items[1])
             cursor.alt_m = self.alt_above_origin(items[1])
             seq = 2
@@ -368,10 +368,10 @@ class Sequencer:
     """
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *,
-                 start: PointNE, start_alt_m: float) -> None:
+                 start: PointNE, start_alt_m: float, start_seq: int = 1) -> None:
         self.settings = settings
         self.builder = LegBuilder(mission, origin, settings)
-        self._legs = self.builder.legs(start, start_alt_m)
+        self._legs = self.builder.legs(start, start_alt_m, start_seq)
         self._next: Leg | None = None
         self.leg = next(self._legs)
         self.legs_completed = 0

@@ -15,13 +15,11 @@ import math
 from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.guidance import CarrotGains, Guidance, NavState
 from carrot_mav.l1 import L1Params
-from carrot_mav.mission import Frame, Mission, MissionItem
+from carrot_mav.mission import Mission, MissionItem
 from carrot_mav.pilot import LawChoice, make_pilot
 from carrot_mav.sequencer import Leg, Sequencer, SequencerSettings
 from sitl.model import AircraftState
 from sitl.params import Tuning
-
-_NOOP_COMMAND = 0  # not a MAV_CMD the sequencer flies: passed over
 
 
 class MissionRunner:
@@ -91,11 +89,8 @@ class MissionRunner:
 
     def _mission_from_current(self) -> None:
         assert self.mission is not None
-        items = list(self.mission.items)
-        start = max(1, min(self.current_seq, len(items) - 1))
-        for seq in range(1, start):  # the sequencer always starts at item 1
-            items[seq] = MissionItem(seq=seq, frame=Frame.MISSION, command=_NOOP_COMMAND)
-        self._flown = Mission(items=tuple(items), source="<vehicle>")
+        self._flown = self.mission
+        self._start_seq = max(1, min(self.current_seq, len(self.mission.items) - 1))
 
     def stop(self) -> None:
         self._flying = False
@@ -115,6 +110,7 @@ class MissionRunner:
                                l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping,
                                            wp_radius_m=tuning.acceptance_radius_m, bank_limit_rad=bank))
             self.sequencer, self._steer = make_pilot(self._flown, self.home, choice, start=position,
+                                                     start_seq=self._start_seq,
                                                      start_alt_m=state.alt_m)
         leg = self.sequencer.update(position, state.alt_m, time_s, state.ground_speed_m_s(wind))
         self.current_seq = leg.item_seq

@@ -122,3 +122,13 @@ def test_turn_anticipation_ends_the_leg_r_tan_half_turn_early():
             ended_at = n
             break
     assert ended_at == pytest.approx(1000.0 - radius * math.tan(math.pi / 4), abs=1.0)
+
+
+def test_starting_from_a_later_item_still_jumps_back_to_items_before_it():
+    rows = ((Cmd.NAV_WAYPOINT, 500, 0), (Cmd.NAV_WAYPOINT, 500, 500), (Cmd.NAV_WAYPOINT, 0, 500),
+            (Cmd.DO_JUMP, 0, 0, {"p1": 1, "p2": 1, "positioned": False}))
+    from carrot_mav.sequencer import LegBuilder
+
+    legs = list(LegBuilder(mission(*rows), HOME, SETTINGS).legs(ORIGIN_START, 100.0, first_seq=3))
+    assert [leg.item_seq for leg in legs if leg.kind == "line"] == [3, 1, 2, 3]
+    assert legs[0].line.start == ORIGIN_START  # the first leg runs from where the aircraft is

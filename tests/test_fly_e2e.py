@@ -174,3 +174,20 @@ def test_the_demo_runs_to_completion_and_writes_its_three_files(tmp_path):
     log = read_flight_log(tmp_path / "flight.csv")
     assert len(log["time_s"]) == summary["setpoints_sent"]
 
+
+
+def test_fly_vehicle_mission_flies_what_the_vehicle_holds(tmp_path):
+    port = free_udp_port()
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", personality="arduplane", speedup=40.0,
+                      duration_s=1500.0):
+        up = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "upload", "--connect", f"udpin:127.0.0.1:{port}",
+                             str(MISSION), "--json"], capture_output=True, text=True, timeout=60, cwd=ROOT,
+                            check=False)
+        assert up.returncode == 0 and json.loads(up.stdout)["verified"] is True
+        done = subprocess.run([*FLY, "--connect", f"udpin:127.0.0.1:{port}", "--vehicle-mission", "--take-control",
+                               "--exit-on-complete", "--max-flight-s", "90", "--json"],
+                              capture_output=True, text=True, timeout=120, cwd=ROOT, check=False)
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert done.returncode == 0 and summary["completed"] is True
+    # the vehicle's copy (its own home as item 0) gives the same legs as the file
+    assert summary["waypoints_reached"] == [1, 2, 3, 4, 1, 2, 3, 4, 6]

@@ -108,4 +108,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run the imported module's main, so that commands and this entry share one state
+    # (``python -m carrot_mav.cli`` would otherwise hold two copies of this module)
+    from carrot_mav import cli as _cli
+
+    sys.exit(_cli.main())

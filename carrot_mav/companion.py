@@ -48,6 +48,7 @@ log = logging.getLogger(__name__)
 
 GUIDED = 15
 HAND_BACK_MODES = {"loiter": 12, "rtl": 11}
+_DRAIN_MAX = 500  # messages read in one go before the loop checks its clock again
 _AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
 MODE_LOSS_GRACE_S = 2.0
 """Wall seconds a lost GUIDED waits for a vehicle restart to explain it before the flight ends."""
@@ -87,6 +88,7 @@ class FlightRecord:
     first_wall_s: float | None = None
     last_wall_s: float | None = None
     paused_s: float = 0.0
+    skipped_samples: int = 0
     stop_reason: str = ""
 
 
@@ -206,7 +208,7 @@ class Companion:
                 if deadline is not None and self.link.now() >= deadline:
                     self.record.stop_reason = "time limit"
                     return
-                msg = self.link.recv(0.05)
+                msg = self._newest(self.link.recv(0.05))
                 self._watch_reboot()
                 if self.link.age_s("GLOBAL_POSITION_INT") > stale_s or self.link.vehicle_lost:
                     self._pause("telemetry stale")
@@ -230,6 +232,27 @@ class Companion:
             self._resume_bookkeeping()
             if writer is not None:
                 writer.close()
+
+    def _newest(self, msg):
+        """Read whatever else is already queued: if the companion has fallen behind (a
+        starved CPU, a burst after a radio gap), act once on the newest position instead of
+        on every old one, and see any mode change in the queue before acting."""
+        if msg is None:
+            return None
+        for _ in range(_DRAIN_MAX):
+            queued = self.link.recv(0.0)
+            if queued is None:
+                break
+            if queued.get_type() == "GLOBAL_POSITION_INT":
+                if msg.get_type() == "GLOBAL_POSITION_INT":
+                    self.record.skipped_samples += 1
+                    if self.record.skipped_samples in (1, 100, 10_000):
+                        log.warning("behind the telemetry: %d old position samples skipped so far",
+                                    self.record.skipped_samples)
+                msg = queued
+            elif msg.get_type() != "GLOBAL_POSITION_INT":
+                msg = queued
+        return msg
 
     def _pause(self, why: str) -> bool:
         """Enter or stay paused; False when the pause ends the flight (no resume allowed)."""
@@ -387,6 +410,7 @@ class Companion:
             "profile": self.profile,
             "log_csv": str(self.log_csv) if self.log_csv else None,
             "paused_s": round(rec.paused_s, 3),
+            "skipped_samples": rec.skipped_samples,
             "wall_time_s": (rec.last_wall_s - rec.first_wall_s) if rec.first_wall_s is not None else 0.0,
             "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
             "stop_reason": rec.stop_reason,

@@ -191,3 +191,25 @@ def test_fly_vehicle_mission_flies_what_the_vehicle_holds(tmp_path):
     assert done.returncode == 0 and summary["completed"] is True
     # the vehicle's copy (its own home as item 0) gives the same legs as the file
     assert summary["waypoints_reached"] == [1, 2, 3, 4, 1, 2, 3, 4, 6]
+
+
+def test_after_a_burst_of_late_telemetry_the_companion_acts_once_on_the_newest_position(tmp_path):
+    with UdpProxy(max_s=90.0, record_downlink=True) as proxy, \
+            running_sitl("--endpoint", f"udpout:127.0.0.1:{proxy.vehicle_port}", speedup=1.0, duration_s=90.0):
+        fly = _start_fly(proxy.companion_port, tmp_path)
+        try:
+            _wait_setpoints(proxy, count=20, timeout_s=30.0, what="the companion never started following")
+            held = time.monotonic()
+            released = held + 0.8  # a radio that buffers 0.8 s of telemetry, then delivers it at once
+            proxy.down.faults.held_until = released
+            _wait_setpoints(proxy, after=released, timeout_s=10.0, what="following did not go on")
+            burst = [t for t, name, _ in proxy.downlink_log if name == "GLOBAL_POSITION_INT" and held < t < released]
+            assert len(burst) >= 10
+            # one step for the whole burst, not one per old sample: over the next 0.3 s, the
+            # steps of the fresh 20 Hz samples (about 6) and one for the burst
+            proxy.wait_uplink(lambda log: any(t > released + 0.3 for t, _, _ in log), 5.0)
+            after = [t for t in _setpoints(proxy) if released <= t < released + 0.3]
+            assert 1 <= len(after) <= 9 < len(burst)
+        finally:
+            summary = _finish(fly)
+    assert summary["skipped_samples"] >= len(burst) - 3

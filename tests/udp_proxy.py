@@ -33,6 +33,7 @@ class Faults:
     delay_s: float = 0.0
     paused: bool = False
     paused_until: float = 0.0  # time.monotonic() until which nothing passes
+    held_until: float = 0.0  # time.monotonic() until which datagrams are kept, then sent in one burst
 
 
 @dataclass
@@ -45,6 +46,7 @@ class Direction:
     duplicated: int = 0
     reordered: int = 0
     held: bytes | None = None
+    burst: list = field(default_factory=list)
 
 
 def free_udp_port() -> int:
@@ -136,6 +138,9 @@ class UdpProxy:
                     self._maybe_cut(self._observe(data))
                     self._forward(self.up, self._vehicle_sock, data, self._vehicle_addr)
             self._flush_delayed()
+            for way in (self.down, self.up):
+                if way.burst and time.monotonic() >= way.faults.held_until:
+                    self._release(way)
 
     def _observe(self, data: bytes) -> list:
         try:
@@ -167,6 +172,10 @@ class UdpProxy:
     def _forward(self, way: Direction, sock: socket.socket, data: bytes, addr: tuple[str, int]) -> None:
         f = way.faults
         rng = self._rng
+        if time.monotonic() < f.held_until:
+            way.burst.append((sock, data, addr))
+            return
+        self._release(way)
         if f.paused or time.monotonic() < f.paused_until or rng.random() < f.drop:
             way.dropped += 1
             return
@@ -189,6 +198,12 @@ class UdpProxy:
             self._send(sock, way.held, addr, f.delay_s)
             way.held = None
         way.passed += 1
+
+    def _release(self, way: Direction) -> None:
+        burst, way.burst = way.burst, []
+        for sock, data, addr in burst:
+            self._send(sock, data, addr, 0.0)
+            way.passed += 1
 
     def _send(self, sock: socket.socket, data: bytes, addr: tuple[str, int], delay_s: float) -> None:
         if delay_s > 0.0:

@@ -29,6 +29,15 @@ def _matches(sent, got) -> bool:
         a.matches(b, position_tol_deg=1.01e-7, tol=1e-4) for a, b in zip(sent, got))
 
 
+def _download_or_none(gcs) -> list:
+    """The vehicle's items 1..N, or [] while another client's mission transfer holds the
+    vehicle busy (MAVProxy reads the mission itself as it connects)."""
+    try:
+        return gcs.download()[1:]
+    except AssertionError:
+        return []
+
+
 def test_given_mavproxy_non_interactive_when_it_loads_a_mission_and_sets_guided_then_the_vehicle_has_both(tmp_path):
     pytest.importorskip("MAVProxy")
     port = _free_udp_port()
@@ -41,8 +50,8 @@ def test_given_mavproxy_non_interactive_when_it_loads_a_mission_and_sets_guided_
         try:
             gcs.wait("HEARTBEAT", lambda m: m.custom_mode == GUIDED, timeout_s=60.0)  # MAVProxy starts slowly
             expected = list(load_mission(WPL_FILE).items)[1:]
-            deadline = time.monotonic() + 15.0
-            while not _matches(expected, gcs.download()[1:]):
+            deadline = time.monotonic() + 30.0
+            while not _matches(expected, _download_or_none(gcs)):
                 assert time.monotonic() < deadline, "the vehicle never got MAVProxy's mission"
                 gcs.run_for(1.0)
         finally:

@@ -107,8 +107,7 @@ def test_upload_then_download_returns_the_same_items(vehicle, ext, tmp_path, cap
 ])
 def test_public_mission_files_upload_and_verify(vehicle, rel, capsys):
     path = PUBLIC / rel
-    if not path.exists():
-        pytest.skip(f"{path} not present")
+    assert path.exists(), f"{path}: the shared conformance missions must be present (they are in CI)"
     code, summary, err = run_cli(capsys, "upload", "--connect", vehicle[1], str(path), "--json")
     assert code == 0, err
     assert summary["verified"]

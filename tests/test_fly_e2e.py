@@ -209,7 +209,7 @@ def test_after_a_burst_of_late_telemetry_the_companion_acts_once_on_the_newest_p
             # steps of the fresh 20 Hz samples (about 6) and one for the burst
             proxy.wait_uplink(lambda log: any(t > released + 0.3 for t, _, _ in log), 5.0)
             after = [t for t in _setpoints(proxy) if released <= t < released + 0.3]
-            assert 1 <= len(after) <= 9 < len(burst)
+            assert len(after) >= 1 and len(after) <= 9 < len(burst)
         finally:
             summary = _finish(fly)
     assert summary["skipped_samples"] >= len(burst) - 3

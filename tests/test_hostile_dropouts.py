@@ -157,4 +157,4 @@ def test_given_a_pilot_takes_another_mode_without_resume_then_setpoints_stop_and
     summary = json.loads(out)
     assert fly.returncode == 1 and summary["stop_reason"] == "pilot took control", err[-3000:]
     assert setpoints_after(proxy.uplink_log, switched + 0.1) == 0  # 20 Hz at 5x: a period is 10 ms
-    assert 1.9 < ended - switched < 10.0
+    assert ended - switched > 1.9 and ended - switched < 10.0

@@ -27,7 +27,7 @@ from tests.sitl_helpers import running_sitl
 from tests.udp_proxy import UdpProxy, free_udp_port
 
 MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
-FLY = [sys.executable, "-m", "carrot_mav.cli", "fly", "--mission", str(MISSION), "--take-control", "--json"]
+FLY = [sys.executable, "-m", "carrot_mav.app.cli", "fly", "--mission", str(MISSION), "--take-control", "--json"]
 
 
 def latency(seconds: float = 20.0) -> dict:

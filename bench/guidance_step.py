@@ -8,10 +8,10 @@ import math
 import statistics
 import time
 
-from carrot_mav.config import load_config
-from carrot_mav.geo import PointNE
-from carrot_mav.guidance import Line, NavState, Orbit, follow_line, follow_orbit
-from carrot_mav.l1 import L1Controller
+from carrot_mav.files.config import load_config
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import Line, NavState, Orbit, follow_line, follow_orbit
+from carrot_mav.core.l1 import L1Controller
 
 N = 20000
 

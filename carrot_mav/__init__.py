@@ -1,6 +1,6 @@
 """carrot_mav: carrot-chasing path following for fixed-wing aircraft over MAVLink."""
 
-from carrot_mav.errors import (
+from carrot_mav.core.errors import (
     CarrotMavError,
     ConfigError,
     LinkTimeout,
@@ -8,8 +8,8 @@ from carrot_mav.errors import (
     MissionFileError,
     ProtocolError,
 )
-from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne, ne_to_geodetic
-from carrot_mav.mission import Cmd, Frame, Mission, MissionItem, StartState
+from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne, ne_to_geodetic
+from carrot_mav.core.mission import Cmd, Frame, Mission, MissionItem, StartState
 
 __version__ = "0.1.0"
 

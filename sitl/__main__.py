@@ -15,7 +15,7 @@ import signal
 import sys
 from pathlib import Path
 
-from carrot_mav.geo import GeoPoint
+from carrot_mav.core.geo import GeoPoint
 from sitl.params import NAMES, SPECS, ParamStore, Tuning
 from sitl.personality import PERSONALITIES, personality
 

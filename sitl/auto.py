@@ -1,5 +1,5 @@
 """AUTO mode: the fake vehicle flies its stored mission with the project's core
-(carrot_mav.pilot: the sequencer for the legs and a law to steer them). The arduplane
+(carrot_mav.core.pilot: the sequencer for the legs and a law to steer them). The arduplane
 personality flies it as ArduPlane does, with L1 and ArduPlane's waypoint switching;
 the generic vehicle with the carrot chaser.
 
@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import math
 
-from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.guidance import CarrotGains, Guidance, NavState
-from carrot_mav.l1 import L1Params
-from carrot_mav.mission import Mission, MissionItem
-from carrot_mav.pilot import LawChoice, make_pilot
-from carrot_mav.sequencer import Leg, Sequencer, SequencerSettings
-from sitl.model import AircraftState
+from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
+from carrot_mav.core.guidance import CarrotGains, Guidance, NavState
+from carrot_mav.core.l1 import L1Params
+from carrot_mav.core.mission import Mission, MissionItem
+from carrot_mav.core.pilot import LawChoice, make_pilot
+from carrot_mav.core.sequencer import Leg, Sequencer, SequencerSettings
+from carrot_mav.core.model import AircraftState
 from sitl.params import Tuning
 
 

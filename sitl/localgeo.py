@@ -1,6 +1,6 @@
 """Fast local -> geodetic conversion for the fake vehicle's telemetry.
 
-``carrot_mav.geo.ne_to_geodetic`` is exact but costs ~0.1 ms a call, and the vehicle
+``carrot_mav.core.geo.ne_to_geodetic`` is exact but costs ~0.1 ms a call, and the vehicle
 reports its position up to 50 times a simulated second at high speed-ups. This inverts
 ``geodetic_to_ne`` (the forward map, ~10 us) by Newton steps from a spherical first
 guess, so the companion, which uses ``geodetic_to_ne``, gets back exactly the vehicle's
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from carrot_mav.geo import WGS84_A_M, WGS84_E2, GeoPoint, geodetic_to_ne
+from carrot_mav.core.geo import WGS84_A_M, WGS84_E2, GeoPoint, geodetic_to_ne
 
 
 def ne_to_latlon(north_m: float, east_m: float, origin: GeoPoint, alt_m: float) -> tuple[float, float]:

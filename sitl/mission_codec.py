@@ -12,7 +12,7 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.mission import MISSION_FRAMES, NAV_POSITION_COMMANDS, Frame, MissionItem, is_known_command
+from carrot_mav.core.mission import MISSION_FRAMES, NAV_POSITION_COMMANDS, Frame, MissionItem, is_known_command
 
 GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
 _INT32_MAX = 2**31 - 1

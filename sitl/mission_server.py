@@ -29,8 +29,8 @@ from dataclasses import dataclass, field, replace
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.geo import GeoPoint
-from carrot_mav.mission import FRAME_CANONICAL, Cmd, Frame, MissionItem
+from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.mission import FRAME_CANONICAL, Cmd, Frame, MissionItem
 from sitl.mission_codec import decode_item, encode_item_float, encode_item_int
 from sitl.personality import Personality
 

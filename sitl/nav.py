@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sitl.model import GRAVITY_M_S2
+from carrot_mav.core.model import GRAVITY_M_S2
 
 _MIN_SPEED_M_S = 1.0
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from sitl.model import Wind
+from carrot_mav.core.model import Wind
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -21,10 +21,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from carrot_mav.geo import GeoPoint, PointNE
+from carrot_mav.core.geo import GeoPoint, PointNE
 from sitl.auto import MissionRunner
 from sitl.localgeo import ne_to_latlon
-from sitl.model import AircraftState, Command, ModelParams, step
+from carrot_mav.core.model import AircraftState, Command, ModelParams, step
 from sitl.nav import L1Gains, bank_for_accel, heading_hold_bank, loiter_lateral_accel
 from sitl.params import Tuning
 from sitl.personality import Personality

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-from carrot_mav.geo import PointNE
-from carrot_mav.guidance import CarrotGains, Line, NavState, Orbit, follow_line, follow_orbit
-from sitl.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import CarrotGains, Line, NavState, Orbit, follow_line, follow_orbit
+from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 
 
 def fly(shape: Line | Orbit, gains: CarrotGains, state: AircraftState, *, seconds: float,

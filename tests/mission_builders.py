@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from carrot_mav.geo import GeoPoint, ne_to_geodetic
-from carrot_mav.mission import Cmd, Mission, MissionItem, StartState
+from carrot_mav.core.geo import GeoPoint, ne_to_geodetic
+from carrot_mav.core.mission import Cmd, Mission, MissionItem, StartState
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 

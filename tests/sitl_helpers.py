@@ -27,7 +27,7 @@ import itertools
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.mission import MissionItem
+from carrot_mav.core.mission import MissionItem
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLIC_MISSIONS = ROOT.parent / "shared" / "missions-public"
@@ -245,7 +245,7 @@ def threaded_sitl(*urls: str, personality: str = "generic", speedup: float = 20.
     read ``server.autopilot.received`` / ``last_received_s`` / ``server.stats``); stopped on exit."""
     import threading
 
-    from carrot_mav.geo import GeoPoint
+    from carrot_mav.core.geo import GeoPoint
     from sitl.autopilot import Autopilot
     from sitl.params import ParamStore, Tuning
     from sitl.personality import personality as lookup

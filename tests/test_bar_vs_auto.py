@@ -13,12 +13,12 @@ import sys
 import numpy as np
 import pytest
 
-from carrot_mav.config import load_config
-from carrot_mav.flightlog import read_flight_log
-from carrot_mav.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.metrics import distance_to_path, planned_shapes
-from carrot_mav.mission_files import load_mission
-from carrot_mav.sequencer import plan_legs
+from carrot_mav.files.config import load_config
+from carrot_mav.files.flightlog import read_flight_log
+from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
+from carrot_mav.core.metrics import distance_to_path, planned_shapes
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.core.sequencer import plan_legs
 from tests.sitl_helpers import AUTO, ROOT, M, running_sitl
 from tests.udp_proxy import free_udp_port
 
@@ -54,7 +54,7 @@ def _fly_flight(wind: tuple[str, ...], tmp_path):
     port = free_udp_port()
     with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *wind, personality="arduplane", speedup=SPEEDUP,
                       duration_s=1500.0):
-        done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "fly", "--connect",
+        done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect",
                                f"udpin:127.0.0.1:{port}", "--mission", str(MISSION), "--upload", "--take-control",
                                "--exit-on-complete", "--max-flight-s", "90", "--out", str(tmp_path), "--json"],
                               capture_output=True, text=True, timeout=150, cwd=ROOT, check=False)

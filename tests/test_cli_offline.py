@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from carrot_mav.cli import main
-from carrot_mav.config import load_config
-from carrot_mav.flightlog import read_flight_log
-from carrot_mav.mission_files import load_mission
-from carrot_mav.simulate import simulate
+from carrot_mav.app.cli import main
+from carrot_mav.files.config import load_config
+from carrot_mav.files.flightlog import read_flight_log
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 PUBLIC = ROOT.parent / "shared" / "missions-public"
@@ -50,7 +50,7 @@ def test_check_lists_items_legs_and_notes(capsys):
 
 def test_simulate_writes_a_log_that_plot_reads_back(tmp_path, capsys):
     csv, png = tmp_path / "f.csv", tmp_path / "f.png"
-    assert main(["simulate", str(ROOT / "missions/demo.plan"), "--csv", str(csv), "--json"]) == 0
+    assert main(["simulate", str(ROOT / "carrot_mav/app/missions/demo.plan"), "--csv", str(csv), "--json"]) == 0
     summary = _json(capsys)
     log = read_flight_log(csv)
     assert len(log["time_s"]) == round(summary["flight_time_s"] / 0.05) + 1
@@ -62,16 +62,16 @@ def test_simulate_writes_a_log_that_plot_reads_back(tmp_path, capsys):
 def test_simulate_exit_1_when_the_mission_cannot_be_completed_in_time(tmp_path, capsys):
     config = tmp_path / "short.yaml"
     config.write_text("simulation:\n  max_time_s: 20\n")
-    assert main(["simulate", str(ROOT / "missions/demo.plan"), "--config", str(config), "--json"]) == 1
+    assert main(["simulate", str(ROOT / "carrot_mav/app/missions/demo.plan"), "--config", str(config), "--json"]) == 1
     assert _json(capsys)["completed"] is False
 
 
 @pytest.mark.parametrize("argv", [
     ["simulate", "missing.plan"],
-    ["simulate", "missions/demo.plan", "--wind-speed-m-s", "-3"],
-    ["simulate", "missions/demo.plan", "--max-jump-repeats", "-2"],
-    ["simulate", "missions/demo.plan", "--law", "rocket"],
-    ["check", "tests/data/e2e/loop_jump.yaml", "--config", "missions/demo.plan"],
+    ["simulate", "carrot_mav/app/missions/demo.plan", "--wind-speed-m-s", "-3"],
+    ["simulate", "carrot_mav/app/missions/demo.plan", "--max-jump-repeats", "-2"],
+    ["simulate", "carrot_mav/app/missions/demo.plan", "--law", "rocket"],
+    ["check", "tests/data/e2e/loop_jump.yaml", "--config", "carrot_mav/app/missions/demo.plan"],
 ])
 def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
@@ -85,8 +85,8 @@ def test_bad_input_exits_2_with_one_line_and_no_traceback(argv, capsys, monkeypa
 
 
 def test_in_8ms_wind_the_demo_completes_and_its_final_orbit_holds_within_5m():
-    mission = load_mission(ROOT / "missions/demo.plan")
-    from sitl.model import Wind
+    mission = load_mission(ROOT / "carrot_mav/app/missions/demo.plan")
+    from carrot_mav.core.model import Wind
 
     calm = simulate(mission, load_config()).summary
     windy = simulate(mission, load_config(), Wind.from_meteo(8.0, 1.0)).summary
@@ -100,7 +100,7 @@ def test_a_failed_flight_still_answers_json_with_exit_1(tmp_path, capsys):
     config = tmp_path / "quick.yaml"
     config.write_text("companion:\n  heartbeat_timeout_s: 0.5\n")
     code = main(["fly", "--connect", f"udpin:127.0.0.1:{free_udp_port()}", "--mission",
-                 str(ROOT / "missions/demo.plan"), "--config", str(config), "--json"])
+                 str(ROOT / "carrot_mav/app/missions/demo.plan"), "--config", str(config), "--json"])
     assert code == 1
     answer = _json(capsys)
     assert answer["ok"] is False and answer["completed"] is False and "heartbeat" in answer["error"]

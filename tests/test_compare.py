@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.compare import run_law
-from carrot_mav.mission_files import load_mission
-from sitl.model import Wind
+from carrot_mav.lab.compare import run_law
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.core.model import Wind
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_KEYS = {"completed", "legs_total", "legs_completed", "flight_time_s", "xtrack_rms_m", "xtrack_max_m",
@@ -20,7 +20,7 @@ SUMMARY_KEYS = {"completed", "legs_total", "legs_completed", "flight_time_s", "x
 
 
 def _cli(*args: str) -> tuple[int, dict]:
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "compare", *args, "--json"],
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "compare", *args, "--json"],
                           capture_output=True, text=True, timeout=120, check=False)
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 1, done.stderr
@@ -50,7 +50,7 @@ def test_compare_on_a_suite_directory_gives_one_object_per_mission_and_a_summary
 
 
 def test_an_unknown_law_is_bad_input():
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "compare", str(ROOT / "missions/bench/corner_030.yaml"),
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "compare", str(ROOT / "missions/bench/corner_030.yaml"),
                            "--laws", "carrot,pid"], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 2 and "pid" in done.stderr
 
@@ -84,7 +84,7 @@ def test_on_held_out_missions_default_carrot_path_rms_is_no_worse_than_l1(path):
 
 @pytest.mark.parametrize("turn_deg", [30.0, 90.0, 150.0, -120.0])
 def test_wind_aware_anticipation_is_r_tan_half_turn_in_calm_air_and_longer_with_a_tailwind(turn_deg):
-    from carrot_mav.sequencer import wind_turn_anticipation_m
+    from carrot_mav.core.sequencer import wind_turn_anticipation_m
 
     accel = 9.80665  # 45-degree bank
     turn = math.radians(turn_deg)

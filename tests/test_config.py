@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from carrot_mav.config import SCHEMA, default_values, load_config
-from carrot_mav.errors import ConfigError
+from carrot_mav.files.config import SCHEMA, default_values, load_config
+from carrot_mav.core.errors import ConfigError
 
 
 def test_every_default_has_a_schema_entry_and_validates():

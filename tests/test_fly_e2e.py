@@ -16,14 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.flightlog import read_flight_log, shapes_from_log
-from carrot_mav.metrics import distance_to_path
+from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
+from carrot_mav.core.metrics import distance_to_path
 from tests.sitl_helpers import FBWA, GUIDED, ROOT, running_sitl
 from tests.udp_proxy import UdpProxy, free_udp_port
 
 MAV_CMD_DO_SET_MODE = 176
 MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
-FLY = [sys.executable, "-m", "carrot_mav.cli", "fly"]
+FLY = [sys.executable, "-m", "carrot_mav.app.cli", "fly"]
 
 
 def _fly(port: int, out: Path, *extra: str, timeout_s: float = 120.0) -> tuple[int, dict]:
@@ -162,7 +162,7 @@ def test_when_telemetry_stops_setpoints_stop_within_a_second_and_resume_after(tm
 
 
 def test_the_demo_runs_to_completion_and_writes_its_three_files(tmp_path):
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "demo", "--speedup", "40", "--out",
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "demo", "--speedup", "40", "--out",
                            str(tmp_path), "--json"], capture_output=True, text=True, timeout=180, cwd=ROOT,
                           check=False)
     assert done.returncode == 0, done.stderr[-3000:]
@@ -180,7 +180,7 @@ def test_fly_vehicle_mission_flies_what_the_vehicle_holds(tmp_path):
     port = free_udp_port()
     with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", personality="arduplane", speedup=40.0,
                       duration_s=1500.0):
-        up = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "upload", "--connect", f"udpin:127.0.0.1:{port}",
+        up = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "upload", "--connect", f"udpin:127.0.0.1:{port}",
                              str(MISSION), "--json"], capture_output=True, text=True, timeout=60, cwd=ROOT,
                             check=False)
         assert up.returncode == 0 and json.loads(up.stdout)["verified"] is True

@@ -5,12 +5,12 @@ import math
 
 import pytest
 
-from carrot_mav.config import law_choice, load_config
-from carrot_mav.follower import Follower, Sample, TurnRateLoop
-from carrot_mav.geo import PointNE
-from carrot_mav.guidance import follow_line
-from carrot_mav.mission import Cmd
-from sitl.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.files.config import law_choice, load_config
+from carrot_mav.core.follower import Follower, Sample, TurnRateLoop
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import follow_line
+from carrot_mav.core.mission import Cmd
+from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 from tests.mission_builders import HOME, mission
 
 DT = 0.05
@@ -80,7 +80,7 @@ def test_the_follower_runs_the_law_for_the_active_leg():
                     ground_speed_m_s=22.0, heading_rad=0.2, airspeed_m_s=22.0)
     out = follower.step(sample)
     assert out.leg.index == 0 and out.alt_m == 100.0 and not out.complete
-    from carrot_mav.guidance import NavState
+    from carrot_mav.core.guidance import NavState
 
     nav = NavState(position=sample.position, course_rad=0.2, ground_speed_m_s=22.0, heading_rad=0.2,
                    airspeed_m_s=22.0)

@@ -7,7 +7,7 @@ import pymap3d
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from carrot_mav.geo import GeoPoint, geodetic_to_ne, ne_to_geodetic
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne, ne_to_geodetic
 
 origins = st.builds(
     GeoPoint,

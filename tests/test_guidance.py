@@ -6,10 +6,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from carrot_mav.config import load_config
-from carrot_mav.geo import PointNE
-from carrot_mav.guidance import CarrotGains, Line, NavState, Orbit, follow_line, follow_orbit, wrap_pi
-from sitl.model import AircraftState, Wind
+from carrot_mav.files.config import load_config
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import CarrotGains, Line, NavState, Orbit, follow_line, follow_orbit, wrap_pi
+from carrot_mav.core.model import AircraftState, Wind
 from tests.closed_loop import fly, settle_time
 
 coord = st.floats(-5000.0, 5000.0)

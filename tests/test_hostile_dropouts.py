@@ -19,13 +19,13 @@ from pathlib import Path
 
 import pytest
 
-from carrot_mav.geo import GeoPoint, geodetic_to_ne
-from carrot_mav.mission_files import load_mission
-from carrot_mav.mission_transfer import compare_missions
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.mavlink.mission_transfer import compare_missions
 from tests.sitl_helpers import FBWA, GUIDED, ROOT, running_sitl, turn_rate_deg_s
 from tests.udp_proxy import UdpProxy, free_udp_port
 
-CLI = [sys.executable, "-m", "carrot_mav.cli"]
+CLI = [sys.executable, "-m", "carrot_mav.app.cli"]
 LOOP_JUMP = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)  # the fake vehicle's default
 LONG = """# three corners and home: about 80 s of flight

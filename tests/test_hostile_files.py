@@ -3,7 +3,7 @@
 Given a malformed file (mission, config, signing key, flight log), every command that
 reads it prints exactly one line on stderr (``carrot-mav CMD: error: FILE[:LINE][ item N]:
 ...``), nothing on stdout, logs nothing, shows no traceback and exits 2. The CLI runs
-in-process (``carrot_mav.cli.main``) where no network is needed; a few real processes
+in-process (``carrot_mav.app.cli.main``) where no network is needed; a few real processes
 confirm it with the real logging set-up. The malformed mission files are the corpus of
 tests/test_mission_files.py (one or more of each kind), not a copy of it.
 
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-from carrot_mav.cli import main
-from carrot_mav.missionfiles.common import MAX_FILE_BYTES
+from carrot_mav.app.cli import main
+from carrot_mav.files.mission_common import MAX_FILE_BYTES
 from tests.sitl_helpers import ROOT
 from tests.test_mission_files import MALFORMED, Bad, row, wpl
 
@@ -299,11 +299,11 @@ def test_real_processes_print_exactly_one_line_and_exit_2(tmp_path: Path) -> Non
         "demo": (["demo", "--config", str(config), "--out", str(tmp_path / "d")], str(config)),
         "plot": (["plot", str(config), "-o", str(tmp_path / "p.png")], str(config)),
     }
-    procs = {name: subprocess.Popen([sys.executable, "-m", "carrot_mav.cli", *argv], cwd=ROOT, text=True,
+    procs = {name: subprocess.Popen([sys.executable, "-m", "carrot_mav.app.cli", *argv], cwd=ROOT, text=True,
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
              for name, (argv, _) in runs.items()}
     # and a reader that goes away at once (`carrot-mav check F | head -0`): no traceback either
-    piped = subprocess.Popen([sys.executable, "-m", "carrot_mav.cli", "check", str(GOOD_MISSION)], cwd=ROOT,
+    piped = subprocess.Popen([sys.executable, "-m", "carrot_mav.app.cli", "check", str(GOOD_MISSION)], cwd=ROOT,
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
     piped.stdout.close()
     _, err = piped.communicate(timeout=60)

@@ -22,12 +22,12 @@ import sys
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.mission_files import load_mission, loads_yaml
-from carrot_mav.mission_transfer import compare_missions
+from carrot_mav.files.mission_files import load_mission, loads_yaml
+from carrot_mav.mavlink.mission_transfer import compare_missions
 from tests.sitl_helpers import ROOT, running_sitl, stop_process
 from tests.udp_proxy import UdpProxy
 
-CLI = [sys.executable, "-m", "carrot_mav.cli"]
+CLI = [sys.executable, "-m", "carrot_mav.app.cli"]
 LOOP_JUMP = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
 SHORT = """# two corners and home: about 60 s of flight
 origin: {lat_deg: -35.363261, lon_deg: 149.165230, alt_m: 584.0}

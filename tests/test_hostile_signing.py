@@ -21,14 +21,14 @@ import pytest
 from MAVProxy.modules.mavproxy_signing import SigningModule
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.link import signing_key_from_file
-from carrot_mav.mission_files import loads_yaml
-from carrot_mav.mission_transfer import compare_missions
+from carrot_mav.mavlink.link import signing_key_from_file
+from carrot_mav.files.mission_files import loads_yaml
+from carrot_mav.mavlink.mission_transfer import compare_missions
 from sitl.__main__ import read_signing_key
 from tests.sitl_helpers import GUIDED, LOITER, ROOT, running_sitl, stop_process
 from tests.udp_proxy import UdpProxy, free_udp_port
 
-CLI = [sys.executable, "-m", "carrot_mav.cli"]
+CLI = [sys.executable, "-m", "carrot_mav.app.cli"]
 PASSPHRASE = "carrot chasing over a signed link"
 SHORT = """origin: {lat_deg: -35.363261, lon_deg: 149.165230, alt_m: 584.0}
 items:

@@ -1,13 +1,13 @@
-"""The L1 baseline (carrot_mav/l1.py): ArduPilot's branches, one by one, and closed loops."""
+"""The L1 baseline (carrot_mav/core/l1.py): ArduPilot's branches, one by one, and closed loops."""
 
 import math
 
 import pytest
 
-from carrot_mav.geo import PointNE
-from carrot_mav.guidance import Line, NavState, Orbit
-from carrot_mav.l1 import L1Controller, L1Params
-from sitl.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import Line, NavState, Orbit
+from carrot_mav.core.l1 import L1Controller, L1Params
+from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 
 P = L1Params()
 NORTH = Line(start=PointNE(north_m=0.0, east_m=0.0), end=PointNE(north_m=2000.0, east_m=0.0))

@@ -4,9 +4,9 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CORE = ["carrot_mav/geo.py", "carrot_mav/pilot.py", "carrot_mav/guidance.py", "carrot_mav/sequencer.py", "carrot_mav/mission.py",
-        "carrot_mav/mav_cmd.py", "carrot_mav/metrics.py", "carrot_mav/errors.py", "sitl/model.py",
-        "carrot_mav/l1.py"]
+CORE = ["carrot_mav/core/geo.py", "carrot_mav/core/pilot.py", "carrot_mav/core/guidance.py", "carrot_mav/core/sequencer.py", "carrot_mav/core/mission.py",
+        "carrot_mav/core/mav_cmd.py", "carrot_mav/core/metrics.py", "carrot_mav/core/errors.py", "carrot_mav/core/model.py",
+        "carrot_mav/core/l1.py", "carrot_mav/core/angles.py", "carrot_mav/core/modes.py"]
 FORBIDDEN_IN_CORE = {"pymavlink", "yaml", "socket", "time", "matplotlib", "asyncio", "threading", "select"}
 CORE_MODULES = {p.removesuffix(".py").replace("/", ".") for p in CORE}
 
@@ -35,7 +35,7 @@ def test_only_the_link_module_uses_mavutil_in_carrot_mav():
     users = [str(p.relative_to(ROOT)) for p in (ROOT / "carrot_mav").rglob("*.py")
              if any(name.startswith("pymavlink.mavutil") or name == "pymavlink.mavutil" for name in _imports(p))
              or "from pymavlink import mavutil" in p.read_text(encoding="utf-8")]
-    assert users in ([], ["carrot_mav/link.py"])
+    assert users in ([], ["carrot_mav/mavlink/link.py"])
 
 
 def test_only_simulating_apps_import_the_fake_vehicle_package():

@@ -20,9 +20,9 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.errors import LinkTimeout, ProtocolError
-from carrot_mav.link import Link, signing_key_from_file
-from carrot_mav.telemetry import AutopilotKind
+from carrot_mav.core.errors import LinkTimeout, ProtocolError
+from carrot_mav.mavlink.link import Link, signing_key_from_file
+from carrot_mav.mavlink.telemetry import AutopilotKind
 
 M = mavlink2
 STREAM_OF_ID = {M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: "GLOBAL_POSITION_INT", M.MAVLINK_MSG_ID_ATTITUDE: "ATTITUDE"}
@@ -315,7 +315,7 @@ def test_read_home_from_home_position():
 
 
 def test_read_home_falls_back_to_mission_item_0():
-    from carrot_mav.geo import GeoPoint
+    from carrot_mav.core.geo import GeoPoint
 
     server_mod = pytest.importorskip("sitl.mission_server")
     personality = pytest.importorskip("sitl.personality")
@@ -439,7 +439,7 @@ def test_signed_link_ignores_unsigned_or_wrongly_signed_telemetry(peer_key):
 
 
 def test_bad_connection_strings_are_config_errors():
-    from carrot_mav.errors import ConfigError
+    from carrot_mav.core.errors import ConfigError
 
     for url in ("foo", "udpfoo:1.2.3.4", "/tmp/replay.tlog", "udpin:127.0.0.1", "/dev/ttyUSB0,fast"):
         with pytest.raises(ConfigError):

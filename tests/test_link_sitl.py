@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from carrot_mav.link import Link
-from carrot_mav.telemetry import PLANE_MODES, AutopilotKind
+from carrot_mav.mavlink.link import Link
+from carrot_mav.mavlink.telemetry import PLANE_MODES, AutopilotKind
 from tests.test_upload_download import fake_vehicle
 
 pytest.importorskip("sitl.server")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.link_state import LinkState
-from carrot_mav.telemetry import AutopilotKind
+from carrot_mav.mavlink.link_state import LinkState
+from carrot_mav.mavlink.telemetry import AutopilotKind
 
 
 def sent_by(system: int, component: int, msg):

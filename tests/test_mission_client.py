@@ -12,9 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.errors import LinkTimeout, MissionError, ProtocolError
-from carrot_mav.mission import MissionItem
-from carrot_mav.mission_client import (
+from carrot_mav.core.errors import LinkTimeout, MissionError, ProtocolError
+from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_client import (
     MissionClient,
     MissionTiming,
     Phase,

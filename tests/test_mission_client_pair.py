@@ -12,11 +12,11 @@ import random
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.errors import LinkTimeout
-from carrot_mav.geo import GeoPoint
-from carrot_mav.mission import MissionItem
-from carrot_mav.mission_client import MissionClient
-from carrot_mav.mission_transfer import compare_missions
+from carrot_mav.core.errors import LinkTimeout
+from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_client import MissionClient
+from carrot_mav.mavlink.mission_transfer import compare_missions
 
 mission_server = pytest.importorskip("sitl.mission_server")
 personality = pytest.importorskip("sitl.personality")

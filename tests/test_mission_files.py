@@ -17,10 +17,10 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from carrot_mav.errors import MissionFileError
-from carrot_mav.geo import GeoPoint, geodetic_to_ne
-from carrot_mav.mission import Cmd, Mission, MissionItem
-from carrot_mav.mission_files import (
+from carrot_mav.core.errors import MissionFileError
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.core.mission import Cmd, Mission, MissionItem
+from carrot_mav.files.mission_files import (
     MAX_FILE_BYTES,
     MAX_ITEMS,
     detect_format,

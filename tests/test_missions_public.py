@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from carrot_mav.mission import Cmd, Mission
-from carrot_mav.mission_files import (
+from carrot_mav.core.mission import Cmd, Mission
+from carrot_mav.files.mission_files import (
     dumps_plan,
     dumps_wpl,
     dumps_yaml,

@@ -10,15 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.config import load_config
-from carrot_mav.mission_files import load_mission
-from carrot_mav.simulate import simulate
+from carrot_mav.files.config import load_config
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.simulate import simulate
 
 PAPER = Path(__file__).resolve().parents[1] / "missions" / "paper"
 
 
 def _cli_summary(name: str) -> dict:
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "simulate", str(PAPER / f"{name}.yaml"),
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "simulate", str(PAPER / f"{name}.yaml"),
                            "--json"], capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()

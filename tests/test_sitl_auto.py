@@ -5,8 +5,8 @@ import math
 
 import pytest
 
-from carrot_mav.geo import GeoPoint, geodetic_to_ne, ne_to_geodetic
-from carrot_mav.mission import Cmd, MissionItem
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne, ne_to_geodetic
+from carrot_mav.core.mission import Cmd, MissionItem
 from tests.sitl_helpers import AUTO, LOITER, M, running_sitl
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)

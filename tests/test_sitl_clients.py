@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from carrot_mav.mission_files import load_mission
+from carrot_mav.files.mission_files import load_mission
 from tests.sitl_helpers import GUIDED, PUBLIC_MISSIONS, running_sitl, stop_process
 
 WPL_FILE = PUBLIC_MISSIONS / "ardupilot/Tools/autotest/ArduPlane_Tests/MainFlight/ap1.txt"
@@ -74,7 +74,7 @@ def _to_raw(item, current_seq: int):
 
 
 def _from_raw(raw):
-    from carrot_mav.mission import MissionItem
+    from carrot_mav.core.mission import MissionItem
 
     scale = 1e-7 if raw.frame in GLOBAL_FRAMES else 1.0
     return MissionItem(seq=raw.seq, frame=raw.frame, command=raw.command, param1=raw.param1, param2=raw.param2,

@@ -13,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.geo import GeoPoint
-from carrot_mav.mission import MissionItem
+from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.mission import MissionItem
 from sitl.mission_server import MissionServer
 from sitl.personality import ARDUPLANE, GENERIC
 from tests.sitl_helpers import decode_item, encode_item

@@ -1,5 +1,5 @@
 """Mission upload and download over loopback UDP for every public mission file
-(../shared/missions-public, read with carrot_mav.mission_files), with both item encodings
+(../shared/missions-public, read with carrot_mav.files.mission_files), with both item encodings
 and both personalities; and an upload abandoned half way keeps the old mission."""
 
 import math
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.mission import FRAME_CANONICAL
-from carrot_mav.mission_files import load_mission
+from carrot_mav.core.mission import FRAME_CANONICAL
+from carrot_mav.files.mission_files import load_mission
 from tests.sitl_helpers import PUBLIC_MISSIONS, M, running_sitl
 
 FILES = sorted(p for p in PUBLIC_MISSIONS.rglob("*") if p.is_file() and p.name != "README.md")

@@ -6,7 +6,7 @@ must count the garbage, never raise, never fly NaN, and still answer afterwards.
 import math
 import random
 
-from carrot_mav.geo import GeoPoint
+from carrot_mav.core.geo import GeoPoint
 from sitl.autopilot import Autopilot
 from sitl.params import ParamStore, Tuning
 from sitl.personality import ARDUPLANE, GENERIC

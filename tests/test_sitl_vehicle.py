@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
 from sitl.autopilot import Autopilot
 from sitl.localgeo import ne_to_latlon
 from sitl.params import ParamStore, Tuning
@@ -191,8 +191,8 @@ def test_given_gps_noise_then_positions_scatter_by_sigma_and_the_seed_repeats_th
 
 
 def _square():
-    from carrot_mav.geo import ne_to_geodetic
-    from carrot_mav.mission import MissionItem
+    from carrot_mav.core.geo import ne_to_geodetic
+    from carrot_mav.core.mission import MissionItem
 
     items = [MissionItem(seq=0, frame=0, command=16, lat_deg=HOME.lat_deg, lon_deg=HOME.lon_deg, alt_m=584.0)]
     for seq, (n, e) in enumerate([(400.0, 0.0), (400.0, 400.0), (0.0, 400.0)], start=1):

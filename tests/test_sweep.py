@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.config import load_config
-from carrot_mav.mission_files import load_mission
-from carrot_mav.simulate import simulate
-from carrot_mav.sweep_engine import Lane, run_lanes
-from sitl.model import Wind
+from carrot_mav.files.config import load_config
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.simulate import simulate
+from carrot_mav.lab.sweep import Lane, run_lanes
+from carrot_mav.core.model import Wind
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [
@@ -50,7 +50,7 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
 
 def test_sweep_cli_prints_the_best_settings_as_json_with_progress_on_stderr(tmp_path):
     plot = tmp_path / "heat.png"
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
                            "--param", "k1=0.4:1.6:3", "--param", "lookahead_m=10,30", "--winds", "0@0,8@90",
                            "--plot", str(plot), "--json"], capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
@@ -63,6 +63,6 @@ def test_sweep_cli_prints_the_best_settings_as_json_with_progress_on_stderr(tmp_
 
 
 def test_a_setting_that_cannot_be_swept_is_bad_input():
-    done = subprocess.run([sys.executable, "-m", "carrot_mav.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
                            "--param", "model.bank_tau_s=0:1:3"], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 2 and "model.bank_tau_s" in done.stderr

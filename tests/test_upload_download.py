@@ -19,11 +19,11 @@ from pathlib import Path
 
 import pytest
 
-from carrot_mav.cli import main
-from carrot_mav.geo import GeoPoint
-from carrot_mav.mission import Mission, MissionItem
-from carrot_mav.mission_files import load_mission, save_mission
-from carrot_mav.mission_transfer import compare_missions
+from carrot_mav.app.cli import main
+from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.mission import Mission, MissionItem
+from carrot_mav.files.mission_files import load_mission, save_mission
+from carrot_mav.mavlink.mission_transfer import compare_missions
 from tests.test_link import Peer
 from tests.test_mission_client_pair import demo_items
 

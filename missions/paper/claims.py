@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from carrot_mav.config import load_config
-from carrot_mav.mission_files import load_mission
-from carrot_mav.simulate import simulate
+from carrot_mav.files.config import load_config
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.simulate import simulate
 
 HERE = Path(__file__).resolve().parent
 

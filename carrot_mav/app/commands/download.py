@@ -1,0 +1,72 @@
+"""``carrot-mav download --connect URL -o FILE``: save the vehicle's mission to a file.
+
+The format comes from the extension (.plan, .waypoints/.txt, .yaml/.yml); item 0 is
+whatever the vehicle holds there (its home, on ArduPilot). Exit 0 when saved, 1 when
+the link times out, the vehicle refuses or holds no mission, 2 for a bad flag or
+output name.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
+from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.core.errors import LinkTimeout, MissionFileError, ProtocolError
+from carrot_mav.core.mission import Mission
+from carrot_mav.files.mission_files import save_mission
+from carrot_mav.mavlink.mission_transfer import download_mission
+
+EXTENSIONS = (".plan", ".waypoints", ".txt", ".yaml", ".yml")
+READ_ATTEMPTS = 3
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("download", help="save the vehicle's mission to a file")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE",
+                        help="where to write (.plan, .waypoints/.txt, .yaml)")
+    add_link_args(parser, timeout_s=60.0)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = Path(args.output)
+    if out.suffix.lower() not in EXTENSIONS:
+        raise MissionFileError(f"unknown mission file extension (use {', '.join(EXTENSIONS)})", path=str(out))
+    summary = {"ok": False, "file": str(out), "connect": args.connect, "items": 0, "vehicle": None, "error": None}
+    with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
+        summary["vehicle"] = vehicle.as_dict()
+        items = _download(link, deadline)
+        summary.update(items=len(items), link=link.stats.as_dict())
+        if len(items) <= 1:
+            return _no_mission(args, summary)
+        save_mission(Mission(items=tuple(items), source=args.connect), out)
+        summary.update(ok=True)
+    if args.json:
+        emit_json(summary)
+    else:
+        sys.stdout.write(f"{out}: {len(items)} items from system {vehicle.system_id} "
+                         f"({vehicle.autopilot.value}), item 0 = home\n")
+    return EXIT_OK
+
+
+def _no_mission(args: argparse.Namespace, summary: dict) -> int:
+    """Nothing but (at most) home on the vehicle: nothing to save, the operation failed."""
+    summary["error"] = "the vehicle holds no mission (nothing after home): no file written"
+    if args.json:
+        emit_json(summary)
+    sys.stderr.write(f"carrot-mav download: error: {summary['error']}\n")
+    return EXIT_FAILED
+
+
+def _download(link, deadline: float) -> list:
+    """Up to READ_ATTEMPTS downloads within the deadline (a lossy link may need them)."""
+    for attempt in range(1, READ_ATTEMPTS + 1):
+        try:
+            return download_mission(link, timeout_s=max(0.0, deadline - link.now()))
+        except (LinkTimeout, ProtocolError):
+            if attempt == READ_ATTEMPTS or link.now() >= deadline:
+                raise
+    raise AssertionError("unreachable")

@@ -1,0 +1,173 @@
+"""``carrot-mav fly``: fly a mission with the carrot chaser through a live autopilot."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
+from carrot_mav.app.commands._common import UsageError, print_summary
+from carrot_mav.app.companion import Companion, FlyOptions
+from carrot_mav.files.config import load_config
+from carrot_mav.core.errors import CarrotMavError, ProtocolError
+from carrot_mav.core.mission import Mission
+
+log = logging.getLogger("carrot_mav.fly")
+
+
+def add_flight_args(parser: argparse.ArgumentParser) -> None:
+    """Flags shared by ``fly`` and ``demo``."""
+    parser.add_argument("--config", help="YAML config overriding the defaults")
+    parser.add_argument("--output", choices=("auto", "yaw-rate", "attitude", "heading"), default=None,
+                        help="how commands reach the autopilot (default auto: ArduPilot -> attitude, "
+                             "generic -> yaw-rate)")
+    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), default=None,
+                        help="guidance law (default: config, carrot); l1 = ArduPilot's L1 as a baseline")
+    parser.add_argument("--max-jump-repeats", type=int, metavar="N",
+                        help="follow DO_JUMP 'forever' only N times")
+    parser.add_argument("--out", metavar="DIR", help="write flight.csv and flight.tlog (and track.png) here")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--on-exit", choices=("none", "loiter", "rtl"), default=None,
+                        help="mode to hand back when the companion stops (default: config, none)")
+    parser.add_argument("--max-flight-s", type=float, metavar="S",
+                        help="stop following after S wall seconds")
+    parser.add_argument("--signing-key-file", metavar="F",
+                        help="MAVLink 2 signing: file holding the passphrase (key = SHA-256 of it)")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("fly", help="fly a mission through a live autopilot over MAVLink")
+    parser.add_argument("--connect", required=True, metavar="URL",
+                        help="pymavlink connection string, e.g. udpin:0.0.0.0:14550, tcp:HOST:5760, /dev/ttyACM0")
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--mission", metavar="F", help="mission file to fly (.plan, .waypoints/.txt, .yaml)")
+    source.add_argument("--vehicle-mission", action="store_true", help="fly the mission stored on the vehicle")
+    parser.add_argument("--upload", action="store_true", help="upload --mission to the vehicle first (verified)")
+    parser.add_argument("--take-control", action="store_true", help="ask the vehicle for GUIDED")
+    parser.add_argument("--exit-on-complete", action="store_true",
+                        help="stop when the mission is complete (default: keep orbiting the last point)")
+    parser.add_argument("--resume-after-pilot", action="store_true",
+                        help="resume following when GUIDED comes back after a pilot's mode change")
+    add_flight_args(parser)
+    parser.set_defaults(func=run)
+
+
+def flight_config(args: argparse.Namespace, mission: Mission | None):
+    overrides: dict = {}
+    if getattr(args, "law", None):
+        overrides.setdefault("guidance", {})["law"] = args.law
+    if getattr(args, "output", None):
+        overrides.setdefault("companion", {})["output"] = args.output
+    if getattr(args, "on_exit", None):
+        overrides.setdefault("companion", {})["on_exit"] = args.on_exit
+    if getattr(args, "resume_after_pilot", False):
+        overrides.setdefault("companion", {})["resume_after_pilot"] = True
+    repeats = getattr(args, "max_jump_repeats", None)
+    if repeats is not None:
+        if repeats < 0:
+            raise UsageError(f"--max-jump-repeats must be >= 0, got {repeats}")
+        overrides.setdefault("sequencer", {})["max_jump_repeats"] = repeats
+    else:
+        overrides.setdefault("sequencer", {})["max_jump_repeats"] = None  # a real flight follows the file
+    merged = {k: dict(v) for k, v in ((mission.config_overrides or {}) if mission else {}).items()}
+    for section, values in overrides.items():
+        merged.setdefault(section, {}).update(values)
+    source = f"{mission.source} config and flags" if mission is not None else "flags"
+    return load_config(args.config, merged, overrides_source=source)
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
+def run(args: argparse.Namespace) -> int:
+    from carrot_mav.mavlink.link import signing_key_from_file
+    from carrot_mav.files.mission_files import load_mission
+
+    if args.upload and not args.mission:
+        raise UsageError("--upload needs --mission")
+    if args.max_flight_s is not None and not args.max_flight_s > 0:
+        raise UsageError(f"--max-flight-s must be > 0, got {args.max_flight_s}")
+    mission = load_mission(args.mission) if args.mission else None
+    config = flight_config(args, mission)
+    key = signing_key_from_file(args.signing_key_file) if args.signing_key_file else None
+    out_dir = Path(args.out) if args.out else None
+    options = FlyOptions(output=config.get("companion.output"), take_control=args.take_control,
+                         exit_on_complete=args.exit_on_complete, on_exit=config.get("companion.on_exit"),
+                         resume_after_pilot=config.get("companion.resume_after_pilot"),
+                         max_flight_s=args.max_flight_s, out_dir=out_dir,
+                         status_line=sys.stderr.isatty() and not args.json)
+    summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key)
+    return report(summary, args.json, out_dir, args.mission or "vehicle mission")
+
+
+def fly_session(url: str, mission: Mission | None, config, options: FlyOptions, *, upload: bool,
+                signing_key: bytes | None = None) -> dict:
+    """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
+    from carrot_mav.mavlink.link import Link
+    from carrot_mav.mavlink.mission_transfer import download_mission, upload_and_verify
+
+    out_dir = options.out_dir
+    if out_dir is not None:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    link = Link.connect(url, source_component=config.get("companion.component_id"), signing_key=signing_key,
+                        heartbeat_timeout_s=3.0,
+                        tlog_path=out_dir / "flight.tlog" if out_dir is not None else None)
+    try:
+        vehicle = link.wait_heartbeat(config.get("companion.heartbeat_timeout_s"))
+        log.info("autopilot %s, vehicle type %d, system %d", vehicle.autopilot.value, vehicle.mav_type,
+                 vehicle.system_id)
+        if upload:
+            result = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home)
+            if not result.ok:
+                raise ProtocolError(f"upload not verified: {result.error or '; '.join(result.mismatches)}")
+            log.info("mission uploaded and verified (%d items)", result.items)
+        resync = "upload" if upload else "check" if mission is None else "none"
+        if mission is None:
+            items = download_mission(link)
+            mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
+            log.info("flying the vehicle's mission (%d items)", len(items))
+        companion = Companion(link, mission, config, replace(options, resync=resync))
+        summary = _fly(companion, vehicle, out_dir)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        link.close()
+    summary["tlog"] = str(out_dir / "flight.tlog") if out_dir is not None else None
+    return summary
+
+
+def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
+    try:
+        companion.prepare(vehicle)
+        companion.wait_guided()
+        companion.follow(out_dir / "flight.csv" if out_dir is not None else None)
+    except KeyboardInterrupt:
+        companion.record.stop_reason = "interrupted"
+        log.info("interrupted: no more setpoints")
+    if companion.options.status_line:
+        sys.stderr.write("\n")
+    companion.hand_back()
+    return companion.summary()
+
+
+def report(summary: dict, as_json: bool, out_dir: Path | None, mission_name: str) -> int:
+    """Plot (when there is an out dir), print the summary, and give the exit code."""
+    if out_dir is not None and summary.get("log_csv"):
+        try:
+            from carrot_mav.app.commands.plot import plot_log
+
+            summary["plot"] = str(plot_log(summary["log_csv"], out_dir / "track.png"))
+        except CarrotMavError as exc:  # a plot must never lose a flight's summary
+            log.warning("no plot: %s", exc)
+    if as_json:
+        emit_json(summary)
+    else:
+        print_summary({"mission": mission_name, **summary})
+        sys.stdout.write(f"  profile: {summary['profile']}  paused {summary['paused_s']:.1f} s  "
+                         f"stop: {summary['stop_reason']}\n")
+    return EXIT_OK if summary["completed"] else EXIT_FAILED

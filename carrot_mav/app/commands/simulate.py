@@ -1,0 +1,71 @@
+"""``carrot-mav simulate MISSION``: fly a mission offline (no MAVLink) and report."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
+from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
+from carrot_mav.files.config import load_config
+from carrot_mav.core.metrics import planned_shapes
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.simulate import simulate, write_log
+from carrot_mav.core.model import Wind
+
+log = logging.getLogger("carrot_mav.lab.simulate")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("simulate", help="fly a mission offline on the point-mass model")
+    parser.add_argument("mission", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
+    parser.add_argument("--config", help="YAML config overriding the defaults")
+    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), help="guidance law (default: config)")
+    add_wind_args(parser)
+    parser.add_argument("--max-jump-repeats", type=int, metavar="N",
+                        help="follow DO_JUMP 'forever' N times (default: config, 1)")
+    parser.add_argument("--plot", metavar="PNG", help="write the track and cross-track plot")
+    parser.add_argument("--csv", metavar="F", help="write one row per control step")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    wind = Wind.from_meteo(*wind_from_args(args))
+    mission = load_mission(args.mission)
+    overrides: dict = {}
+    if args.law:
+        overrides.setdefault("guidance", {})["law"] = args.law
+    if args.max_jump_repeats is not None:
+        if args.max_jump_repeats < 0:
+            raise UsageError(f"--max-jump-repeats must be >= 0, got {args.max_jump_repeats}")
+        overrides.setdefault("sequencer", {})["max_jump_repeats"] = args.max_jump_repeats
+    config = load_config(args.config, _deep_merge(mission.config_overrides or {}, overrides),
+                         overrides_source=f"{args.mission} config")
+    result = simulate(mission, config, wind)
+    summary = {"mission": args.mission, **result.summary}
+    if args.csv:
+        write_log(result, args.csv)
+        summary["csv"] = args.csv
+    if args.plot:
+        from carrot_mav.files.plots import plot_track
+
+        title = f"{Path(args.mission).name}: {config.get('guidance.law')}"
+        plot_track(result.trace, planned_shapes(result.legs, extend_endless=False), args.plot, title=title)
+        summary["plot"] = args.plot
+    for note in result.notes:
+        log.info("%s", note)
+    if args.json:
+        emit_json(summary)
+    else:
+        print_summary(summary)
+    return EXIT_OK if summary["completed"] else EXIT_FAILED
+
+
+def _deep_merge(base: dict, extra: dict) -> dict:
+    merged = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
+    for section, values in extra.items():
+        merged.setdefault(section, {})
+        merged[section].update(values)
+    return merged

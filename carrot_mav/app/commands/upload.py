@@ -1,0 +1,55 @@
+"""``carrot-mav upload --connect URL FILE``: upload a mission and verify it by read-back.
+
+Exit 0 exactly when the vehicle ACKed the upload ACCEPTED and the mission read back
+matches (same commands, frames with 6 and 3 as one, params, positions within 1e-7
+degrees; item 0 not compared on ArduPilot, which keeps its own home there); 1 when
+the link times out, the vehicle rejects the mission or the read-back differs; 2 for a
+bad file or flag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
+from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.mavlink.mission_transfer import upload_and_verify
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("upload", help="upload a mission file to the vehicle and verify it")
+    parser.add_argument("file", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
+    add_link_args(parser, timeout_s=60.0)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    mission = load_mission(args.file)
+    summary = {"ok": False, "file": args.file, "connect": args.connect, "items": len(mission.items),
+               "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None}
+    with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
+        summary["vehicle"] = vehicle.as_dict()
+        report = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home,
+                                   timeout_s=max(0.0, deadline - link.now()))
+        summary.update(ok=report.ok, accepted=report.accepted, verified=report.verified,
+                       mismatches=list(report.mismatches), read_attempts=report.read_attempts,
+                       error=report.error, link=link.stats.as_dict())
+    if args.json:
+        emit_json(summary)
+    else:
+        _print_human(summary, vehicle.autopilot.value)
+    return EXIT_OK if report.ok else EXIT_FAILED
+
+
+def _print_human(summary: dict, autopilot: str) -> None:
+    where = f"system {summary['vehicle']['system_id']} ({autopilot})"
+    if summary["ok"]:
+        sys.stdout.write(f"{summary['file']}: {summary['items']} items uploaded to {where}, "
+                         "accepted and read back identical\n")
+        return
+    sys.stdout.write(f"{summary['file']}: uploaded to {where} and accepted, but the read-back "
+                     f"{'differs' if summary['mismatches'] else 'failed'}\n")
+    for line in summary["mismatches"] or [summary["error"]]:
+        sys.stdout.write(f"  {line}\n")

@@ -1,0 +1,109 @@
+"""Output profiles: how the law's course-rate command reaches the autopilot (DESIGN.md).
+
+- ``yaw-rate``: SET_POSITION_TARGET_LOCAL_NED, frame 1, yaw rate and z (the generic vehicle);
+- ``attitude``: SET_ATTITUDE_TARGET bank angle, mask 0xC6, through ``TurnRateLoop``, with
+  altitude by SET_POSITION_TARGET_GLOBAL_INT and speed by MAV_CMD_GUIDED_CHANGE_SPEED
+  (ArduPlane, which ignores yaw-rate setpoints);
+- ``heading``: MAV_CMD_GUIDED_CHANGE_HEADING with the desired course and the acceleration limit.
+
+``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+from carrot_mav.core.errors import CarrotMavError
+from carrot_mav.core.follower import Sample, StepOutput, TurnRateLoop
+from carrot_mav.mavlink.telemetry import AutopilotKind, VehicleInfo
+
+log = logging.getLogger(__name__)
+
+PROFILES = ("yaw-rate", "attitude", "heading")
+_REFRESH_S = 2.0  # altitude and speed targets are re-sent this often (vehicle time)
+
+
+class UnsupportedAutopilot(CarrotMavError):
+    """The autopilot cannot be flown by any profile yet (exit 2)."""
+
+
+def resolve_profile(requested: str, vehicle: VehicleInfo) -> tuple[str, str]:
+    """(profile, reason) for ``requested`` (``auto`` or a profile name)."""
+    if requested != "auto":
+        if requested not in PROFILES:
+            raise CarrotMavError(f"unknown output profile {requested!r}")
+        return requested, "asked for with --output"
+    if vehicle.autopilot is AutopilotKind.PX4:
+        raise UnsupportedAutopilot(
+            "PX4 is not supported yet: its fixed-wing offboard mode takes position setpoints only "
+            "(use --output heading or yaw-rate at your own risk)")
+    if vehicle.autopilot is AutopilotKind.ARDUPILOT:
+        if not vehicle.is_fixed_wing:
+            log.warning("ArduPilot vehicle type %d is not a fixed-wing aircraft", vehicle.mav_type)
+        return "attitude", "ArduPilot ignores yaw-rate setpoints in GUIDED; it obeys SET_ATTITUDE_TARGET bank"
+    return "yaw-rate", f"{vehicle.autopilot.value} autopilot: yaw-rate setpoints are the project's own contract"
+
+
+@dataclass(slots=True)
+class SentCommand:
+    """What a profile sent for one step (for the flight log)."""
+
+    yaw_rate_rad_s: float
+    bank_rad: float | None = None
+
+
+class ProfileSender:
+    """Sends one step's command through a link in one profile."""
+
+    def __init__(self, profile: str, link, *, bank_limit_rad: float, accel_limit_m_s2: float,
+                 turn_rate_gain: float, trim_limit: float) -> None:
+        if profile not in PROFILES:
+            raise CarrotMavError(f"unknown output profile {profile!r}")
+        self.profile = profile
+        self.link = link
+        self.accel_limit_m_s2 = accel_limit_m_s2
+        self.turn_loop = TurnRateLoop(gain_per_s=turn_rate_gain, trim_limit=trim_limit,
+                                      bank_limit_rad=bank_limit_rad)
+        self._alt_sent: tuple[float, float] | None = None  # (alt, vehicle time)
+        self._speed_sent: tuple[float | None, float] | None = None
+        self.sent = 0
+
+    def send(self, sample: Sample, out: StepOutput) -> SentCommand:
+        rate = out.guidance.yaw_rate_rad_s
+        if self.profile == "yaw-rate":
+            self.link.send_yaw_rate(rate, out.alt_m)
+            command = SentCommand(yaw_rate_rad_s=rate)
+        elif self.profile == "attitude":
+            self.turn_loop.observe(sample.time_s, sample.heading_rad, roll_rad=sample.roll_rad,
+                                   airspeed_m_s=sample.airspeed_m_s)
+            bank = self.turn_loop.bank_for(rate, sample.airspeed_or_ground_m_s)
+            self.link.send_bank(bank, sample.heading_rad)
+            self._keep_altitude(sample, out)
+            command = SentCommand(yaw_rate_rad_s=rate, bank_rad=bank)
+        else:
+            self.link.change_heading(out.guidance.desired_course_rad, self.accel_limit_m_s2)
+            self._keep_altitude(sample, out)
+            command = SentCommand(yaw_rate_rad_s=rate)
+        self._keep_speed(sample, out)
+        self.sent += 1
+        return command
+
+    def forget(self) -> None:
+        """Send the altitude and speed targets again with the next step (the vehicle restarted)."""
+        self._alt_sent = None
+        self._speed_sent = None
+
+    def _keep_altitude(self, sample: Sample, out: StepOutput) -> None:
+        last = self._alt_sent
+        if last is None or last[0] != out.alt_m or sample.time_s - last[1] >= _REFRESH_S:
+            self.link.send_altitude(out.alt_m)
+            self._alt_sent = (out.alt_m, sample.time_s)
+
+    def _keep_speed(self, sample: Sample, out: StepOutput) -> None:
+        if out.speed_m_s is None:
+            return
+        last = self._speed_sent
+        if last is None or last[0] != out.speed_m_s or sample.time_s - last[1] >= 5 * _REFRESH_S:
+            self.link.change_speed(out.speed_m_s)
+            self._speed_sent = (out.speed_m_s, sample.time_s)

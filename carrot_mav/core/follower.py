@@ -1,0 +1,161 @@
+"""The companion's brain for one control step, pure: telemetry sample in, command out.
+
+``Follower`` owns the sequencer and the law: each new position sample gives the active
+leg, the law's output and the altitude and speed to hold. ``TurnRateLoop`` turns a
+commanded turn (heading) rate into a bank angle for autopilots that take bank (ArduPlane):
+phi = atan(V_air r (1 + trim) / g), where the trim integrates the relative error between
+commanded and measured heading rate, within limits. (The law's output is the heading rate
+that gives its course rate in wind, so the loop closes on the heading, not the course.) A real ArduPlane turned at about 74 %
+of the ideal coordinated rate at a held bank (AUTOPILOTS.md): the trim absorbs that.
+No clock and no I/O: times are the vehicle's own (time_boot_ms), passed in.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from carrot_mav.core.geo import GeoPoint, PointNE
+from carrot_mav.core.guidance import GRAVITY_M_S2, Guidance, NavState, wrap_pi
+from carrot_mav.core.mission import Mission
+from carrot_mav.core.pilot import LawChoice, make_pilot
+from carrot_mav.core.sequencer import Leg
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class Sample:
+    """One telemetry sample in the local frame.
+
+    time_s: vehicle boot time [s]; position: local north/east [m]; alt_m: altitude above
+    the origin [m]; course_rad / ground_speed_m_s: from the GPS velocity; heading_rad:
+    yaw [rad]; airspeed_m_s [m/s], None when the vehicle reports none (the ground speed
+    stands in for it, and no wind is estimated); roll_rad: measured bank [rad] or None.
+    """
+
+    time_s: float
+    position: PointNE
+    alt_m: float
+    course_rad: float
+    ground_speed_m_s: float
+    heading_rad: float
+    airspeed_m_s: float | None
+    roll_rad: float | None = None
+
+    @property
+    def airspeed_or_ground_m_s(self) -> float:
+        return self.ground_speed_m_s if self.airspeed_m_s is None else self.airspeed_m_s
+
+    def wind_estimate(self) -> tuple[float, float] | None:
+        """Wind (north, east) [m/s] = ground velocity - air velocity along the heading."""
+        if self.airspeed_m_s is None:
+            return None
+        return (self.ground_speed_m_s * math.cos(self.course_rad) - self.airspeed_m_s * math.cos(self.heading_rad),
+                self.ground_speed_m_s * math.sin(self.course_rad) - self.airspeed_m_s * math.sin(self.heading_rad))
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class StepOutput:
+    """What one control step decided."""
+
+    leg: Leg
+    guidance: Guidance
+    alt_m: float
+    speed_m_s: float | None
+    complete: bool
+
+
+class Follower:
+    """Sequencer + law for a mission (any law of ``carrot_mav.core.pilot``), fed samples in time order."""
+
+    def __init__(self, mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE,
+                 start_alt_m: float) -> None:
+        self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m)
+
+    def step(self, sample: Sample) -> StepOutput:
+        leg = self.sequencer.update(sample.position, sample.alt_m, sample.time_s, sample.ground_speed_m_s,
+                                    wind_m_s=sample.wind_estimate())
+        nav = NavState(position=sample.position, course_rad=sample.course_rad,
+                       ground_speed_m_s=sample.ground_speed_m_s, heading_rad=sample.heading_rad,
+                       airspeed_m_s=sample.airspeed_or_ground_m_s)
+        guidance = self._steer(nav, leg, sample.time_s)
+        return StepOutput(leg=leg, guidance=guidance, alt_m=leg.alt_m, speed_m_s=leg.speed_m_s,
+                          complete=self.sequencer.complete)
+
+
+class TurnRateLoop:
+    """Turn-rate command -> bank angle, with an integral trim on the measured rate.
+
+    gain_per_s: integral gain on the relative rate error [1/s], >= 0 (0 = open loop)
+    trim_limit: |trim| <= this (a fraction of the commanded rate), in [0, 1)
+    bank_limit_rad: the bank command never exceeds this [rad]
+    The trim only learns while the commanded rate is well away from zero (0.03 rad/s)
+    and the bank is not at its limit, so straight flight and saturation do not wind it up.
+    """
+
+    _MIN_RATE_RAD_S = 0.03
+    _MIN_ROLL_RAD = math.radians(10.0)
+    _FILTER_S = 0.3
+    _LEARN_S = 1.0
+
+    def __init__(self, *, gain_per_s: float, trim_limit: float, bank_limit_rad: float) -> None:
+        if gain_per_s < 0.0 or not 0.0 <= trim_limit < 1.0 or not 0.0 < bank_limit_rad < 1.5:
+            raise ValueError("gain_per_s >= 0, trim_limit in [0, 1), bank_limit_rad in (0, 1.5)")
+        self.gain_per_s = gain_per_s
+        self.trim_limit = trim_limit
+        self.bank_limit_rad = bank_limit_rad
+        self.trim = 0.0
+        self.measured_rate_rad_s = 0.0
+        self.measured_roll_rad = 0.0
+        self._last: tuple[float, float] | None = None  # (time_s, course_rad)
+        self._last_command = 0.0
+        self._saturated = False
+
+    def observe(self, time_s: float, heading_rad: float, *, roll_rad: float | None = None,
+                airspeed_m_s: float | None = None) -> None:
+        """Feed the heading (yaw) and, when known, the measured roll and airspeed.
+
+        The trim learns from the measured turn rate: with roll and airspeed, directly from
+        the airframe's turn efficiency eta = r V / (g tan(roll)) whenever the bank is over
+        10 degrees (trim -> 1/eta - 1, a 1 s filter; this works at the bank limit too);
+        otherwise by integrating the relative error between commanded and measured rate.
+        """
+        if self._last is not None:
+            dt = time_s - self._last[0]
+            if dt <= 0.0 or dt > 1.0:  # repeated, reordered or after a gap: start again
+                self._last = (time_s, heading_rad)
+                return
+            raw = wrap_pi(heading_rad - self._last[1]) / dt
+            alpha = dt / (self._FILTER_S + dt)
+            self.measured_rate_rad_s += alpha * (raw - self.measured_rate_rad_s)
+            if roll_rad is not None and airspeed_m_s is not None:
+                self.measured_roll_rad += alpha * (roll_rad - self.measured_roll_rad)
+                self._learn_from_roll(dt, airspeed_m_s)
+            else:
+                self._learn_from_command(dt)
+        self._last = (time_s, heading_rad)
+
+    def _learn_from_roll(self, dt: float, airspeed_m_s: float) -> None:
+        roll = self.measured_roll_rad
+        if abs(roll) < self._MIN_ROLL_RAD or airspeed_m_s < 1.0 or self.gain_per_s == 0.0:
+            return
+        ideal = GRAVITY_M_S2 * math.tan(roll) / airspeed_m_s
+        efficiency = self.measured_rate_rad_s / ideal
+        if not 0.2 < efficiency < 2.0:
+            return  # rolling through a reversal: the ratio means nothing
+        target = min(max(1.0 / efficiency - 1.0, -self.trim_limit), self.trim_limit)
+        self.trim += min(1.0, dt / self._LEARN_S) * (target - self.trim)
+
+    def _learn_from_command(self, dt: float) -> None:
+        commanded = self._last_command
+        if abs(commanded) > self._MIN_RATE_RAD_S and not self._saturated:
+            error = (commanded - self.measured_rate_rad_s) / commanded
+            self.trim += self.gain_per_s * error * dt
+            self.trim = min(max(self.trim, -self.trim_limit), self.trim_limit)
+
+    def bank_for(self, rate_rad_s: float, airspeed_m_s: float) -> float:
+        """The bank to command for this course rate [rad], within the bank limit."""
+        self._last_command = rate_rad_s
+        wanted = math.atan(max(airspeed_m_s, 0.0) * rate_rad_s * (1.0 + self.trim) / GRAVITY_M_S2)
+        limit = self.bank_limit_rad
+        self._saturated = abs(wanted) >= limit
+        return min(max(wanted, -limit), limit)

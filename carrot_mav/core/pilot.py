@@ -1,0 +1,63 @@
+"""A pilot = a sequencer plus the law that flies its legs, chosen by name.
+
+``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser;
+``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1 controller.
+Shared by the offline simulator and the companion's follower, so that a law behaves
+the same in both. Pure: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from carrot_mav.core.geo import GeoPoint, PointNE
+from carrot_mav.core.guidance import CarrotGains, Guidance, NavState, follow_line, follow_orbit
+from carrot_mav.core.l1 import L1Params, L1Pilot, L1Sequencer
+from carrot_mav.core.mission import Mission
+from carrot_mav.core.sequencer import Leg, Sequencer, SequencerSettings
+
+LAWS = ("carrot", "carrot-paper", "l1")
+
+Steer = Callable[[NavState, Leg, float], Guidance]
+"""(nav, active leg, time_s) -> the law's output."""
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class LawChoice:
+    """Everything that selects and tunes a law."""
+
+    law: str
+    gains: CarrotGains
+    settings: SequencerSettings
+    l1: L1Params
+
+    def __post_init__(self) -> None:
+        if self.law not in LAWS:
+            raise ValueError(f"law must be one of {', '.join(LAWS)}, got {self.law!r}")
+
+
+def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE,
+               start_alt_m: float, start_seq: int = 1) -> tuple[Sequencer, Steer]:
+    """The sequencer (flying from item ``start_seq``) and the steering function for ``choice.law``."""
+    if choice.law == "l1":
+        # ArduPlane leaves a loiter as soon as its condition is met (heading not required);
+        # the carrot-only switching options do not apply to it
+        settings = replace(choice.settings, turn_anticipation=False, orbit_entry_anticipation=False,
+                           loiter_exit_alignment=False, anticipation_wind=False)
+        sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m,
+                                start_seq=start_seq, l1=choice.l1)
+        pilot = L1Pilot(choice.l1)
+        return sequencer, lambda nav, leg, t: pilot.guide(nav, leg, sequencer.peek_next(), t)
+    sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
+                          start_seq=start_seq)
+    gains = choice.gains
+    return sequencer, lambda nav, leg, t: carrot_steer(nav, leg, gains)
+
+
+def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains) -> Guidance:
+    """The carrot chaser for the leg's shape."""
+    if leg.line is not None:
+        return follow_line(nav, leg.line, gains)
+    assert leg.orbit is not None
+    return follow_orbit(nav, leg.orbit, gains)

@@ -1,0 +1,277 @@
+"""QGroundControl ``.plan`` files (JSON).
+
+Read: ``mission.plannedHomePosition`` [lat, lon, alt] becomes item 0 (frame 0,
+NAV_WAYPOINT); ``mission.items`` become items 1..N in file order, with survey and
+corridor-scan ComplexItems replaced by the SimpleItems QGroundControl stored for them
+under ``TransectStyleComplexItem.Items``. Structure scans and landing patterns store no
+items and are refused. ``null`` params read as NaN. A DO_JUMP's param1 in a .plan is
+the target's ``doJumpId``; it is turned into the target's seq. ``//`` comments (PX4's
+own test plans have them) are removed before parsing.
+
+One .plan detail is interpreted: an item in QGroundControl's "calculated above terrain"
+altitude mode (AltitudeMode 3) whose AMSL altitude was never computed (params[6] null)
+is read as a terrain-frame item (frame 10) at its planned ``Altitude`` above terrain,
+which is what it asks for; any other NaN position is refused.
+
+Write: a Plan that QGroundControl opens (fileType Plan, mission version 2, empty
+geoFence and rallyPoints), doJumpId = seq, DO_JUMP param1 = target seq, NaN -> null.
+The WPL ``current`` flag has no place in a .plan and is not written.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import replace
+from typing import NoReturn
+
+from carrot_mav.core.mission import Cmd, Frame, Mission, MissionItem
+from carrot_mav.files.mission_common import (
+    GLOBAL_FRAMES,
+    LOCATION_COMMANDS,
+    MAX_ITEMS,
+    as_float,
+    check_items,
+    decode_text,
+    fail,
+    make_item,
+    unknown_home,
+    whole,
+)
+from carrot_mav.files.jsontext import parse_json
+
+_log = logging.getLogger(__name__)
+
+_TRANSECT_TYPES = ("survey", "CorridorScan")
+_REFUSED_TYPES = {
+    "StructureScan": "a structure scan stores no generated items in the file (QGroundControl "
+    "rebuilds them), and it is a multicopter pattern",
+    "fwLandingPattern": "a landing pattern stores only its geometry, not items, and landing "
+    "stays with the autopilot; use plain DO_LAND_START / loiter / NAV_LAND items instead",
+    "vtolLandingPattern": "a landing pattern stores only its geometry, not items, and landing "
+    "stays with the autopilot; use plain DO_LAND_START / loiter / NAV_LAND items instead",
+}
+_ALT_MODE_CALC_ABOVE_TERRAIN = 3
+_ALT_MODE_FOR_FRAME = {0: 2, 5: 2, 3: 1, 6: 1, 10: 4, 11: 4}  # QGC AltitudeMode by MAV_FRAME
+
+
+class _Reader:
+    """Typed access to JSON values, failing with the key path, file and item."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, path: str, message: str, item: int | None = None) -> NoReturn:
+        fail(f"{path}: {message}", self.source, item=item)
+
+    def get(self, obj: dict, key: str, path: str, kind: type | tuple, item: int | None = None,
+            required: bool = True) -> object:
+        if key not in obj:
+            if required:
+                self.fail(path, f"missing key '{key}'", item)
+            return None
+        value = obj[key]
+        if not isinstance(value, kind) or (kind is not bool and isinstance(value, bool)):
+            self.fail(f"{path}.{key}", f"must be {_kind_name(kind)}, got {_json_type(value)}", item)
+        return value
+
+    def integer(self, obj: dict, key: str, path: str, item: int | None, low: int, high: int,
+                required: bool = True) -> int | None:
+        value = self.get(obj, key, path, (int, float), item, required)
+        if value is None:
+            return None
+        number = as_float(value)
+        if number is None or not whole(number) or not low <= number <= high:
+            self.fail(f"{path}.{key}", f"must be a whole number within [{low}, {high}], got {value!r}", item)
+        return int(number)  # type: ignore[arg-type]
+
+
+def _kind_name(kind: type | tuple) -> str:
+    names = {dict: "an object", list: "an array", str: "a string", bool: "true or false"}
+    if isinstance(kind, tuple):
+        return "a number"
+    return names.get(kind, kind.__name__)
+
+
+def _json_type(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true/false"
+    return {dict: "an object", list: "an array", str: "a string"}.get(type(value), "a number")
+
+
+def _params(reader: _Reader, obj: dict, path: str, seq: int) -> list[float]:
+    params = reader.get(obj, "params", path, list, seq)
+    if len(params) != 7:  # type: ignore[arg-type]
+        reader.fail(f"{path}.params", f"must hold 7 values, got {len(params)}", seq)  # type: ignore[arg-type]
+    values = []
+    for index, value in enumerate(params):  # type: ignore[arg-type]
+        number = math.nan if value is None else as_float(value)
+        if number is None or math.isinf(number):
+            message = f"must be a finite number or null, got {value!r}"[:120]
+            reader.fail(f"{path}.params[{index}]", message, seq)
+        values.append(number)
+    return values
+
+
+def _simple(reader: _Reader, obj: object, path: str, seq: int) -> tuple[MissionItem, int | None]:
+    if not isinstance(obj, dict):
+        reader.fail(path, f"must be an object, got {_json_type(obj)}", seq)
+    kind = reader.get(obj, "type", path, str, seq, required=False)
+    if kind not in (None, "SimpleItem"):
+        reader.fail(f"{path}.type", f"expected 'SimpleItem', got {kind!r}"[:120], seq)
+    command = reader.integer(obj, "command", path, seq, 0, 65535)
+    frame = reader.integer(obj, "frame", path, seq, 0, 255)
+    p1, p2, p3, p4, lat, lon, alt = _params(reader, obj, path, seq)
+    autocontinue = reader.get(obj, "autoContinue", path, bool, seq)
+    jump_id = reader.integer(obj, "doJumpId", path, seq, -(2**31), 2**31 - 1, required=False)
+    calculated = obj.get("AltitudeMode") == _ALT_MODE_CALC_ABOVE_TERRAIN
+    if math.isnan(alt) and command in LOCATION_COMMANDS and calculated:
+        planned = as_float(obj.get("Altitude"))
+        if planned is not None and math.isfinite(planned):
+            _log.info("%s %s: AMSL altitude not calculated; read as %r m above terrain (frame 10)",
+                      reader.source, path, planned)
+            frame, alt = Frame.GLOBAL_TERRAIN_ALT, planned
+    item = make_item(reader.source, seq=seq, frame=frame, command=command, param1=p1, param2=p2,
+                     param3=p3, param4=p4, lat_deg=lat, lon_deg=lon, alt_m=alt, autocontinue=autocontinue)
+    return item, jump_id
+
+
+def _complex(reader: _Reader, obj: dict, path: str, first_seq: int) -> list[tuple[MissionItem, int | None]]:
+    kind = reader.get(obj, "complexItemType", path, str, first_seq)
+    if kind in _REFUSED_TYPES:
+        reader.fail(path, f"complexItemType {kind!r} is not supported: {_REFUSED_TYPES[kind]}", first_seq)
+    if kind not in _TRANSECT_TYPES:
+        reader.fail(path, f"unknown complexItemType {kind!r}"[:120], first_seq)
+    transect = reader.get(obj, "TransectStyleComplexItem", path, dict, first_seq)
+    inner = f"{path}.TransectStyleComplexItem"
+    generated = reader.get(transect, "Items", inner, list, first_seq)  # type: ignore[arg-type]
+    if not generated:
+        reader.fail(f"{inner}.Items", f"the {kind} holds no generated items (save it again with "
+                    "QGroundControl)", first_seq)
+    if first_seq + len(generated) > MAX_ITEMS + 1:  # type: ignore[arg-type]
+        fail(f"too many items (the limit is {MAX_ITEMS})", reader.source)
+    return [_simple(reader, entry, f"{inner}.Items[{j}]", first_seq + j)
+            for j, entry in enumerate(generated)]  # type: ignore[arg-type]
+
+
+def _expand(reader: _Reader, entries: list) -> tuple[list[MissionItem], list[int | None], list[str]]:
+    items: list[MissionItem] = []
+    jump_ids: list[int | None] = []
+    paths: list[str] = []
+    for index, entry in enumerate(entries):
+        path, seq = f"mission.items[{index}]", len(items) + 1
+        if seq > MAX_ITEMS:
+            fail(f"too many items (the limit is {MAX_ITEMS})", reader.source)
+        if isinstance(entry, dict) and entry.get("type") == "ComplexItem":
+            produced = _complex(reader, entry, path, seq)
+            paths += [f"{path} (generated item {j})" for j in range(len(produced))]
+        else:
+            if isinstance(entry, dict):
+                reader.get(entry, "type", path, str, seq)
+            produced = [_simple(reader, entry, path, seq)]
+            paths.append(path)
+        for item, jump_id in produced:
+            items.append(item)
+            jump_ids.append(jump_id)
+    return items, jump_ids, paths
+
+
+def _resolve_jumps(reader: _Reader, items: list[MissionItem], jump_ids: list[int | None],
+                   paths: list[str]) -> list[MissionItem]:
+    seqs_by_id: dict[int, list[int]] = {}
+    for item, jump_id in zip(items, jump_ids):
+        if jump_id is not None:
+            seqs_by_id.setdefault(jump_id, []).append(item.seq)
+    resolved = []
+    for item, path in zip(items, paths):
+        if item.command == Cmd.DO_JUMP:
+            if not whole(item.param1):
+                reader.fail(path, f"DO_JUMP doJumpId {item.param1!r} is not a whole number", item.seq)
+            targets = seqs_by_id.get(int(item.param1), [])
+            if not targets:
+                reader.fail(path, f"DO_JUMP to doJumpId {int(item.param1)}: no item has that doJumpId",
+                            item.seq)
+            if len(targets) > 1:
+                reader.fail(path, f"DO_JUMP to doJumpId {int(item.param1)}, which items {targets} all use",
+                            item.seq)
+            item = replace(item, param1=float(targets[0]))
+        resolved.append(item)
+    return resolved
+
+
+def _home(reader: _Reader, mission: dict) -> MissionItem:
+    home = reader.get(mission, "plannedHomePosition", "mission", list, 0)
+    numbers = [as_float(value) for value in home]  # type: ignore[union-attr]
+    if len(numbers) != 3 or any(n is None or not math.isfinite(n) for n in numbers):
+        reader.fail("mission.plannedHomePosition", f"must be [lat, lon, alt] numbers, got {home!r}"[:120], 0)
+    lat, lon, alt = numbers
+    return make_item(reader.source, seq=0, frame=Frame.GLOBAL, command=Cmd.NAV_WAYPOINT,
+                     lat_deg=lat, lon_deg=lon, alt_m=alt)
+
+
+def loads_plan(data: str | bytes, source: str = "<string>") -> Mission:
+    """Read a QGroundControl ``.plan`` (text or bytes) into a Mission."""
+    document = parse_json(decode_text(data, source), source)
+    reader = _Reader(source)
+    if not isinstance(document, dict):
+        fail(f"a .plan must be a JSON object, got {_json_type(document)}", source)
+    if document.get("fileType") != "Plan":
+        found = f"{document.get('fileType')!r}"[:60]
+        fail(f"not a QGroundControl plan: fileType must be 'Plan', got {found}", source)
+    mission = reader.get(document, "mission", "<top>", dict)
+    version = mission.get("version", 2)  # type: ignore[union-attr]
+    if version != 2:
+        fail(f"mission.version {version!r} is not supported (only version 2)"[:120], source)
+    entries = reader.get(mission, "items", "mission", list)  # type: ignore[arg-type]
+    items, jump_ids, paths = _expand(reader, entries)  # type: ignore[arg-type]
+    home = _home(reader, mission)  # type: ignore[arg-type]
+    items = [home, *_resolve_jumps(reader, items, jump_ids, paths)]
+    check_items(items, source)
+    return Mission(items=tuple(items), source=source)
+
+
+def _json_number(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
+def _item_json(item: MissionItem) -> dict:
+    values = (item.param1, item.param2, item.param3, item.param4, item.lat_deg, item.lon_deg, item.alt_m)
+    entry = {
+        "autoContinue": bool(item.autocontinue),
+        "command": int(item.command),
+        "doJumpId": int(item.seq),
+        "frame": int(item.frame),
+        "params": [_json_number(float(v)) for v in values],
+        "type": "SimpleItem",
+    }
+    if item.command in LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES:
+        entry.update(AMSLAltAboveTerrain=None, Altitude=_json_number(float(item.alt_m)),
+                     AltitudeMode=_ALT_MODE_FOR_FRAME[item.frame])
+    return entry
+
+
+def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 1,
+               cruise_speed_m_s: float = 15.0, hover_speed_m_s: float = 5.0) -> str:
+    """Write a Mission as a ``.plan`` (default firmware ArduPilot = 3, vehicle fixed wing = 1)."""
+    home = mission.items[0] if mission.items else unknown_home()
+    document = {
+        "fileType": "Plan",
+        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "groundStation": "QGroundControl",
+        "mission": {
+            "cruiseSpeed": cruise_speed_m_s,
+            "firmwareType": firmware_type,
+            "hoverSpeed": hover_speed_m_s,
+            "items": [_item_json(item) for item in mission.items[1:]],
+            "plannedHomePosition": [_json_number(float(value)) for value in (home.lat_deg, home.lon_deg,
+                                                                            home.alt_m)],
+            "vehicleType": vehicle_type,
+            "version": 2,
+        },
+        "rallyPoints": {"points": [], "version": 2},
+        "version": 1,
+    }
+    return json.dumps(document, indent=4, sort_keys=True, allow_nan=False) + "\n"

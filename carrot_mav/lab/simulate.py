@@ -1,0 +1,189 @@
+"""Offline closed loop: mission -> sequencer -> law -> point-mass model, no MAVLink.
+
+Used by ``carrot-mav simulate`` (and later ``compare``). Simulated time only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from carrot_mav.core import pilot
+from carrot_mav.files.config import Config, law_choice
+from carrot_mav.core.errors import MissionError
+from carrot_mav.core.geo import GeoPoint, PointNE
+from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
+from carrot_mav.core.mission import Mission, MissionItem
+from carrot_mav.core.pilot import carrot_steer
+from carrot_mav.core.sequencer import Leg, Plan, plan_legs
+from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+
+TRACE_FIELDS = (
+    "time_s", "north_m", "east_m", "alt_m", "course_rad", "ground_speed_m_s", "yaw_rate_rad_s",
+    "lateral_accel_m_s2", "xtrack_m", "along_track_m", "leg", "item_seq", "vtp_north_m",
+    "vtp_east_m", "path_m",
+)
+
+
+def model_params(config: Config) -> ModelParams:
+    m = config.values["model"]
+    return ModelParams(
+        bank_limit_rad=math.radians(config.values["guidance"]["bank_limit_deg"]),
+        bank_tau_s=m["bank_tau_s"],
+        turn_efficiency=m["turn_efficiency"],
+        alt_tau_s=m["alt_tau_s"],
+        climb_rate_max_m_s=m["climb_rate_max_m_s"],
+        airspeed_tau_s=m["airspeed_tau_s"],
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimResult:
+    """A finished simulation: the summary (DESIGN.md keys), the per-step trace, the legs."""
+
+    summary: dict
+    trace: dict[str, np.ndarray]
+    legs: list[Leg]
+    origin: GeoPoint
+    notes: list[str] = field(default_factory=list)
+
+
+def mission_origin(mission: Mission) -> GeoPoint:
+    """Home (item 0) if it has a position, else the first item with one."""
+    candidates: list[MissionItem] = list(mission.items[:1]) + [i for i in mission.items[1:] if i.has_position]
+    for item in candidates:
+        if item.lat_deg != 0.0 or item.lon_deg != 0.0:
+            return GeoPoint(lat_deg=item.lat_deg, lon_deg=item.lon_deg,
+                            alt_m=item.alt_m if item.seq == 0 else 0.0)
+    raise MissionError(f"{mission.source}: no home and no item with a position")
+
+
+def guide(nav: NavState, leg: Leg, config: Config) -> Guidance:
+    """The carrot law for the leg's shape (the ``carrot`` laws only)."""
+    return carrot_steer(nav, leg, config.gains)
+
+
+def make_pilot(mission: Mission, origin: GeoPoint, config: Config, start: PointNE, start_alt_m: float):
+    """The sequencer and the law ``(nav, leg, time_s) -> Guidance`` for ``guidance.law``."""
+    return pilot.make_pilot(mission, origin, law_choice(config), start=start, start_alt_m=start_alt_m)
+
+
+def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftState:
+    start = mission.start
+    north = start.north_m if start else 0.0
+    east = start.east_m if start else 0.0
+    alt = start.alt_m if start and start.alt_m is not None else legs[0].alt_m
+    speed = (start.airspeed_m_s if start and start.airspeed_m_s is not None
+             else config.get("model.cruise_airspeed_m_s"))
+    if start and start.course_rad is not None:
+        course = start.course_rad
+    else:
+        target = legs[0].end_point
+        course = math.atan2(target.east_m - east, target.north_m - north)
+    return AircraftState(north_m=north, east_m=east, alt_m=alt, heading_rad=course, airspeed_m_s=speed)
+
+
+def start_plan(mission: Mission, config: Config) -> tuple[GeoPoint, PointNE, Plan]:
+    """Where a simulated flight starts (the mission's start state, else home) and the dry
+    run of its legs from there, at the start altitude (else the first leg's)."""
+    origin = mission_origin(mission)
+    settings = config.sequencer
+    start = mission.start
+    start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
+    first_alt = start.alt_m if start and start.alt_m is not None else None
+    plan = plan_legs(mission, origin, settings, start_point, first_alt or 0.0)
+    if first_alt is None and plan.legs:
+        plan = plan_legs(mission, origin, settings, start_point, plan.legs[0].alt_m)
+    return origin, start_point, plan
+
+
+def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimResult:
+    """Fly ``mission`` from its start (home by default) until it is complete and has
+    settled on its final leg, its fixed duration has passed, or the time limit."""
+    wind = wind or Wind()
+    origin, start_point, plan = start_plan(mission, config)
+    legs = list(plan.legs)
+    state = _start_state(mission, legs, config)
+    sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
+    params = model_params(config)
+    dt = config.get("simulation.dt_s")
+    limit_s = mission.duration_s or config.get("simulation.max_time_s")
+    settle_s = config.get("simulation.settle_time_s")
+    cruise = config.get("model.cruise_airspeed_m_s")
+    rows: list[tuple] = []
+    t = 0.0
+    complete_at: float | None = None
+    steps = math.ceil(limit_s / dt - 1e-9)
+    for k in range(steps + 1):
+        t = k * dt
+        vn, ve = state.ground_velocity(wind)
+        ground_speed = math.hypot(vn, ve)
+        position = PointNE(north_m=state.north_m, east_m=state.east_m)
+        wind_estimate = (vn - state.airspeed_m_s * math.cos(state.heading_rad),
+                         ve - state.airspeed_m_s * math.sin(state.heading_rad))
+        leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate)
+        if sequencer.complete and complete_at is None:
+            complete_at = t
+        nav = NavState(position=position, course_rad=state.course_rad(wind), ground_speed_m_s=ground_speed,
+                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s)
+        g = law(nav, leg, t)
+        rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,
+                     g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
+                     leg.item_seq, g.vtp.north_m, g.vtp.east_m))
+        if k == steps:
+            break
+        if mission.duration_s is None and complete_at is not None and t - complete_at >= settle_s:
+            break
+        command = Command(turn_rate_rad_s=g.yaw_rate_rad_s, alt_m=leg.alt_m,
+                          airspeed_m_s=leg.speed_m_s or cruise)
+        state = step(state, command, params, wind, dt)
+    columns = list(zip(*rows))
+    trace = {name: np.asarray(col, dtype=float) for name, col in zip(TRACE_FIELDS, columns)}
+    shapes = planned_shapes(legs)
+    trace["path_m"] = distance_to_path(trace["north_m"], trace["east_m"], shapes)
+    metrics = tracking_summary(trace["xtrack_m"], trace["path_m"])
+    summary = {
+        "completed": sequencer.complete,
+        "legs_total": len(legs),
+        "legs_completed": sequencer.legs_completed,
+        "flight_time_s": round(float(trace["time_s"][-1]), 6),
+        **{k: v for k, v in metrics.items() if k != "capture_step"},
+        "capture_time_s": (None if metrics["capture_step"] is None
+                           else float(trace["time_s"][metrics["capture_step"]])),
+        "waypoints_reached": list(sequencer.reached),
+        "jump_capped": sequencer.capped,
+        "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
+        "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
+        "law": config.get("guidance.law"),
+        "notes": list(sequencer.notes),
+    }
+    return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))
+
+
+def write_log(result: SimResult, path) -> None:
+    """Write a simulation as a flight log (the same CSV as ``fly``; mode SIM, profile sim)."""
+    from carrot_mav.files.flightlog import FlightLogWriter, leg_columns
+    from carrot_mav.core.geo import ne_to_geodetic
+
+    trace = result.trace
+    lat, lon = ne_to_geodetic(trace["north_m"], trace["east_m"], result.origin)
+    by_index = {leg.index: leg for leg in result.legs}
+    with FlightLogWriter(path) as log:
+        for k in range(len(trace["time_s"])):
+            leg = by_index.get(int(trace["leg"][k]))
+            row = {
+                "time_s": trace["time_s"][k], "lat_deg": lat[k], "lon_deg": lon[k], "alt_m": trace["alt_m"][k],
+                "north_m": trace["north_m"][k], "east_m": trace["east_m"][k],
+                "course_deg": math.degrees(trace["course_rad"][k]) % 360.0,
+                "ground_speed_m_s": trace["ground_speed_m_s"][k], "yaw_rate_cmd_rad_s": trace["yaw_rate_rad_s"][k],
+                "lateral_accel_m_s2": trace["lateral_accel_m_s2"][k], "xtrack_m": trace["xtrack_m"][k],
+                "along_track_m": trace["along_track_m"][k], "leg": int(trace["leg"][k]),
+                "item_seq": int(trace["item_seq"][k]), "vtp_north_m": trace["vtp_north_m"][k],
+                "vtp_east_m": trace["vtp_east_m"][k], "mode": "SIM", "profile": "sim",
+            }
+            if leg is not None:
+                row.update(leg_columns(leg))
+            log.write(row)

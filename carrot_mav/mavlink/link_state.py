@@ -1,0 +1,173 @@
+"""What the companion's link knows about its vehicle, updated packet by packet.
+
+Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
+``carrot_mav.mavlink.link.Link`` on every parsed packet:
+
+- BAD_DATA (garbage, bad CRC, unknown id, bad or missing signature when signing is
+  on) is counted (``bad_data`` / ``bad_signature``) and dropped;
+- the first autopilot heartbeat (not a GCS, not an onboard controller, not
+  MAV_AUTOPILOT_INVALID, from the autopilot component, 1 by default) fixes the target
+  system; packets from any other system or component, or addressed to someone else,
+  are counted as ``foreign`` and dropped;
+- decoded values (carrot_mav.mavlink.telemetry) become ``latest[name]``; impossible ones are
+  counted as ``bad_values`` and dropped;
+- a ``time_boot_ms`` that goes back by more than 1 s to under half its last value is a
+  vehicle reboot (``reboots``), which forgets the latest HOME_POSITION and HEARTBEAT (its
+  mode is unknown until it says); UDP reordering at a fake vehicle's speed-up does not
+  look like one. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
+  one comes back (``link_losses``).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+from carrot_mav.mavlink import telemetry
+
+log = logging.getLogger("carrot_mav.mavlink.link")
+
+REBOOT_BACKSTEP_S = 1.0
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class LinkStats:
+    """Counters since the link opened."""
+
+    received: int = 0
+    sent: int = 0
+    bad_data: int = 0
+    bad_signature: int = 0
+    bad_values: int = 0
+    foreign: int = 0
+    io_errors: int = 0
+    reboots: int = 0
+    link_losses: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return {name: getattr(self, name) for name in self.__slots__}
+
+
+class LinkState:
+    """The vehicle as seen through one link (see the module docstring)."""
+
+    def __init__(
+        self,
+        *,
+        source_system: int,
+        source_component: int,
+        target_system: int | None = None,
+        target_component: int = 1,
+        heartbeat_timeout_s: float = 3.0,
+    ) -> None:
+        self.source_system = source_system
+        self.source_component = source_component
+        self.target_system = target_system
+        self.target_component = target_component
+        self.heartbeat_timeout_s = heartbeat_timeout_s
+        self.vehicle: telemetry.VehicleInfo | None = None
+        self.vehicle_lost = False
+        self.latest: dict[str, Any] = {}
+        """Message name -> latest typed value (see telemetry.DECODERS)."""
+        self.received_at_s: dict[str, float] = {}
+        """Message name -> ``now_s`` when its latest value arrived."""
+        self.counts = dict.fromkeys(LinkStats.__slots__, 0)
+        self._last_boot_s: float | None = None
+
+    @property
+    def stats(self) -> LinkStats:
+        return LinkStats(**self.counts)
+
+    def count(self, name: str) -> None:
+        self.counts[name] += 1
+
+    def age_s(self, name: str, now_s: float) -> float:
+        at = self.received_at_s.get(name)
+        return float("inf") if at is None else now_s - at
+
+    def check_silence(self, now_s: float) -> None:
+        """Mark the vehicle lost once its heartbeats have stopped for the timeout."""
+        if self.vehicle is None or self.vehicle_lost:
+            return
+        if self.age_s("HEARTBEAT", now_s) > self.heartbeat_timeout_s:
+            self.vehicle_lost = True
+            log.warning("no heartbeat from the vehicle for %.1f s", self.age_s("HEARTBEAT", now_s))
+
+    def accept(self, msg: Any, now_s: float) -> bool:
+        """True when ``msg`` is the autopilot's, for us and sound (state updated)."""
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            reason = str(getattr(msg, "reason", ""))
+            self.count("bad_signature" if "signature" in reason.lower() else "bad_data")
+            return False
+        if kind.startswith("UNKNOWN"):
+            self.count("bad_data")
+            return False
+        if self.target_system is None and kind == "HEARTBEAT":
+            self._consider_autopilot(msg)
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        if src != (self.target_system, self.target_component) or not self._addressed_to_us(msg):
+            self.count("foreign")
+            return False
+        if kind in telemetry.DECODERS and not self._update(kind, msg, now_s):
+            return False
+        self.count("received")
+        return True
+
+    def _consider_autopilot(self, msg: Any) -> None:
+        beat = telemetry.decode_heartbeat(msg)
+        if beat.is_autopilot_candidate and beat.component_id == self.target_component:
+            self.target_system = beat.system_id
+
+    def _addressed_to_us(self, msg: Any) -> bool:
+        system = getattr(msg, "target_system", 0)
+        component = getattr(msg, "target_component", 0)
+        return system in (0, self.source_system) and component in (0, self.source_component)
+
+    def _update(self, kind: str, msg: Any, now_s: float) -> bool:
+        try:
+            value = telemetry.DECODERS[kind](msg)
+        except (ValueError, TypeError, AttributeError) as exc:
+            self.count("bad_values")
+            log.debug("dropped %s: %s", kind, exc)
+            return False
+        if kind == "HEARTBEAT":
+            if not value.is_autopilot_candidate:
+                self.count("foreign")
+                return False
+            self._on_heartbeat(value, now_s)
+        elif kind == "STATUSTEXT":
+            log.info("vehicle: %s", value.text)
+        boot_s = getattr(value, "time_boot_s", None)
+        if boot_s is not None:
+            self._track_boot(boot_s)
+        self.latest[kind] = value
+        self.received_at_s[kind] = now_s
+        msg._carrot_decoded = True
+        return True
+
+    def _on_heartbeat(self, beat: telemetry.Heartbeat, now_s: float) -> None:
+        if self.vehicle is None:
+            self.vehicle = telemetry.VehicleInfo(
+                system_id=beat.system_id, component_id=beat.component_id,
+                autopilot=telemetry.AutopilotKind.from_mav_autopilot(beat.autopilot),
+                mav_type=beat.mav_type,
+            )
+            log.info("autopilot %s (system %d, MAV_TYPE %d)", self.vehicle.autopilot.value,
+                     beat.system_id, beat.mav_type)
+        if self.vehicle_lost:
+            self.vehicle_lost = False
+            self.count("link_losses")
+            log.warning("vehicle heartbeat back after %.1f s", self.age_s("HEARTBEAT", now_s))
+
+    def _track_boot(self, boot_s: float) -> None:
+        last = self._last_boot_s
+        rebooted = last is not None and boot_s < last - REBOOT_BACKSTEP_S and boot_s < 0.5 * last
+        if rebooted:
+            self.count("reboots")
+            for stale in ("HOME_POSITION", "HEARTBEAT"):  # its home and mode are unknown until it says again
+                self.latest.pop(stale, None)
+            log.warning("vehicle rebooted (time_boot %.1f s -> %.1f s)", last, boot_s)
+        if last is None or boot_s > last or rebooted:
+            self._last_boot_s = boot_s

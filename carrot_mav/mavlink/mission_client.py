@@ -1,0 +1,410 @@
+"""The MAVLink mission protocol, client (ground/companion) side, as a plain state machine.
+
+Bring your own I/O (as h11): the client never touches a socket or a clock. Feed it
+every received message with ``handle(msg, now_s)`` and call ``poll(now_s)`` when
+``deadline_s`` has passed; both return the messages to send. ``carrot_mav.mavlink.mission_transfer``
+runs it over a Link.
+
+Protocol (mavlink.io "Mission Protocol"): upload = MISSION_COUNT, then the vehicle pulls
+every item with MISSION_REQUEST_INT (or the legacy MISSION_REQUEST, which ArduPlane
+sends; both are answered with MISSION_ITEM_INT), then MISSION_ACK. Download =
+MISSION_REQUEST_LIST -> MISSION_COUNT, then MISSION_REQUEST_INT per item ->
+MISSION_ITEM_INT (a legacy float MISSION_ITEM is accepted too), then our MISSION_ACK.
+Clear = MISSION_CLEAR_ALL -> MISSION_ACK. Timeouts per the spec: 1.5 s by default,
+0.25 s for an item in a download, at most 5 resends without progress; then the client
+sends MISSION_ACK OPERATION_CANCELLED (so that the vehicle is idle again) and fails
+with LinkTimeout. A MISSION_ACK with an error fails with ProtocolError naming the
+MAV_MISSION_RESULT, except INVALID_SEQUENCE during an upload, which ArduPilot sends for
+a duplicated item without ending its upload (timeouts still bound the transaction), and
+OPERATION_CANCELLED during an upload, which is the vehicle's own timeout: LinkTimeout.
+
+Which system sent a message is the link's business (it drops foreign packets);
+the client only checks the message type and mission_type.
+
+Wire form of x/y in MISSION_ITEM_INT: degrees x 1e7 in the global frames; in
+MAV_FRAME_MISSION (and any non-global frame) params 5/6 go unscaled, rounded to
+integers (mavlink.io "Param 5, 6 For Non-Positional Data"; QGroundControl does the
+same). NaN, which an int32 cannot carry, goes out as 0. ``wire_form`` says what a
+faithful vehicle therefore gives back.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from carrot_mav.core.errors import LinkTimeout, MissionError, ProtocolError
+from carrot_mav.core.mission import MISSION_FRAMES, Frame, MissionItem
+
+MAV_MISSION_ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
+MAV_MISSION_INVALID_SEQUENCE = mavlink2.MAV_MISSION_INVALID_SEQUENCE
+MAV_MISSION_OPERATION_CANCELLED = mavlink2.MAV_MISSION_OPERATION_CANCELLED
+MAV_MISSION_TYPE_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
+MISSION_MESSAGES = frozenset(
+    {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM"}
+)
+_INT32 = 2**31
+
+
+def mission_result_name(result: int) -> str:
+    entry = mavlink2.enums["MAV_MISSION_RESULT"].get(int(result))
+    return entry.name if entry is not None else f"MAV_MISSION_RESULT_{int(result)}"
+
+
+class Phase(Enum):
+    IDLE = "idle"
+    AWAIT_FIRST_REQUEST = "await_first_request"  # upload: MISSION_COUNT sent
+    UPLOADING = "uploading"  # upload: the vehicle is pulling items
+    AWAIT_COUNT = "await_count"  # download: MISSION_REQUEST_LIST sent
+    DOWNLOADING = "downloading"  # download: we are pulling items
+    CLEARING = "clearing"  # MISSION_CLEAR_ALL sent
+    DONE = "done"
+    FAILED = "failed"
+
+
+ACTIVE = frozenset({Phase.AWAIT_FIRST_REQUEST, Phase.UPLOADING, Phase.AWAIT_COUNT, Phase.DOWNLOADING, Phase.CLEARING})
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class MissionTiming:
+    """Timeouts [s] and resends of the mission protocol (defaults: the MAVLink spec)."""
+
+    timeout_s: float = 1.5
+    item_timeout_s: float = 0.25
+    retries: int = 5
+
+    def __post_init__(self) -> None:
+        if not (self.timeout_s > 0 and self.item_timeout_s > 0 and self.retries >= 0):
+            raise ValueError(f"bad mission timing {self}")
+
+
+SPEC_TIMING = MissionTiming()
+"""The MAVLink spec's recommendation: 1.5 s, 0.25 s for download items, 5 resends."""
+
+
+# -- items on the wire -------------------------------------------------------------------
+
+
+GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
+"""Frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT)."""
+
+
+def _xy_scale(frame: int) -> float:
+    return 1e7 if frame in GLOBAL_FRAMES else 1.0
+
+
+def _to_int32(value: float, scale: float, seq: int, name: str) -> int:
+    if math.isnan(value):
+        return 0
+    scaled = round(value * scale)
+    if not -_INT32 <= scaled < _INT32:
+        raise MissionError(f"item {seq}: {name} = {value} does not fit MISSION_ITEM_INT")
+    return scaled
+
+
+def _float32(value: float) -> float:
+    return struct.unpack("<f", struct.pack("<f", value))[0]
+
+
+def item_to_message(
+    item: MissionItem, *, target_system: int, target_component: int, mission_type: int = MAV_MISSION_TYPE_MISSION
+) -> mavlink2.MAVLink_mission_item_int_message:
+    """MISSION_ITEM_INT for ``item`` (see the module docstring for x/y)."""
+    scale = _xy_scale(item.frame)
+    return mavlink2.MAVLink_mission_item_int_message(
+        target_system, target_component, item.seq, item.frame, item.command, int(item.current),
+        int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,
+        _to_int32(item.lat_deg, scale, item.seq, "latitude/param5"),
+        _to_int32(item.lon_deg, scale, item.seq, "longitude/param6"),
+        item.alt_m, mission_type,
+    )
+
+
+def message_to_item(msg: Any) -> MissionItem:
+    """MissionItem from MISSION_ITEM_INT (x/y degE7) or legacy MISSION_ITEM (x/y degrees)."""
+    frame = int(msg.frame)
+    scale = _xy_scale(frame) if msg.get_type() == "MISSION_ITEM_INT" else 1.0
+    return MissionItem(
+        seq=int(msg.seq), frame=frame, command=int(msg.command),
+        param1=float(msg.param1), param2=float(msg.param2), param3=float(msg.param3), param4=float(msg.param4),
+        lat_deg=msg.x / scale, lon_deg=msg.y / scale, alt_m=float(msg.z),
+        autocontinue=bool(msg.autocontinue), current=bool(msg.current),
+    )
+
+
+def wire_form(item: MissionItem) -> MissionItem:
+    """``item`` as a faithful vehicle gives it back: float32 params, int32 x/y."""
+    scale = _xy_scale(item.frame)
+    return MissionItem(
+        seq=item.seq, frame=item.frame, command=item.command,
+        param1=_float32(item.param1), param2=_float32(item.param2),
+        param3=_float32(item.param3), param4=_float32(item.param4),
+        lat_deg=_to_int32(item.lat_deg, scale, item.seq, "latitude/param5") / scale,
+        lon_deg=_to_int32(item.lon_deg, scale, item.seq, "longitude/param6") / scale,
+        alt_m=_float32(item.alt_m), autocontinue=item.autocontinue, current=item.current,
+    )
+
+
+# -- the state machine -------------------------------------------------------------------
+
+
+class MissionClient:
+    """One mission-protocol transaction at a time (upload, download or clear)."""
+
+    def __init__(
+        self,
+        *,
+        target_system: int,
+        target_component: int = 1,
+        mission_type: int = MAV_MISSION_TYPE_MISSION,
+        timing: MissionTiming = SPEC_TIMING,
+    ) -> None:
+        self.target_system = target_system
+        self.target_component = target_component
+        self.mission_type = mission_type
+        self.timing = timing
+        self.phase = Phase.IDLE
+        self.operation = ""
+        self.error: LinkTimeout | ProtocolError | None = None
+        self.deadline_s: float | None = None
+        self.resent = 0
+        """Messages sent again after a timeout, over this client's life."""
+        self.ignored = 0
+        """Messages that did not fit the current phase (duplicates, stale answers)."""
+        self._items: tuple[MissionItem, ...] = ()
+        self._received: list[MissionItem] = []
+        self._count = 0
+        self._tries = 0
+        self._highest_requested = -1
+        self._last_sent: Any = None
+
+    # -- public API -----------------------------------------------------------------
+
+    @property
+    def done(self) -> bool:
+        return self.phase in (Phase.DONE, Phase.FAILED)
+
+    @property
+    def ok(self) -> bool:
+        return self.phase is Phase.DONE
+
+    @property
+    def items(self) -> tuple[MissionItem, ...]:
+        """The downloaded items (after a successful download)."""
+        return tuple(self._received)
+
+    def start_upload(self, items: Sequence[MissionItem], now_s: float) -> list[Any]:
+        """Begin an upload of ``items`` (seq must equal index). Returns MISSION_COUNT."""
+        for index, item in enumerate(items):
+            if item.seq != index:
+                raise MissionError(f"item at index {index} has seq {item.seq}")
+            item_to_message(item, target_system=0, target_component=0)  # fits the wire?
+        self._begin("upload", Phase.AWAIT_FIRST_REQUEST)
+        self._items = tuple(items)
+        self._count = len(items)
+        return self._send_first(self._msg_count(), now_s, self.timing.timeout_s)
+
+    def start_download(self, now_s: float) -> list[Any]:
+        """Begin a download. Returns MISSION_REQUEST_LIST."""
+        self._begin("download", Phase.AWAIT_COUNT)
+        msg = mavlink2.MAVLink_mission_request_list_message(
+            self.target_system, self.target_component, self.mission_type
+        )
+        return self._send_first(msg, now_s, self.timing.timeout_s)
+
+    def start_clear(self, now_s: float) -> list[Any]:
+        """Begin clearing the vehicle's mission. Returns MISSION_CLEAR_ALL."""
+        self._begin("clear", Phase.CLEARING)
+        msg = mavlink2.MAVLink_mission_clear_all_message(
+            self.target_system, self.target_component, self.mission_type
+        )
+        return self._send_first(msg, now_s, self.timing.timeout_s)
+
+    def handle(self, msg: Any, now_s: float) -> list[Any]:
+        """Feed one received message; returns the messages to send in answer."""
+        kind = msg.get_type()
+        if kind not in MISSION_MESSAGES:
+            return []
+        if getattr(msg, "mission_type", MAV_MISSION_TYPE_MISSION) != self.mission_type:
+            return []
+        handler = _TRANSITIONS.get((self.phase, kind))
+        if handler is None:
+            self.ignored += 1
+            return []
+        return handler(self, msg, now_s)
+
+    def poll(self, now_s: float) -> list[Any]:
+        """Resend on timeout, or fail once the resends are used up."""
+        if self.phase not in ACTIVE or self.deadline_s is None or now_s < self.deadline_s:
+            return []
+        self._tries += 1
+        if self._tries > self.timing.retries:
+            what = {
+                Phase.AWAIT_FIRST_REQUEST: "no MISSION_REQUEST for MISSION_COUNT",
+                Phase.UPLOADING: f"upload stalled after item {self._highest_requested}",
+                Phase.AWAIT_COUNT: "no MISSION_COUNT for MISSION_REQUEST_LIST",
+                Phase.DOWNLOADING: f"no item {len(self._received)}",
+                Phase.CLEARING: "no MISSION_ACK for MISSION_CLEAR_ALL",
+            }[self.phase]
+            cancel = self.phase is not Phase.CLEARING
+            return self._fail(
+                LinkTimeout(f"mission {self.operation}: {what} after {self.timing.retries + 1} tries"),
+                cancel=cancel,
+            )
+        self.resent += 1
+        timeout = self.timing.item_timeout_s if self.phase is Phase.DOWNLOADING else self.timing.timeout_s
+        self.deadline_s = now_s + timeout
+        return [self._last_sent]
+
+    def cancel(self, now_s: float) -> list[Any]:
+        """Abandon the transaction (tell the vehicle, so it goes idle too)."""
+        if self.phase not in ACTIVE:
+            return []
+        return self._fail(ProtocolError(f"mission {self.operation} cancelled", remote=False), cancel=True)
+
+    # -- transitions ------------------------------------------------------------------
+
+    def _on_request(self, msg: Any, now_s: float) -> list[Any]:
+        seq = int(msg.seq)
+        if not 0 <= seq < self._count:
+            self.ignored += 1
+            return []
+        self.phase = Phase.UPLOADING
+        if seq > self._highest_requested:
+            self._highest_requested = seq
+            self._tries = 0
+        self._last_sent = item_to_message(
+            self._items[seq], target_system=self.target_system,
+            target_component=self.target_component, mission_type=self.mission_type,
+        )
+        self.deadline_s = now_s + self.timing.timeout_s
+        return [self._last_sent]
+
+    def _on_upload_ack(self, msg: Any, now_s: float) -> list[Any]:
+        result = int(msg.type)
+        if result == MAV_MISSION_ACCEPTED:
+            if self._highest_requested == self._count - 1:
+                return self._finish()
+            self.ignored += 1  # an ACCEPTED before every item was asked for is stale
+            return []
+        if result == MAV_MISSION_INVALID_SEQUENCE:
+            # ArduPilot's answer to a duplicated item (its upload goes on), or a stale
+            # answer from an earlier attempt: either way not the end of this upload.
+            self.ignored += 1
+            return []
+        if result == MAV_MISSION_OPERATION_CANCELLED:
+            # The vehicle gave up waiting for an item (ArduPilot after 8 s of silence): a
+            # link failure, not a verdict on the mission, so a timeout (which may be retried).
+            return self._fail(LinkTimeout("mission upload: the vehicle timed out and cancelled it "
+                                          f"(last item it asked for: {self._highest_requested})"))
+        return self._fail(ProtocolError(f"vehicle rejected the mission upload: {mission_result_name(result)}"))
+
+    def _on_count(self, msg: Any, now_s: float) -> list[Any]:
+        self._count = int(msg.count)
+        self._received = []
+        self._tries = 0
+        if self._count == 0:
+            return self._finish(ack=True)
+        self.phase = Phase.DOWNLOADING
+        self._last_sent = self._msg_request(0)
+        self.deadline_s = now_s + self.timing.item_timeout_s
+        return [self._last_sent]
+
+    def _on_item(self, msg: Any, now_s: float) -> list[Any]:
+        seq = int(msg.seq)
+        expected = len(self._received)
+        if seq != expected:
+            self.ignored += 1
+            if seq > expected:  # we missed one: ask again at once (spec)
+                self.deadline_s = now_s + self.timing.item_timeout_s
+                return [self._last_sent]
+            return []
+        try:
+            self._received.append(message_to_item(msg))
+        except (ValueError, TypeError) as exc:
+            return self._fail(ProtocolError(f"vehicle sent an invalid mission item {seq}: {exc}"), cancel=True)
+        self._tries = 0
+        if len(self._received) == self._count:
+            return self._finish(ack=True)
+        self._last_sent = self._msg_request(len(self._received))
+        self.deadline_s = now_s + self.timing.item_timeout_s
+        return [self._last_sent]
+
+    def _on_transfer_ack(self, msg: Any, now_s: float) -> list[Any]:
+        result = int(msg.type)
+        if result == MAV_MISSION_ACCEPTED:
+            self.ignored += 1  # stale: nothing of ours is being acknowledged
+            return []
+        return self._fail(ProtocolError(f"vehicle ended the mission download: {mission_result_name(result)}"))
+
+    def _on_clear_ack(self, msg: Any, now_s: float) -> list[Any]:
+        result = int(msg.type)
+        if result == MAV_MISSION_ACCEPTED:
+            return self._finish()
+        return self._fail(ProtocolError(f"vehicle refused to clear the mission: {mission_result_name(result)}"))
+
+    # -- helpers ----------------------------------------------------------------------
+
+    def _begin(self, operation: str, phase: Phase) -> None:
+        if self.phase in ACTIVE:
+            raise ProtocolError(f"mission {self.operation} still running", remote=False)
+        self.operation = operation
+        self.phase = phase
+        self.error = None
+        self._tries = 0
+        self._highest_requested = -1
+        self._received = []
+
+    def _send_first(self, msg: Any, now_s: float, timeout_s: float) -> list[Any]:
+        self._last_sent = msg
+        self.deadline_s = now_s + timeout_s
+        return [msg]
+
+    def _finish(self, *, ack: bool = False) -> list[Any]:
+        self.phase = Phase.DONE
+        self.deadline_s = None
+        return [self._msg_ack(MAV_MISSION_ACCEPTED)] if ack else []
+
+    def _fail(self, error: LinkTimeout | ProtocolError, *, cancel: bool = False) -> list[Any]:
+        self.phase = Phase.FAILED
+        self.error = error
+        self.deadline_s = None
+        return [self._msg_ack(MAV_MISSION_OPERATION_CANCELLED)] if cancel else []
+
+    def _msg_count(self) -> Any:
+        return mavlink2.MAVLink_mission_count_message(
+            self.target_system, self.target_component, self._count, self.mission_type
+        )
+
+    def _msg_request(self, seq: int) -> Any:
+        return mavlink2.MAVLink_mission_request_int_message(
+            self.target_system, self.target_component, seq, self.mission_type
+        )
+
+    def _msg_ack(self, result: int) -> Any:
+        return mavlink2.MAVLink_mission_ack_message(
+            self.target_system, self.target_component, result, self.mission_type
+        )
+
+
+_TRANSITIONS = {
+    (Phase.AWAIT_FIRST_REQUEST, "MISSION_REQUEST_INT"): MissionClient._on_request,
+    (Phase.AWAIT_FIRST_REQUEST, "MISSION_REQUEST"): MissionClient._on_request,
+    (Phase.AWAIT_FIRST_REQUEST, "MISSION_ACK"): MissionClient._on_upload_ack,
+    (Phase.UPLOADING, "MISSION_REQUEST_INT"): MissionClient._on_request,
+    (Phase.UPLOADING, "MISSION_REQUEST"): MissionClient._on_request,
+    (Phase.UPLOADING, "MISSION_ACK"): MissionClient._on_upload_ack,
+    (Phase.AWAIT_COUNT, "MISSION_COUNT"): MissionClient._on_count,
+    (Phase.AWAIT_COUNT, "MISSION_ACK"): MissionClient._on_transfer_ack,
+    (Phase.DOWNLOADING, "MISSION_ITEM_INT"): MissionClient._on_item,
+    (Phase.DOWNLOADING, "MISSION_ITEM"): MissionClient._on_item,
+    (Phase.DOWNLOADING, "MISSION_ACK"): MissionClient._on_transfer_ack,
+    (Phase.CLEARING, "MISSION_ACK"): MissionClient._on_clear_ack,
+}
+"""(phase, message) -> transition; every other pair is ignored (and counted)."""

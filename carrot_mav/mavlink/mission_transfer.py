@@ -1,0 +1,224 @@
+"""Mission upload, download and clear over a link, each bounded in time.
+
+Runs ``carrot_mav.mavlink.mission_client.MissionClient`` over anything with the Link's
+primitives (``now()``, ``recv(timeout_s)``, ``send(msg)``, ``target_system``,
+``target_component``). ``upload_and_verify`` is what ``carrot-mav upload`` does: the
+upload must end in MISSION_ACK ACCEPTED, then the mission is read back (with its own
+retries) and compared item by item.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from carrot_mav.core.errors import LinkTimeout, ProtocolError
+from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_client import SPEC_TIMING, MissionClient, MissionTiming, wire_form
+
+log = logging.getLogger(__name__)
+
+POSITION_TOL_DEG = 1e-7
+PARAM_TOL = 1e-4
+"""Absolute tolerance on params and altitude: float32 rounding, nothing more."""
+
+
+class MissionLink(Protocol):
+    target_system: int | None
+    target_component: int
+
+    def now(self) -> float: ...
+
+    def recv(self, timeout_s: float) -> Any | None: ...
+
+    def send(self, msg: Any) -> None: ...
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class UploadReport:
+    """Outcome of ``upload_and_verify``: ``ok`` exactly when ACCEPTED and read back equal."""
+
+    items: int
+    accepted: bool
+    verified: bool
+    mismatches: tuple[str, ...] = ()
+    read_back: tuple[MissionItem, ...] = ()
+    read_attempts: int = 0
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.accepted and self.verified
+
+
+def _client(link: MissionLink, timing: MissionTiming) -> MissionClient:
+    if link.target_system is None:
+        raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
+    return MissionClient(
+        target_system=link.target_system, target_component=link.target_component, timing=timing
+    )
+
+
+def run_client(link: MissionLink, client: MissionClient, first: list[Any], *, timeout_s: float) -> None:
+    """Drive ``client`` until it is done or ``timeout_s`` has passed (then cancel and raise)."""
+    deadline = link.now() + timeout_s
+    for msg in first:
+        link.send(msg)
+    while not client.done:
+        now = link.now()
+        if now >= deadline:
+            for msg in client.cancel(now):
+                link.send(msg)
+            raise LinkTimeout(f"mission {client.operation} not finished within {timeout_s:g} s")
+        wake = deadline if client.deadline_s is None else min(deadline, client.deadline_s)
+        msg = link.recv(max(0.0, wake - now))
+        now = link.now()
+        out = client.handle(msg, now) if msg is not None else []
+        out += client.poll(now)
+        for reply in out:
+            link.send(reply)
+    if client.error is not None:
+        raise client.error
+
+
+def upload_mission(
+    link: MissionLink, items: Sequence[MissionItem], *, timeout_s: float = 60.0,
+    timing: MissionTiming = SPEC_TIMING,
+) -> None:
+    """Upload ``items`` (item 0 = home); returns when the vehicle ACKed ACCEPTED.
+
+    Raises ProtocolError (rejected, with the MAV_MISSION_RESULT name) or LinkTimeout.
+    """
+    client = _client(link, timing)
+    run_client(link, client, client.start_upload(items, link.now()), timeout_s=timeout_s)
+    log.info("mission of %d items accepted (%d resent)", len(items), client.resent)
+
+
+def download_mission(
+    link: MissionLink, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING
+) -> list[MissionItem]:
+    """The vehicle's mission, item 0 (home) first."""
+    client = _client(link, timing)
+    run_client(link, client, client.start_download(link.now()), timeout_s=timeout_s)
+    return list(client.items)
+
+
+def clear_mission(link: MissionLink, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING) -> None:
+    client = _client(link, timing)
+    run_client(link, client, client.start_clear(link.now()), timeout_s=timeout_s)
+
+
+def compare_missions(
+    sent: Sequence[MissionItem], got: Sequence[MissionItem], *, keeps_home: bool
+) -> list[str]:
+    """Differences between what was sent and what the vehicle holds ([] = they match).
+
+    Same commands, frames (6 and 3 count as one), params and positions within 1e-7
+    degrees; item 0 is not compared when the vehicle keeps its own home (ArduPilot).
+    """
+    problems = []
+    if len(sent) != len(got):
+        problems.append(f"vehicle holds {len(got)} items, {len(sent)} were sent")
+    for mine, theirs in zip(sent, got):
+        if mine.seq == 0 and keeps_home:
+            continue
+        expected = wire_form(mine)
+        if not expected.matches(theirs, position_tol_deg=POSITION_TOL_DEG, tol=PARAM_TOL):
+            problems.append(
+                f"item {mine.seq}: sent {expected.name} frame {expected.frame} "
+                f"params {expected.params} at ({expected.lat_deg:.7f}, {expected.lon_deg:.7f}, "
+                f"{expected.alt_m:g}); vehicle has {theirs.name} frame {theirs.frame} params "
+                f"{theirs.params} at ({theirs.lat_deg:.7f}, {theirs.lon_deg:.7f}, {theirs.alt_m:g})"
+            )
+    return problems
+
+
+def upload_and_verify(
+    link: MissionLink,
+    items: Sequence[MissionItem],
+    *,
+    keeps_home: bool,
+    timeout_s: float = 60.0,
+    upload_attempts: int = 2,
+    read_attempts: int = 3,
+    timing: MissionTiming = SPEC_TIMING,
+) -> UploadReport:
+    """Upload, then read back (up to ``read_attempts`` downloads) and compare.
+
+    An upload that times out (e.g. its final ACK was lost) is started again, up to
+    ``upload_attempts`` in all: the same mission twice is harmless. A rejection
+    (ProtocolError) or the last LinkTimeout propagates; a read-back that never
+    completes gives ``verified=False`` with the reason in ``error``. Everything
+    together stays within ``timeout_s``.
+    """
+    deadline = link.now() + timeout_s
+    for attempt in range(1, upload_attempts + 1):
+        try:
+            upload_mission(link, items, timeout_s=max(0.0, deadline - link.now()), timing=timing)
+            break
+        except LinkTimeout as exc:
+            if attempt == upload_attempts or link.now() >= deadline:
+                raise
+            log.warning("upload %d/%d timed out (%s): uploading again", attempt, upload_attempts, exc)
+    last_error = None
+    for attempt in range(1, read_attempts + 1):
+        remaining = deadline - link.now()
+        if remaining <= 0:
+            break
+        try:
+            got = download_mission(link, timeout_s=remaining, timing=timing)
+        except (LinkTimeout, ProtocolError) as exc:
+            last_error = str(exc)
+            log.warning("read-back %d/%d failed: %s", attempt, read_attempts, exc)
+            continue
+        problems = compare_missions(items, got, keeps_home=keeps_home)
+        return UploadReport(
+            items=len(items), accepted=True, verified=not problems, mismatches=tuple(problems),
+            read_back=tuple(got), read_attempts=attempt,
+        )
+    return UploadReport(
+        items=len(items), accepted=True, verified=False, read_attempts=read_attempts,
+        error=f"read-back failed: {last_error or 'out of time'}",
+    )
+
+
+def resync_mission(
+    link: MissionLink, items: Sequence[MissionItem], mode: str, *, keeps_home: bool, timeout_s: float = 30.0,
+    timing: MissionTiming = SPEC_TIMING,
+) -> bool:
+    """After a vehicle restart, make sure it holds ``items`` again; True when it was re-uploaded.
+
+    ``mode``: "upload" (the companion uploaded ``items``: read the vehicle's mission back and,
+    if it differs, e.g. empty after the restart, upload and verify again), "check" (``items``
+    are the vehicle's own mission: only warn if it changed), "none". Never raises for a
+    link or protocol failure: it is logged, and the flight goes on with the companion's copy.
+    """
+    if mode == "none":
+        return False
+    deadline = link.now() + timeout_s
+    try:
+        held = download_mission(link, timeout_s=timeout_s, timing=timing)
+    except (LinkTimeout, ProtocolError) as exc:
+        log.warning("could not read the mission back after the restart: %s", exc)
+        held = None
+    if held is not None and not compare_missions(items, held, keeps_home=keeps_home):
+        log.info("the vehicle still holds the mission")
+        return False
+    if mode == "check":
+        if held is not None:
+            log.warning("the vehicle's mission changed with its restart: following the copy read before it")
+        return False
+    log.warning("the vehicle does not hold the mission any more: uploading it again")
+    try:
+        report = upload_and_verify(link, items, keeps_home=keeps_home, timing=timing,
+                                   timeout_s=max(1.0, deadline - link.now()))
+    except (LinkTimeout, ProtocolError) as exc:
+        log.error("mission re-upload failed: %s", exc)
+        return False
+    if not report.ok:
+        log.error("mission re-upload not verified: %s", report.error or "; ".join(report.mismatches))
+        return False
+    log.info("mission uploaded again and verified (%d items)", report.items)
+    return True

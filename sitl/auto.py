@@ -104,10 +104,13 @@ class MissionRunner:
         if self.sequencer is None:
             settings = SequencerSettings(
                 acceptance_radius_m=tuning.acceptance_radius_m, loiter_radius_m=tuning.loiter_radius_m,
-                bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s)
+                bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s,
+                turn_anticipation=False, max_jump_repeats=None, alt_tolerance_m=5.0, orbit_entry_anticipation=False,
+                loiter_exit_alignment=False, anticipation_max_turn_rad=math.radians(170.0), anticipation_wind=False,
+                anticipation_lead_s=0.0)
             bank = min(tuning.bank_limit_rad, 1.4)
             choice = LawChoice(law=self.law, gains=_gains(tuning), settings=settings,
-                               l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping,
+                               l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping, xtrack_i_gain=0.02,
                                            wp_radius_m=tuning.acceptance_radius_m, bank_limit_rad=bank))
             self.sequencer, self._steer = make_pilot(self._flown, self.home, choice, start=position,
                                                      start_seq=self._start_seq,
@@ -159,4 +162,5 @@ class MissionRunner:
 def _gains(tuning: Tuning) -> CarrotGains:
     return CarrotGains(lookahead_m=20.0, lookahead_time_s=2.5, k1=0.8, k2=0.0,
                        orbit_lookahead_rad=math.radians(30.0), bank_limit_rad=min(tuning.bank_limit_rad, 1.4),
-                       intercept_limit_rad=math.radians(45.0), curvature_feedforward=True)
+                       intercept_limit_rad=math.radians(45.0), curvature_feedforward=True,
+                       min_ground_speed_m_s=3.0, orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False)

@@ -21,7 +21,9 @@ navs = st.builds(NavState, position=points, course_rad=angle, ground_speed_m_s=s
 gains_st = st.builds(CarrotGains, lookahead_m=st.floats(0.5, 200.0), lookahead_time_s=st.floats(0.0, 5.0),
                      k1=st.floats(0.05, 50.0), k2=st.floats(0.0, 50.0),
                      orbit_lookahead_rad=st.floats(0.05, 1.5), bank_limit_rad=st.floats(0.1, 1.3),
-                     intercept_limit_rad=st.floats(0.1, math.pi), curvature_feedforward=st.booleans())
+                     intercept_limit_rad=st.floats(0.1, math.pi), curvature_feedforward=st.booleans(),
+                     min_ground_speed_m_s=st.just(3.0), orbit_tangent=st.just(False),
+                     wind_rate_correction=st.just(False), reversal_upwind=st.just(False))
 lines = st.builds(Line, start=points, end=points)
 orbits = st.builds(Orbit, centre=points, radius_m=st.floats(1.0, 2000.0), clockwise=st.booleans())
 DEFAULT = load_config().gains
@@ -57,7 +59,7 @@ def test_track_due_north_aircraft_20m_east_has_xtrack_plus_20_and_turns_left():
     nav = NavState(position=PointNE(north_m=0.0, east_m=20.0), course_rad=0.0, ground_speed_m_s=20.0,
                    heading_rad=0.0, airspeed_m_s=20.0)
     g = follow_line(nav, Line(start=PointNE(north_m=0.0, east_m=0.0), end=PointNE(north_m=100.0, east_m=0.0)),
-                    CarrotGains(lookahead_m=5.0))
+                    CarrotGains.paper(lookahead_m=5.0, k1=0.5, k2=0.0))
     assert g.xtrack_m == pytest.approx(20.0)
     assert g.along_track_m == pytest.approx(0.0)
     assert g.vtp == PointNE(north_m=5.0, east_m=0.0)

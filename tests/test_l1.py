@@ -9,7 +9,8 @@ from carrot_mav.core.guidance import Line, NavState, Orbit
 from carrot_mav.core.l1 import L1Controller, L1Params
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 
-P = L1Params()
+P = L1Params(period_s=17.0, damping=0.75, xtrack_i_gain=0.02, wp_radius_m=90.0,  # ArduPlane's
+             bank_limit_rad=math.radians(45.0))
 NORTH = Line(start=PointNE(north_m=0.0, east_m=0.0), end=PointNE(north_m=2000.0, east_m=0.0))
 
 

@@ -1,6 +1,7 @@
 """Mission sequencing: items -> legs, exits, jumps, speed, RTL, notes."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -10,7 +11,19 @@ from carrot_mav.core.sequencer import Sequencer, SequencerSettings, plan_legs
 from tests.mission_builders import HOME, mission
 
 ORIGIN_START = PointNE(north_m=0.0, east_m=0.0)
-SETTINGS = SequencerSettings(acceptance_radius_m=20.0, loiter_radius_m=60.0, max_jump_repeats=1)
+
+
+def _settings(**given) -> SequencerSettings:
+    """The bare sequencer (none of the refinements) with ``given`` laid over it."""
+    bare = SequencerSettings(acceptance_radius_m=30.0, loiter_radius_m=80.0, turn_anticipation=False,
+                             bank_limit_rad=math.radians(45.0), cruise_speed_m_s=22.0, max_jump_repeats=None,
+                             alt_tolerance_m=5.0, orbit_entry_anticipation=False, loiter_exit_alignment=False,
+                             anticipation_max_turn_rad=math.radians(170.0), anticipation_wind=False,
+                             anticipation_lead_s=0.0)
+    return replace(bare, **given)
+
+
+SETTINGS = _settings(acceptance_radius_m=20.0, loiter_radius_m=60.0, max_jump_repeats=1)
 
 
 def _plan(m, settings=SETTINGS):
@@ -50,7 +63,7 @@ def test_do_jump_repeats_the_section_n_plus_one_times_and_forever_is_capped():
     capped = _plan(mission(*forever))
     assert [leg.item_seq for leg in capped.legs if leg.kind == "line"] == [1, 2, 1, 2, 4]
     assert capped.capped and any("capped" in note for note in capped.notes)
-    uncapped = SequencerSettings(max_jump_repeats=None)
+    uncapped = _settings(max_jump_repeats=None)
     from carrot_mav.core.sequencer import LegBuilder
 
     legs = LegBuilder(mission(*forever), HOME, uncapped).legs(ORIGIN_START, 100.0)
@@ -111,8 +124,8 @@ def test_loiter_turns_exit_after_the_counted_turns():
 
 def test_turn_anticipation_ends_the_leg_r_tan_half_turn_early():
     m = mission((Cmd.NAV_WAYPOINT, 1000, 0, {"p2": 1}), (Cmd.NAV_WAYPOINT, 1000, 1000))
-    settings = SequencerSettings(acceptance_radius_m=1.0, turn_anticipation=True,
-                                 bank_limit_rad=math.radians(45.0), cruise_speed_m_s=20.0)
+    settings = _settings(acceptance_radius_m=1.0, turn_anticipation=True,
+                         bank_limit_rad=math.radians(45.0), cruise_speed_m_s=20.0)
     seq = Sequencer(m, HOME, settings, start=ORIGIN_START, start_alt_m=100.0)
     radius = 20.0**2 / (9.80665 * math.tan(math.radians(45.0)))
     ended_at = None

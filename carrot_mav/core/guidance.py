@@ -90,7 +90,7 @@ class NavState:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class CarrotGains:
-    """Gains and limits of the carrot chaser.
+    """Gains and limits of the carrot chaser (no defaults: the config or ``paper()`` gives them).
 
     lookahead_m: delta, distance of the VTP ahead of the projection [m], > 0
     lookahead_time_s: if > 0, the lookahead is at least this many seconds of ground
@@ -117,18 +117,18 @@ class CarrotGains:
         heading): the drift then shrinks the loop instead of stretching it
     """
 
-    lookahead_m: float = 5.0
-    lookahead_time_s: float = 0.0
-    k1: float = 0.5
-    k2: float = 0.0
-    orbit_lookahead_rad: float = math.radians(20.0)
-    bank_limit_rad: float = math.radians(45.0)
-    intercept_limit_rad: float = math.pi
-    curvature_feedforward: bool = False
-    min_ground_speed_m_s: float = 3.0
-    orbit_tangent: bool = False
-    wind_rate_correction: bool = False
-    reversal_upwind: bool = False
+    lookahead_m: float
+    lookahead_time_s: float
+    k1: float
+    k2: float
+    orbit_lookahead_rad: float
+    bank_limit_rad: float
+    intercept_limit_rad: float
+    curvature_feedforward: bool
+    min_ground_speed_m_s: float
+    orbit_tangent: bool
+    wind_rate_correction: bool
+    reversal_upwind: bool
 
     def __post_init__(self) -> None:
         _check(self.lookahead_m > 0.0, "lookahead_m must be > 0", self.lookahead_m)
@@ -148,9 +148,13 @@ class CarrotGains:
         return lateral_accel_limit(self.bank_limit_rad)
 
     @classmethod
-    def paper(cls, *, k1: float = 0.5, k2: float = 0.0, lookahead_m: float = 5.0) -> CarrotGains:
-        """The paper's law: fixed delta, no intercept cap, no feed-forward."""
-        return cls(lookahead_m=lookahead_m, k1=k1, k2=k2)
+    def paper(cls, *, k1: float, k2: float, lookahead_m: float) -> CarrotGains:
+        """The paper's law with these gains: fixed delta, no intercept cap, no feed-forward,
+        none of the options, a 45 degree bank limit and a 20 degree orbit lookahead."""
+        return cls(lookahead_m=lookahead_m, lookahead_time_s=0.0, k1=k1, k2=k2,
+                   orbit_lookahead_rad=math.radians(20.0), bank_limit_rad=math.radians(45.0),
+                   intercept_limit_rad=math.pi, curvature_feedforward=False, min_ground_speed_m_s=3.0,
+                   orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False)
 
 
 def _check(ok: bool, message: str, value: float) -> None:

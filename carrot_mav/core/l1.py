@@ -46,7 +46,8 @@ _INDECISION_BEARING_RAD = math.radians(120.0)
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class L1Params:
-    """ArduPlane's defaults.
+    """The L1 controller's parameters (no defaults here: the config gives them; ArduPlane's own
+    defaults in brackets).
 
     period_s: NAVL1_PERIOD [s], > 0 (ArduPlane 17)
     damping: NAVL1_DAMPING [-], (0, 2] (0.75)
@@ -55,11 +56,11 @@ class L1Params:
     bank_limit_rad: roll limit (LIM_ROLL_CD) [rad], (0, 1.4]
     """
 
-    period_s: float = 17.0
-    damping: float = 0.75
-    xtrack_i_gain: float = 0.02
-    wp_radius_m: float = 90.0
-    bank_limit_rad: float = math.radians(45.0)
+    period_s: float
+    damping: float
+    xtrack_i_gain: float
+    wp_radius_m: float
+    bank_limit_rad: float
 
     def __post_init__(self) -> None:
         checks = ((self.period_s > 0.0, "period_s must be > 0", self.period_s),

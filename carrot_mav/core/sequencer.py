@@ -37,7 +37,9 @@ _SKIPPED_NAV = {
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class SequencerSettings:
-    """acceptance_radius_m: default waypoint acceptance radius [m], > 0
+    """How items become legs (no defaults: the config gives them).
+
+    acceptance_radius_m: default waypoint acceptance radius [m], > 0
     loiter_radius_m: radius of loiters given radius 0 and of the final orbit [m], > 0
     turn_anticipation: end line legs r tan(dchi/2) early, r = V^2 / (g tan(bank))
     bank_limit_rad: bank used for the anticipation radius [rad]
@@ -61,18 +63,18 @@ class SequencerSettings:
         present ground speed (the time the aircraft takes to roll into the turn) [s]
     """
 
-    acceptance_radius_m: float = 30.0
-    loiter_radius_m: float = 80.0
-    turn_anticipation: bool = False
-    bank_limit_rad: float = math.radians(45.0)
-    cruise_speed_m_s: float = 22.0
-    max_jump_repeats: int | None = None
-    alt_tolerance_m: float = 5.0
-    orbit_entry_anticipation: bool = False
-    loiter_exit_alignment: bool = False
-    anticipation_max_turn_rad: float = math.radians(170.0)
-    anticipation_wind: bool = False
-    anticipation_lead_s: float = 0.0
+    acceptance_radius_m: float
+    loiter_radius_m: float
+    turn_anticipation: bool
+    bank_limit_rad: float
+    cruise_speed_m_s: float
+    max_jump_repeats: int | None
+    alt_tolerance_m: float
+    orbit_entry_anticipation: bool
+    loiter_exit_alignment: bool
+    anticipation_max_turn_rad: float
+    anticipation_wind: bool
+    anticipation_lead_s: float
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -32,7 +32,7 @@ def main() -> None:
     orbit = Orbit(centre=PointNE(north_m=0.0, east_m=0.0), radius_m=80.0, clockwise=False)
     navs = [NavState(position=PointNE(north_m=10.0 * math.cos(k), east_m=90.0 * math.sin(k)), course_rad=k % 6.0,
                      ground_speed_m_s=22.0, heading_rad=(k % 6.0) + 0.05, airspeed_m_s=21.0) for k in range(64)]
-    l1 = L1Controller(load_config().l1)
+    l1 = L1Controller(load_config().l1_params)
     out = {
         "carrot_line": _time(lambda k: follow_line(navs[k % 64], line, gains)),
         "carrot_orbit": _time(lambda k: follow_orbit(navs[k % 64], orbit, gains)),

@@ -31,7 +31,7 @@ def main() -> None:
             simulated += result.summary["flight_time_s"]
             steps += len(result.trace["time_s"])
         out[law] = {"x_real_time": simulated / wall, "steps_per_s": steps / wall, "simulated_s": simulated,
-                    "dt_s": config.get("simulation.dt_s")}
+                    "dt_s": config.simulation.dt_s}
     print(json.dumps(out))
 
 

@@ -27,7 +27,7 @@ SPEEDUP = 40.0
 
 
 def _path_rms(north: np.ndarray, east: np.ndarray, mission, origin) -> float:
-    legs = plan_legs(mission, origin, load_config().sequencer, PointNE(north_m=north[0], east_m=east[0]),
+    legs = plan_legs(mission, origin, load_config().sequencer_settings, PointNE(north_m=north[0], east_m=east[0]),
                      100.0).legs
     d = distance_to_path(north, east, planned_shapes(legs))
     captured = int(np.flatnonzero(d < 5.0)[0])

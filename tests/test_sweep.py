@@ -33,9 +33,9 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
     for overrides in CASES:
         config = load_config(None, overrides)
         for wind in winds:
-            lanes.append(Lane(gains=config.gains, turn_anticipation=config.sequencer.turn_anticipation,
-                              orbit_entry_anticipation=config.sequencer.orbit_entry_anticipation,
-                              loiter_exit_alignment=config.sequencer.loiter_exit_alignment, wind=wind))
+            lanes.append(Lane(gains=config.gains, turn_anticipation=config.sequencer_settings.turn_anticipation,
+                              orbit_entry_anticipation=config.sequencer_settings.orbit_entry_anticipation,
+                              loiter_exit_alignment=config.sequencer_settings.loiter_exit_alignment, wind=wind))
             scalar.append(simulate(mission, config, wind))
     result = run_lanes(mission, load_config(), lanes, record=True)
     for i, sim in enumerate(scalar):

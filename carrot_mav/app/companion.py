@@ -101,7 +101,7 @@ def planning_choice(config: Config, vehicle: telemetry.VehicleInfo):
     really give: g tan(bank limit) x the turn efficiency (the bank command itself still
     goes up to the bank limit; the turn-rate loop trims it to the rate asked for)."""
     choice = law_choice(config)
-    efficiency = config.get("companion.planning_turn_efficiency")
+    efficiency = config.companion.planning_turn_efficiency
     if efficiency is None:
         efficiency = ARDUPILOT_TURN_EFFICIENCY if vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT else 1.0
     if efficiency >= 1.0:
@@ -150,11 +150,11 @@ class Companion:
         gains = self.config.gains
         self.sender = ProfileSender(self.profile, self.link, bank_limit_rad=gains.bank_limit_rad,
                                     accel_limit_m_s2=gains.accel_limit_m_s2,
-                                    turn_rate_gain=self.config.get("companion.turn_rate_gain"),
-                                    trim_limit=self.config.get("companion.turn_trim_limit"))
+                                    turn_rate_gain=self.config.companion.turn_rate_gain,
+                                    trim_limit=self.config.companion.turn_trim_limit)
         self._request_streams()
         self.state = "waiting for position"
-        self._wait(lambda: self.link.position is not None, self.config.get("companion.heartbeat_timeout_s"),
+        self._wait(lambda: self.link.position is not None, self.config.companion.heartbeat_timeout_s,
                    "no GLOBAL_POSITION_INT from the vehicle")
         home = self.link.read_home(timeout_s=3.0)
         if home is None:
@@ -172,7 +172,7 @@ class Companion:
         log.info("origin %.7f, %.7f, %.1f m AMSL", home.lat_deg, home.lon_deg, home.alt_m)
 
     def _request_streams(self) -> None:
-        rate = self.config.get("companion.rate_hz")
+        rate = self.config.companion.rate_hz
         report = self.link.request_streams(rate)
         log.info("streams: %s", report.as_dict() if hasattr(report, "as_dict") else report)
         self.link.request_streams(rate, ("HEARTBEAT",), measure_s=0.0)
@@ -202,7 +202,7 @@ class Companion:
         writer = FlightLogWriter(csv_path) if csv_path is not None else None
         self.log_csv = csv_path
         deadline = None if self.options.max_flight_s is None else self.link.now() + self.options.max_flight_s
-        stale_s = self.config.get("companion.stale_timeout_s")
+        stale_s = self.config.companion.stale_timeout_s
         try:
             while True:
                 if deadline is not None and self.link.now() >= deadline:
@@ -304,7 +304,7 @@ class Companion:
         pos = self.link.position
         north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self.origin)
         att = self.link.attitude
-        fresh_att = att is not None and self.link.age_s("ATTITUDE") <= self.config.get("companion.stale_timeout_s")
+        fresh_att = att is not None and self.link.age_s("ATTITUDE") <= self.config.companion.stale_timeout_s
         heading = att.yaw_rad if fresh_att else (pos.heading_rad if pos.heading_rad is not None else pos.course_rad)
         hud = self.link.latest.get("VFR_HUD")
         fresh_hud = hud is not None and hud.airspeed_m_s > 1.0 and self.link.age_s("VFR_HUD") <= _AIRSPEED_STALE_S

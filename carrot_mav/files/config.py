@@ -1,16 +1,23 @@
-"""Configuration: packaged defaults (defaults.yaml) overridden by user files, validated.
+"""Configuration as typed data: the schema's defaults, overridden by a YAML file, then by
+mappings (a mission's ``config:``, command-line flags), every value checked.
 
-Unknown keys, wrong types and out-of-range values raise ``ConfigError`` naming the
-key path (``guidance.lookahead_m: must be > 0, got -3``). Angles are degrees in YAML
-(keys ending ``_deg``) and radians in the objects built from it.
+``Config`` holds one frozen section per YAML section (``config.companion.rate_hz``); the
+settings, their defaults, units and ranges are in ``carrot_mav.files.config_schema``. It also
+builds the core's parameter objects (``gains``, ``sequencer_settings``, ``l1_params``,
+``law_choice``), which take no defaults of their own, so the schema is the only source of a
+default. Unknown sections and keys, wrong types and out-of-range values raise ``ConfigError``
+naming where (the file and line when YAML gives it) and the key path::
+
+    survey.yaml:12: guidance.lookahead_m: must be > 0, got -3.0
+
+Angles are degrees in YAML (keys ending ``_deg``) and radians in the core objects.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from importlib import resources
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -19,194 +26,173 @@ import yaml
 from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.l1 import L1Params
+from carrot_mav.core.pilot import LawChoice
 from carrot_mav.core.sequencer import SequencerSettings
+from carrot_mav.files.config_schema import (
+    SCHEMA,
+    SECTIONS,
+    CompanionSection,
+    GuidanceSection,
+    L1Section,
+    ModelSection,
+    SequencerSection,
+    SimulationSection,
+)
 
-_POSITIVE = (lambda v: v > 0, "must be > 0")
-_NON_NEGATIVE = (lambda v: v >= 0, "must be >= 0")
-_FRACTION = (lambda v: 0 < v <= 1, "must be in (0, 1]")
-_ANGLE_180 = (lambda v: 0 < v <= 180, "must be in (0, 180]")
-_BANK = (lambda v: 0 < v <= 80, "must be in (0, 80]")
+__all__ = ["SCHEMA", "Config", "apply_overrides", "law_choice", "load_config"]
 
-# key path -> (type, (check, message) or None, allowed values or None)
-SCHEMA: dict[str, tuple[type | tuple[type, ...], Any, tuple | None]] = {
-    "guidance.law": (str, None, ("carrot", "carrot-paper", "l1")),
-    "guidance.lookahead_m": (float, _POSITIVE, None),
-    "guidance.lookahead_time_s": (float, _NON_NEGATIVE, None),
-    "guidance.k1": (float, _POSITIVE, None),
-    "guidance.k2": (float, _NON_NEGATIVE, None),
-    "guidance.orbit_lookahead_deg": (float, (lambda v: 0 < v <= 90, "must be in (0, 90]"), None),
-    "guidance.bank_limit_deg": (float, _BANK, None),
-    "guidance.intercept_limit_deg": (float, _ANGLE_180, None),
-    "guidance.curvature_feedforward": (bool, None, None),
-    "guidance.min_ground_speed_m_s": (float, _NON_NEGATIVE, None),
-    "guidance.orbit_tangent": (bool, None, None),
-    "guidance.wind_rate_correction": (bool, None, None),
-    "guidance.reversal_upwind": (bool, None, None),
-    "l1.period_s": (float, _POSITIVE, None),
-    "l1.damping": (float, (lambda v: 0 < v <= 2, "must be in (0, 2]"), None),
-    "l1.xtrack_i_gain": (float, _NON_NEGATIVE, None),
-    "l1.wp_radius_m": (float, _POSITIVE, None),
-    "sequencer.acceptance_radius_m": (float, _POSITIVE, None),
-    "sequencer.loiter_radius_m": (float, _POSITIVE, None),
-    "sequencer.turn_anticipation": (bool, None, None),
-    "sequencer.max_jump_repeats": ((int, type(None)), (lambda v: v is None or v >= 0, "must be >= 0 or null"),
-                                   None),
-    "sequencer.alt_tolerance_m": (float, _POSITIVE, None),
-    "sequencer.orbit_entry_anticipation": (bool, None, None),
-    "sequencer.loiter_exit_alignment": (bool, None, None),
-    "sequencer.anticipation_wind": (bool, None, None),
-    "sequencer.anticipation_lead_s": (float, _NON_NEGATIVE, None),
-    "sequencer.anticipation_max_turn_deg": (float, (lambda v: 0 < v <= 175, "must be in (0, 175]"), None),
-    "model.cruise_airspeed_m_s": (float, _POSITIVE, None),
-    "model.bank_tau_s": (float, _NON_NEGATIVE, None),
-    "model.turn_efficiency": (float, _FRACTION, None),
-    "model.alt_tau_s": (float, _POSITIVE, None),
-    "model.climb_rate_max_m_s": (float, _POSITIVE, None),
-    "model.airspeed_tau_s": (float, _POSITIVE, None),
-    "simulation.dt_s": (float, (lambda v: 0 < v <= 1, "must be in (0, 1]"), None),
-    "simulation.max_time_s": (float, _POSITIVE, None),
-    "simulation.settle_time_s": (float, _NON_NEGATIVE, None),
-    "companion.rate_hz": (float, (lambda v: 0 < v <= 100, "must be in (0, 100]"), None),
-    "companion.stale_timeout_s": (float, _POSITIVE, None),
-    "companion.output": (str, None, ("auto", "yaw-rate", "attitude", "heading")),
-    "companion.resume_after_pilot": (bool, None, None),
-    "companion.on_exit": (str, None, ("none", "loiter", "rtl")),
-    "companion.component_id": (int, (lambda v: 1 <= v <= 255, "must be in [1, 255]"), None),
-    "companion.heartbeat_timeout_s": (float, _POSITIVE, None),
-    "companion.turn_rate_gain": (float, _NON_NEGATIVE, None),
-    "companion.turn_trim_limit": (float, (lambda v: 0 <= v < 1, "must be in [0, 1)"), None),
-    "companion.planning_turn_efficiency": ((float, type(None)),
-                                           (lambda v: v is None or 0 < v <= 1, "must be in (0, 1] or null"), None),
-}
+Lines = Mapping[tuple[str, ...], int]
+"""Line numbers (1-based) in a YAML file by key path: () the document, (section,), (section, key)."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Config:
-    """The validated settings: a nested mapping of plain values (``values``) plus the
-    objects the core takes, built from it."""
+    """The validated settings, one section per YAML section (``Config()`` = the defaults),
+    and the core objects built from them."""
 
-    values: Mapping[str, Mapping[str, Any]]
+    guidance: GuidanceSection = field(default_factory=GuidanceSection)
+    l1: L1Section = field(default_factory=L1Section)
+    sequencer: SequencerSection = field(default_factory=SequencerSection)
+    model: ModelSection = field(default_factory=ModelSection)
+    simulation: SimulationSection = field(default_factory=SimulationSection)
+    companion: CompanionSection = field(default_factory=CompanionSection)
 
-    def get(self, path: str) -> Any:
-        section, key = path.split(".")
-        return self.values[section][key]
+    @property
+    def paper_law(self) -> bool:
+        """``guidance.law`` is ``carrot-paper``: the paper's law, without this program's refinements."""
+        return self.guidance.law == "carrot-paper"
+
+    @property
+    def bank_limit_rad(self) -> float:
+        """``guidance.bank_limit_deg`` in radians (the law, the sequencer and the model share it)."""
+        return math.radians(self.guidance.bank_limit_deg)
 
     @property
     def gains(self) -> CarrotGains:
-        g = self.values["guidance"]
-        if g["law"] == "carrot-paper":
-            return CarrotGains.paper(k1=g["k1"], k2=g["k2"], lookahead_m=g["lookahead_m"])
+        """The carrot chaser's gains; for ``carrot-paper`` the paper's set with this k1, k2 and lookahead."""
+        g = self.guidance
+        if self.paper_law:
+            return CarrotGains.paper(k1=g.k1, k2=g.k2, lookahead_m=g.lookahead_m)
         return CarrotGains(
-            lookahead_m=g["lookahead_m"],
-            lookahead_time_s=g["lookahead_time_s"],
-            k1=g["k1"],
-            k2=g["k2"],
-            orbit_lookahead_rad=math.radians(g["orbit_lookahead_deg"]),
-            bank_limit_rad=math.radians(g["bank_limit_deg"]),
-            intercept_limit_rad=math.radians(g["intercept_limit_deg"]),
-            curvature_feedforward=g["curvature_feedforward"],
-            min_ground_speed_m_s=g["min_ground_speed_m_s"],
-            orbit_tangent=g["orbit_tangent"],
-            wind_rate_correction=g["wind_rate_correction"],
-            reversal_upwind=g["reversal_upwind"],
+            lookahead_m=g.lookahead_m,
+            lookahead_time_s=g.lookahead_time_s,
+            k1=g.k1,
+            k2=g.k2,
+            orbit_lookahead_rad=math.radians(g.orbit_lookahead_deg),
+            bank_limit_rad=self.bank_limit_rad,
+            intercept_limit_rad=math.radians(g.intercept_limit_deg),
+            curvature_feedforward=g.curvature_feedforward,
+            min_ground_speed_m_s=g.min_ground_speed_m_s,
+            orbit_tangent=g.orbit_tangent,
+            wind_rate_correction=g.wind_rate_correction,
+            reversal_upwind=g.reversal_upwind,
         )
 
     @property
-    def l1(self) -> L1Params:
-        p = self.values["l1"]
-        return L1Params(period_s=p["period_s"], damping=p["damping"], xtrack_i_gain=p["xtrack_i_gain"],
-                        wp_radius_m=p["wp_radius_m"],
-                        bank_limit_rad=math.radians(self.values["guidance"]["bank_limit_deg"]))
+    def l1_params(self) -> L1Params:
+        """ArduPilot's L1 controller's parameters (section ``l1``, the guidance bank limit)."""
+        p = self.l1
+        return L1Params(period_s=p.period_s, damping=p.damping, xtrack_i_gain=p.xtrack_i_gain,
+                        wp_radius_m=p.wp_radius_m, bank_limit_rad=self.bank_limit_rad)
 
     @property
-    def sequencer(self) -> SequencerSettings:
-        s = self.values["sequencer"]
-        anticipation = s["turn_anticipation"] and self.values["guidance"]["law"] != "carrot-paper"
+    def sequencer_settings(self) -> SequencerSettings:
+        """The sequencer's settings; the anticipation refinements are off for ``carrot-paper``."""
+        s, refined = self.sequencer, not self.paper_law
         return SequencerSettings(
-            acceptance_radius_m=s["acceptance_radius_m"],
-            loiter_radius_m=s["loiter_radius_m"],
-            turn_anticipation=anticipation,
-            bank_limit_rad=math.radians(self.values["guidance"]["bank_limit_deg"]),
-            cruise_speed_m_s=self.values["model"]["cruise_airspeed_m_s"],
-            max_jump_repeats=s["max_jump_repeats"],
-            alt_tolerance_m=s["alt_tolerance_m"],
-            orbit_entry_anticipation=s["orbit_entry_anticipation"] and self.values["guidance"]["law"] != "carrot-paper",
-            loiter_exit_alignment=s["loiter_exit_alignment"] and self.values["guidance"]["law"] != "carrot-paper",
-            anticipation_max_turn_rad=math.radians(s["anticipation_max_turn_deg"]),
-            anticipation_wind=s["anticipation_wind"],
-            anticipation_lead_s=s["anticipation_lead_s"],
+            acceptance_radius_m=s.acceptance_radius_m,
+            loiter_radius_m=s.loiter_radius_m,
+            turn_anticipation=s.turn_anticipation and refined,
+            bank_limit_rad=self.bank_limit_rad,
+            cruise_speed_m_s=self.model.cruise_airspeed_m_s,
+            max_jump_repeats=s.max_jump_repeats,
+            alt_tolerance_m=s.alt_tolerance_m,
+            orbit_entry_anticipation=s.orbit_entry_anticipation and refined,
+            loiter_exit_alignment=s.loiter_exit_alignment and refined,
+            anticipation_max_turn_rad=math.radians(s.anticipation_max_turn_deg),
+            anticipation_wind=s.anticipation_wind,
+            anticipation_lead_s=s.anticipation_lead_s,
         )
 
 
-def default_values() -> dict[str, dict[str, Any]]:
-    text = resources.files("carrot_mav.files").joinpath("defaults.yaml").read_text(encoding="utf-8")
-    return yaml.safe_load(text)
-
-
-def _merge(base: dict[str, dict[str, Any]], overrides: Any, source: str) -> None:
-    if overrides is None:
-        return
-    if not isinstance(overrides, Mapping):
-        raise ConfigError(f"{source}: the top level must be a mapping of sections")
-    for section, entries in overrides.items():
-        if section not in base:
-            raise ConfigError(f"{section}: unknown section (known: {', '.join(base)}) in {source}")
-        if not isinstance(entries, Mapping):
-            raise ConfigError(f"{section}: must be a mapping of settings in {source}")
-        for key, value in entries.items():
-            path = f"{section}.{key}"
-            if path not in SCHEMA:
-                raise ConfigError(f"{path}: unknown setting in {source}")
-            base[section][key] = _validated(path, value, source)
-
-
-def _validated(path: str, value: Any, source: str) -> Any:
-    kind, check, allowed = SCHEMA[path]
-    kinds = kind if isinstance(kind, tuple) else (kind,)
-    if float in kinds and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    if isinstance(value, bool) and bool not in kinds:
-        raise ConfigError(f"{path}: must be {_kind_name(kinds)}, got {value!r} in {source}")
-    if not isinstance(value, kinds):
-        raise ConfigError(f"{path}: must be {_kind_name(kinds)}, got {value!r} in {source}")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ConfigError(f"{path}: must be finite, got {value!r} in {source}")
-    if allowed is not None and value not in allowed:
-        raise ConfigError(f"{path}: must be one of {', '.join(allowed)}, got {value!r} in {source}")
-    if check is not None and not check[0](value):
-        raise ConfigError(f"{path}: {check[1]}, got {value!r} in {source}")
-    return value
-
-
-def _kind_name(kinds: tuple[type, ...]) -> str:
-    names = {bool: "true or false", float: "a number", int: "an integer", str: "a string",
-             type(None): "null"}
-    return " or ".join(names.get(k, k.__name__) for k in kinds)
+def law_choice(config: Config) -> LawChoice:
+    """The pilot selection (law, gains, sequencer settings, L1 parameters) of a config."""
+    return LawChoice(law=config.guidance.law, gains=config.gains, settings=config.sequencer_settings,
+                     l1=config.l1_params)
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping | None = None,
                 overrides_source: str = "mission config") -> Config:
-    """Defaults, then the file at ``path``, then ``overrides`` (e.g. a mission's ``config:``)."""
-    values = default_values()
+    """The defaults, then the YAML file at ``path``, then ``overrides`` (a nested mapping such as
+    a mission's ``config:``, named ``overrides_source`` in errors)."""
+    config = Config()
     if path is not None:
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-            loaded = yaml.safe_load(text)
-        except OSError as exc:
-            raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
-        except UnicodeDecodeError:
-            raise ConfigError(f"{path}: not a UTF-8 text file") from None
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = f":{mark.line + 1}" if mark is not None else ""
-            raise ConfigError(f"{path}{where}: not valid YAML") from None
-        _merge(values, loaded, str(path))
-    _merge(values, overrides, overrides_source)
-    return Config(values=values)
+        document, lines = _read_yaml(Path(path))
+        config = apply_overrides(config, document, str(path), lines)
+    return apply_overrides(config, overrides, overrides_source)
 
 
-def law_choice(config: Config):
-    """The pilot selection (law, gains, sequencer settings, L1 parameters) of a config."""
-    from carrot_mav.core.pilot import LawChoice
+def apply_overrides(config: Config, overrides: Any, source: str, lines: Lines | None = None) -> Config:
+    """``config`` with ``overrides`` laid over it: a nested mapping of YAML values
+    (``{"guidance": {"k1": 1.5}}``, degrees for ``_deg`` keys); None changes nothing. Every
+    value is checked; ``ConfigError`` names ``source``, the line (from ``lines``) and the key path."""
+    if overrides is None:
+        return config
 
-    return LawChoice(law=config.get("guidance.law"), gains=config.gains, settings=config.sequencer, l1=config.l1)
+    def fail(where: tuple[str, ...], message: str) -> ConfigError:
+        line = (lines or {}).get(tuple(str(part) for part in where))
+        return ConfigError(f"{source}{'' if line is None else f':{line}'}: {message}")
+
+    if not isinstance(overrides, Mapping):
+        raise fail((), "the top level must be a mapping of sections")
+    sections = {}
+    for section, entries in overrides.items():
+        if section not in SECTIONS:
+            raise fail((section,), f"{section}: unknown section (known: {', '.join(SECTIONS)})")
+        if not isinstance(entries, Mapping):
+            raise fail((section,), f"{section}: must be a mapping of settings")
+        values = {}
+        for key, value in entries.items():
+            path = f"{section}.{key}"
+            if path not in SCHEMA:
+                raise fail((section, key), f"{path}: unknown setting")
+            try:
+                values[key] = SCHEMA[path].checked(value)
+            except ValueError as exc:
+                raise fail((section, key), f"{path}: {exc}") from None
+        sections[section] = replace(getattr(config, section), **values)
+    return replace(config, **sections)
+
+
+def _read_yaml(path: Path) -> tuple[Any, Lines]:
+    """The document in the YAML file at ``path`` and the line of each of its keys."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a UTF-8 text file") from None
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()  # composed, so that each key keeps its line
+        document = None if node is None else loader.construct_document(node)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{path}{where}: not valid YAML") from None
+    finally:
+        loader.dispose()
+    return document, ({} if node is None else _key_lines(node))
+
+
+def _key_lines(root: yaml.Node) -> dict[tuple[str, ...], int]:
+    """Line (1-based) of the document, of each section key and of each setting key."""
+    lines: dict[tuple[str, ...], int] = {(): root.start_mark.line + 1}
+    if isinstance(root, yaml.MappingNode):
+        for section_node, entries in root.value:
+            section = str(section_node.value)
+            lines[(section,)] = section_node.start_mark.line + 1
+            if isinstance(entries, yaml.MappingNode):
+                for key_node, _ in entries.value:
+                    lines[(section, str(key_node.value))] = key_node.start_mark.line + 1
+    return lines

@@ -90,7 +90,7 @@ def run_law(mission: Mission, law: str, wind: Wind, *, config_path: str | Path |
     """One law on one mission: the compare row and the simulation."""
     config = law_config(mission, law, config_path, extra)
     result = simulate(mission, config, wind)
-    corners = corner_metrics(result, math.radians(config.get("guidance.bank_limit_deg")))
+    corners = corner_metrics(result, config.bank_limit_rad)
     row = {"law": law, **{k: v for k, v in result.summary.items() if k not in _SUMMARY_DROP}}
     row["corner_peaks_m"] = [c["peak_m"] for c in corners]
     row["corners"] = corners

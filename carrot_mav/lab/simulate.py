@@ -29,14 +29,14 @@ TRACE_FIELDS = (
 
 
 def model_params(config: Config) -> ModelParams:
-    m = config.values["model"]
+    m = config.model
     return ModelParams(
-        bank_limit_rad=math.radians(config.values["guidance"]["bank_limit_deg"]),
-        bank_tau_s=m["bank_tau_s"],
-        turn_efficiency=m["turn_efficiency"],
-        alt_tau_s=m["alt_tau_s"],
-        climb_rate_max_m_s=m["climb_rate_max_m_s"],
-        airspeed_tau_s=m["airspeed_tau_s"],
+        bank_limit_rad=config.bank_limit_rad,
+        bank_tau_s=m.bank_tau_s,
+        turn_efficiency=m.turn_efficiency,
+        alt_tau_s=m.alt_tau_s,
+        climb_rate_max_m_s=m.climb_rate_max_m_s,
+        airspeed_tau_s=m.airspeed_tau_s,
     )
 
 
@@ -77,7 +77,7 @@ def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftS
     east = start.east_m if start else 0.0
     alt = start.alt_m if start and start.alt_m is not None else legs[0].alt_m
     speed = (start.airspeed_m_s if start and start.airspeed_m_s is not None
-             else config.get("model.cruise_airspeed_m_s"))
+             else config.model.cruise_airspeed_m_s)
     if start and start.course_rad is not None:
         course = start.course_rad
     else:
@@ -90,7 +90,7 @@ def start_plan(mission: Mission, config: Config) -> tuple[GeoPoint, PointNE, Pla
     """Where a simulated flight starts (the mission's start state, else home) and the dry
     run of its legs from there, at the start altitude (else the first leg's)."""
     origin = mission_origin(mission)
-    settings = config.sequencer
+    settings = config.sequencer_settings
     start = mission.start
     start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
     first_alt = start.alt_m if start and start.alt_m is not None else None
@@ -109,10 +109,10 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     state = _start_state(mission, legs, config)
     sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
     params = model_params(config)
-    dt = config.get("simulation.dt_s")
-    limit_s = mission.duration_s or config.get("simulation.max_time_s")
-    settle_s = config.get("simulation.settle_time_s")
-    cruise = config.get("model.cruise_airspeed_m_s")
+    dt = config.simulation.dt_s
+    limit_s = mission.duration_s or config.simulation.max_time_s
+    settle_s = config.simulation.settle_time_s
+    cruise = config.model.cruise_airspeed_m_s
     rows: list[tuple] = []
     t = 0.0
     complete_at: float | None = None
@@ -157,7 +157,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "jump_capped": sequencer.capped,
         "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
         "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
-        "law": config.get("guidance.law"),
+        "law": config.guidance.law,
         "notes": list(sequencer.notes),
     }
     return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))

@@ -48,7 +48,7 @@ class Lane:
 def lanes_from(config: Config, gain_sets: Sequence[dict], winds: Sequence[Wind]) -> list[Lane]:
     """Lanes for every (gain override, wind): overrides are CarrotGains fields plus
     ``turn_anticipation`` / ``orbit_entry_anticipation``; the rest comes from ``config``."""
-    base, seq = config.gains, config.sequencer
+    base, seq = config.gains, config.sequencer_settings
     lanes = []
     for over in gain_sets:
         over = dict(over)
@@ -139,19 +139,19 @@ def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record
               block_steps: int = 200, progress: Callable[[float], None] | None = None) -> SweepResult:
     """Fly every lane; ``config`` gives the model, the time step and the sequencer radii."""
     _, _, plan = start_plan(mission, config)
-    settings = config.sequencer
+    settings = config.sequencer_settings
     if not plan.finite:
         raise ValueError("the mission repeats forever: set sequencer.max_jump_repeats")
     legs = list(plan.legs)
     table = _Legs(legs, settings)
     s0 = _start_state(mission, legs, config)
-    dt = config.get("simulation.dt_s")
-    limit_s = mission.duration_s or config.get("simulation.max_time_s")
-    settle_s = config.get("simulation.settle_time_s")
+    dt = config.simulation.dt_s
+    limit_s = mission.duration_s or config.simulation.max_time_s
+    settle_s = config.simulation.settle_time_s
     steps = math.ceil(limit_s / dt - 1e-9)
     n = len(lanes)
     st = LaneState.start(s0, n, lanes, _gain_arrays(lanes), table, settings, model_params(config),
-                         config.get("model.cruise_airspeed_m_s"), dt)
+                         config.model.cruise_airspeed_m_s, dt)
     shapes = planned_shapes(legs)
     expected = min(steps, max(1.0, _expected_s(legs, config) / dt))  # for the progress bar only
     rec_n, rec_e = ([], []) if record else (None, None)
@@ -194,8 +194,8 @@ def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record
 
 def _expected_s(legs, config: Config) -> float:
     """A rough flight time: lines and loiters at cruise speed, plus the settling time."""
-    speed = config.get("model.cruise_airspeed_m_s")
-    total = config.get("simulation.settle_time_s")
+    speed = config.model.cruise_airspeed_m_s
+    total = config.simulation.settle_time_s
     for leg in legs:
         if leg.line is not None:
             total += leg.line.length_m / speed

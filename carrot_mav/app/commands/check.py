@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     origin = mission_origin(mission)
     start = mission.start
     start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
-    plan = plan_legs(mission, origin, config.sequencer, start_point, 0.0)
+    plan = plan_legs(mission, origin, config.sequencer_settings, start_point, 0.0)
     legs = plan.legs
     items = [
         {"seq": i.seq, "command": i.name, "frame": i.frame,

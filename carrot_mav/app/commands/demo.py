@@ -72,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
                                  wind_speed_m_s=speed, wind_from_deg=args.wind_from_deg,
                                  log_path=out_dir / "sitl.log")
     log.info("fake vehicle (%s) started on udp 127.0.0.1:%d at %gx", args.personality, port, args.speedup)
-    options = FlyOptions(output=config.get("companion.output"), take_control=True, exit_on_complete=True,
-                         on_exit=config.get("companion.on_exit"), max_flight_s=args.max_flight_s or 600.0,
+    options = FlyOptions(output=config.companion.output, take_control=True, exit_on_complete=True,
+                         on_exit=config.companion.on_exit, max_flight_s=args.max_flight_s or 600.0,
                          out_dir=out_dir, status_line=sys.stderr.isatty() and not args.json)
     try:
         summary = fly_session(f"udpin:127.0.0.1:{port}", mission, config, options, upload=True)

@@ -12,7 +12,7 @@ from pathlib import Path
 from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, print_summary
 from carrot_mav.app.companion import Companion, FlyOptions
-from carrot_mav.files.config import load_config
+from carrot_mav.files.config import SCHEMA, Config, load_config
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
 
@@ -26,13 +26,15 @@ def add_flight_args(parser: argparse.ArgumentParser) -> None:
                         help="how commands reach the autopilot (default auto: ArduPilot -> attitude, "
                              "generic -> yaw-rate)")
     parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), default=None,
-                        help="guidance law (default: config, carrot); l1 = ArduPilot's L1 as a baseline")
+                        help=f"guidance law (default: config, {SCHEMA['guidance.law'].default}); "
+                             "l1 = ArduPilot's L1 as a baseline")
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",
                         help="follow DO_JUMP 'forever' only N times")
     parser.add_argument("--out", metavar="DIR", help="write flight.csv and flight.tlog (and track.png) here")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--on-exit", choices=("none", "loiter", "rtl"), default=None,
-                        help="mode to hand back when the companion stops (default: config, none)")
+                        help="mode to hand back when the companion stops "
+                             f"(default: config, {SCHEMA['companion.on_exit'].default})")
     parser.add_argument("--max-flight-s", type=float, metavar="S",
                         help="stop following after S wall seconds")
     parser.add_argument("--signing-key-file", metavar="F",
@@ -56,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
-def flight_config(args: argparse.Namespace, mission: Mission | None):
+def flight_config(args: argparse.Namespace, mission: Mission | None) -> Config:
     overrides: dict = {}
     if getattr(args, "law", None):
         overrides.setdefault("guidance", {})["law"] = args.law
@@ -96,16 +98,16 @@ def run(args: argparse.Namespace) -> int:
     config = flight_config(args, mission)
     key = signing_key_from_file(args.signing_key_file) if args.signing_key_file else None
     out_dir = Path(args.out) if args.out else None
-    options = FlyOptions(output=config.get("companion.output"), take_control=args.take_control,
-                         exit_on_complete=args.exit_on_complete, on_exit=config.get("companion.on_exit"),
-                         resume_after_pilot=config.get("companion.resume_after_pilot"),
+    options = FlyOptions(output=config.companion.output, take_control=args.take_control,
+                         exit_on_complete=args.exit_on_complete, on_exit=config.companion.on_exit,
+                         resume_after_pilot=config.companion.resume_after_pilot,
                          max_flight_s=args.max_flight_s, out_dir=out_dir,
                          status_line=sys.stderr.isatty() and not args.json)
     summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key)
     return report(summary, args.json, out_dir, args.mission or "vehicle mission")
 
 
-def fly_session(url: str, mission: Mission | None, config, options: FlyOptions, *, upload: bool,
+def fly_session(url: str, mission: Mission | None, config: Config, options: FlyOptions, *, upload: bool,
                 signing_key: bytes | None = None) -> dict:
     """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
     from carrot_mav.mavlink.link import Link
@@ -115,11 +117,11 @@ def fly_session(url: str, mission: Mission | None, config, options: FlyOptions, 
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
     previous = signal.signal(signal.SIGTERM, _terminate)
-    link = Link.connect(url, source_component=config.get("companion.component_id"), signing_key=signing_key,
+    link = Link.connect(url, source_component=config.companion.component_id, signing_key=signing_key,
                         heartbeat_timeout_s=3.0,
                         tlog_path=out_dir / "flight.tlog" if out_dir is not None else None)
     try:
-        vehicle = link.wait_heartbeat(config.get("companion.heartbeat_timeout_s"))
+        vehicle = link.wait_heartbeat(config.companion.heartbeat_timeout_s)
         log.info("autopilot %s, vehicle type %d, system %d", vehicle.autopilot.value, vehicle.mav_type,
                  vehicle.system_id)
         if upload:

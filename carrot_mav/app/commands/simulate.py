@@ -8,7 +8,7 @@ from pathlib import Path
 
 from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
-from carrot_mav.files.config import load_config
+from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.core.metrics import planned_shapes
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate, write_log
@@ -24,7 +24,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), help="guidance law (default: config)")
     add_wind_args(parser)
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",
-                        help="follow DO_JUMP 'forever' N times (default: config, 1)")
+                        help="follow DO_JUMP 'forever' N times "
+                             f"(default: config, {SCHEMA['sequencer.max_jump_repeats'].default})")
     parser.add_argument("--plot", metavar="PNG", help="write the track and cross-track plot")
     parser.add_argument("--csv", metavar="F", help="write one row per control step")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from carrot_mav.files.plots import plot_track
 
-        title = f"{Path(args.mission).name}: {config.get('guidance.law')}"
+        title = f"{Path(args.mission).name}: {config.guidance.law}"
         plot_track(result.trace, planned_shapes(result.legs, extend_endless=False), args.plot, title=title)
         summary["plot"] = args.plot
     for note in result.notes:

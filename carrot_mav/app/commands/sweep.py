@@ -56,7 +56,7 @@ def parse_param(text: str) -> tuple[str, list]:
     allowed = key.startswith("guidance.") or key in {f"sequencer.{k}" for k in _SEQ_KEYS}
     if key not in SCHEMA or not allowed or key == "guidance.law":
         raise UsageError(f"--param {key}: not a sweepable setting (guidance.* or sequencer.{'/'.join(_SEQ_KEYS)})")
-    kind = SCHEMA[key][0]
+    kind = SCHEMA[key].kind
     try:
         if kind is bool:
             values = [{"true": True, "false": False}[v.strip().lower()] for v in spec.split(",")]

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GeoPoint, PointNE
 from sitl.auto import MissionRunner
 from sitl.localgeo import ne_to_latlon
@@ -266,7 +267,7 @@ class Vehicle:
 
     def _heading_command(self, hold: HeadingHold) -> Command:
         current = self.state.course_rad(self.tuning.wind) if hold.use_course else self.state.heading_rad
-        error = _wrap_pi(hold.target_rad - current)
+        error = wrap_pi(hold.target_rad - current)
         bank = heading_hold_bank(error, hold.accel_limit_m_s2 / self.tuning.turn_efficiency,
                                  self.tuning.bank_limit_rad)
         return self._record(Command(bank_rad=bank), hold.target_rad)
@@ -329,10 +330,3 @@ class Vehicle:
     def take_events(self) -> list[StatusText | ItemReached]:
         events, self.events = self.events, []
         return events
-
-
-def _wrap_pi(angle_rad: float) -> float:
-    wrapped = math.fmod(angle_rad + math.pi, 2.0 * math.pi)
-    if wrapped <= 0.0:
-        wrapped += 2.0 * math.pi
-    return wrapped - math.pi

@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from carrot_mav.core.geo import GeoPoint, PointNE
-from carrot_mav.core.guidance import GRAVITY_M_S2, Guidance, NavState, wrap_pi
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
+from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LawChoice, make_pilot
 from carrot_mav.core.sequencer import Leg

@@ -27,6 +27,8 @@ WGS84_F = 1.0 / 298.257223563
 """WGS84 flattening [-]."""
 WGS84_E2 = WGS84_F * (2.0 - WGS84_F)
 """WGS84 first eccentricity squared [-]."""
+GRAVITY_M_S2 = 9.80665
+"""Standard gravity [m/s^2] (the guidance laws' bank limits and the point-mass model)."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

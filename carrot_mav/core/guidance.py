@@ -28,9 +28,8 @@ import math
 from dataclasses import dataclass
 
 from carrot_mav.core.angles import wrap_pi
-from carrot_mav.core.geo import PointNE
+from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 
-GRAVITY_M_S2 = 9.80665
 _EPS_M = 1e-6
 _MIN_SPEED_M_S = 1.0  # below this, rates are computed as if flying at 1 m/s
 _MIN_CRAB_COS = 0.5  # wind_rate_correction: crab angles beyond 60 degrees count as 60

@@ -19,7 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-GRAVITY_M_S2 = 9.80665
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -172,7 +173,7 @@ def step(
     bank = _lag(state.bank_rad, bank_cmd, params.bank_tau_s, dt_s)
     rate = turn_rate_for_bank(bank, v, params.turn_efficiency)
     heading_mid = state.heading_rad + 0.5 * rate * dt_s
-    heading = _wrap_pi(state.heading_rad + rate * dt_s)
+    heading = wrap_pi(state.heading_rad + rate * dt_s)
 
     north = state.north_m + (v * math.cos(heading_mid) + wind.north_m_s) * dt_s
     east = state.east_m + (v * math.sin(heading_mid) + wind.east_m_s) * dt_s
@@ -200,11 +201,3 @@ def step(
         turn_rate_rad_s=rate,
         climb_rate_m_s=(alt - state.alt_m) / dt_s,
     )
-
-
-def _wrap_pi(angle_rad: float) -> float:
-    """Wrap into (-pi, pi]."""
-    wrapped = math.fmod(angle_rad + math.pi, 2.0 * math.pi)
-    if wrapped <= 0.0:
-        wrapped += 2.0 * math.pi
-    return wrapped - math.pi

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from carrot_mav.files.config import Config, load_config
-from carrot_mav.core.guidance import GRAVITY_M_S2, wrap_pi
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.mission import Mission
 from carrot_mav.lab.simulate import SimResult, simulate
 from carrot_mav.core.model import Wind

@@ -15,6 +15,7 @@ from carrot_mav.app.companion import Companion, FlyOptions
 from carrot_mav.files.config import SCHEMA, Config, load_config
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
+from carrot_mav.core.pilot import LAWS
 
 log = logging.getLogger("carrot_mav.fly")
 
@@ -25,7 +26,7 @@ def add_flight_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--output", choices=("auto", "yaw-rate", "attitude", "heading"), default=None,
                         help="how commands reach the autopilot (default auto: ArduPilot -> attitude, "
                              "generic -> yaw-rate)")
-    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), default=None,
+    parser.add_argument("--law", choices=LAWS, default=None,
                         help=f"guidance law (default: config, {SCHEMA['guidance.law'].default}); "
                              "l1 = ArduPilot's L1 as a baseline")
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",

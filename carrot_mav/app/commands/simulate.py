@@ -10,6 +10,7 @@ from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
 from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.core.metrics import planned_shapes
+from carrot_mav.core.pilot import LAWS
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate, write_log
 from carrot_mav.core.model import Wind
@@ -21,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("simulate", help="fly a mission offline on the point-mass model")
     parser.add_argument("mission", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
     parser.add_argument("--config", help="YAML config overriding the defaults")
-    parser.add_argument("--law", choices=("carrot", "carrot-paper", "l1"), help="guidance law (default: config)")
+    parser.add_argument("--law", choices=LAWS, help="guidance law (default: config)")
     add_wind_args(parser)
     parser.add_argument("--max-jump-repeats", type=int, metavar="N",
                         help="follow DO_JUMP 'forever' N times "

@@ -17,7 +17,8 @@ from carrot_mav.core.guidance import CarrotGains, Guidance, NavState
 from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.pilot import LawChoice, make_pilot
-from carrot_mav.core.sequencer import Leg, Sequencer, SequencerSettings
+from carrot_mav.core.legs import Leg
+from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 from carrot_mav.core.model import AircraftState
 from sitl.params import Tuning
 

@@ -18,7 +18,7 @@ from carrot_mav.files.flightlog import read_flight_log
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.metrics import distance_to_path, planned_shapes
 from carrot_mav.files.mission_files import load_mission
-from carrot_mav.core.sequencer import plan_legs
+from carrot_mav.core.legs import plan_legs
 from tests.sitl_helpers import AUTO, ROOT, M, running_sitl
 from tests.udp_proxy import free_udp_port
 

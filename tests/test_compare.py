@@ -84,7 +84,7 @@ def test_on_held_out_missions_default_carrot_path_rms_is_no_worse_than_l1(path):
 
 @pytest.mark.parametrize("turn_deg", [30.0, 90.0, 150.0, -120.0])
 def test_wind_aware_anticipation_is_r_tan_half_turn_in_calm_air_and_longer_with_a_tailwind(turn_deg):
-    from carrot_mav.core.sequencer import wind_turn_anticipation_m
+    from carrot_mav.core.leg_geometry import wind_turn_anticipation_m
 
     accel = 9.80665  # 45-degree bank
     turn = math.radians(turn_deg)

@@ -7,7 +7,8 @@ import pytest
 
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.mission import Cmd
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings, plan_legs
+from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 from tests.mission_builders import HOME, mission
 
 ORIGIN_START = PointNE(north_m=0.0, east_m=0.0)
@@ -64,7 +65,7 @@ def test_do_jump_repeats_the_section_n_plus_one_times_and_forever_is_capped():
     assert [leg.item_seq for leg in capped.legs if leg.kind == "line"] == [1, 2, 1, 2, 4]
     assert capped.capped and any("capped" in note for note in capped.notes)
     uncapped = _settings(max_jump_repeats=None)
-    from carrot_mav.core.sequencer import LegBuilder
+    from carrot_mav.core.legs import LegBuilder
 
     legs = LegBuilder(mission(*forever), HOME, uncapped).legs(ORIGIN_START, 100.0)
     first_50 = [next(legs) for _ in range(50)]
@@ -140,7 +141,7 @@ def test_turn_anticipation_ends_the_leg_r_tan_half_turn_early():
 def test_starting_from_a_later_item_still_jumps_back_to_items_before_it():
     rows = ((Cmd.NAV_WAYPOINT, 500, 0), (Cmd.NAV_WAYPOINT, 500, 500), (Cmd.NAV_WAYPOINT, 0, 500),
             (Cmd.DO_JUMP, 0, 0, {"p1": 1, "p2": 1, "positioned": False}))
-    from carrot_mav.core.sequencer import LegBuilder
+    from carrot_mav.core.legs import LegBuilder
 
     legs = list(LegBuilder(mission(*rows), HOME, SETTINGS).legs(ORIGIN_START, 100.0, first_seq=3))
     assert [leg.item_seq for leg in legs if leg.kind == "line"] == [3, 1, 2, 3]

@@ -42,7 +42,7 @@ from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_s
 from carrot_mav.core.mission import Mission
 from carrot_mav.mavlink.mission_transfer import resync_mission
 from carrot_mav.app.profiles import ProfileSender, resolve_profile
-from carrot_mav.core.sequencer import plan_legs
+from carrot_mav.core.legs import plan_legs
 
 log = logging.getLogger(__name__)
 

@@ -33,8 +33,10 @@ from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 _EPS_M = 1e-6
 _MIN_SPEED_M_S = 1.0  # below this, rates are computed as if flying at 1 m/s
 _MIN_CRAB_COS = 0.5  # wind_rate_correction: crab angles beyond 60 degrees count as 60
-_REVERSAL_RAD = math.radians(150.0)  # reversal_upwind: course errors beyond this
-_REVERSAL_WIND_M_S = 0.5  # reversal_upwind: crosswinds below this do not choose
+REVERSAL_ERROR_RAD = math.radians(150.0)
+"""``reversal_upwind``: course errors larger than this [rad] are turned toward the wind's side."""
+REVERSAL_MIN_CROSSWIND_M_S = 0.5
+"""``reversal_upwind``: a crosswind weaker than this [m/s] does not choose the side."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -200,7 +202,7 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
     """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V
     (or, with ``wind_rate_correction`` while steering the course, u / (V_air cos crab))."""
     error = wrap_pi(psi_d - psi)
-    if gains.reversal_upwind and nav is not None and abs(error) > _REVERSAL_RAD:
+    if gains.reversal_upwind and nav is not None and abs(error) > REVERSAL_ERROR_RAD:
         error = _upwind_turn(error, psi, nav)
     u = gains.k1 * error * speed - gains.k2 * e + ff
     limit = gains.accel_limit_m_s2
@@ -216,9 +218,9 @@ def _upwind_turn(error: float, psi: float, nav: NavState) -> float:
     wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
     wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
     cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)  # + = blowing toward the right
-    if cross > _REVERSAL_WIND_M_S and error > 0.0:
+    if cross > REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
         return error - 2.0 * math.pi
-    if cross < -_REVERSAL_WIND_M_S and error < 0.0:
+    if cross < -REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
         return error + 2.0 * math.pi
     return error
 

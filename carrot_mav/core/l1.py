@@ -2,7 +2,7 @@
 
 S. Park, J. Deyst and J. P. How, "A New Nonlinear Guidance Logic for Trajectory
 Tracking", AIAA GNC Conference 2004, AIAA-2004-4900, with ArduPilot's modifications
-(libraries/AP_L1_Control, ArduPlane/commands_logic.cpp), restated here in our frame:
+(libraries/AP_L1_Control), restated here in our frame:
 
     L1 = damping * period * V_ground / pi
     u  = 4 damping^2 V_ground^2 sin(eta) / L1,   |eta| <= pi/2,   + = turn right
@@ -15,18 +15,16 @@ it flies straight to A; more than 3 s of ground speed past B it flies straight t
 "Indecision prevention": pointing away from the target with |eta| > 0.9 pi, a change of
 sign of eta keeps the previous turn direction.
 
-Loiter: a capture law (L1 toward the centre) outside the circle, and inside or once the
-commands cross, a PD law on the radial error with the centripetal term
+Loiter (``loiter_accel``, the one loiter law: the controller's orbits and the fake
+vehicle's own loiters): a capture law (L1 toward the centre) outside the circle, and
+inside or once the commands cross, a PD law on the radial error with the centripetal term
 V_t^2 / max(r / 2, r + e_r) (omega = 2 pi / period, Kx = omega^2, Kv = 2 damping omega).
 
-Waypoint switching (ArduPlane ``verify_nav_wp``): a waypoint is reached inside
-``min(WP_RADIUS, L1)`` scaled by turn / 90 degrees below a 90-degree turn (or inside the
-item's own acceptance radius when it gives one), or past the finish line through B.
-
-Output as ArduPlane flies it: the lateral acceleration becomes a bank ``atan(u / g)``
-within the bank limit, i.e. a heading rate ``u / V_air`` (so ``yaw_rate_rad_s`` here is
-``u / V_air``, the turn rate that gives that bank on our model).
-Pure: no clock, no I/O; time comes in as an argument.
+This module owns the parameters (``L1Params``), the law with its memory
+(``L1Controller``) and the stateless loiter law; flying our legs with it, and ArduPlane's
+waypoint switching, are carrot_mav.core.l1_pilot. Frame (DESIGN.md): local north/east
+metres; ``a x b = a_n b_e - a_e b_n`` (ArduPilot's ``a % b``) is positive when ``b``
+points clockwise of ``a``. Pure: no clock, no I/O; time comes in as an argument.
 """
 
 from __future__ import annotations
@@ -34,10 +32,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import GRAVITY_M_S2, Guidance, Line, NavState, Orbit, wrap_pi
-from carrot_mav.core.mission import Cmd
-from carrot_mav.core.sequencer import Leg, Sequencer
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.guidance import Guidance, Line, NavState, Orbit
 
 _SIN_45 = 0.7071
 _INDECISION_NU = 0.9 * math.pi
@@ -109,13 +106,6 @@ class L1Controller:
             v_n, v_e = speed * math.cos(nav.heading_rad), speed * math.sin(nav.heading_rad)
         return v_n, v_e, speed
 
-    def _prevent_indecision(self, nu: float, nav: NavState, target: PointNE) -> float:
-        bearing = math.atan2(target.east_m - nav.position.east_m, target.north_m - nav.position.north_m)
-        if (abs(nu) > _INDECISION_NU and abs(self.last_nu) > _INDECISION_NU
-                and abs(wrap_pi(bearing - nav.heading_rad)) > _INDECISION_BEARING_RAD and nu * self.last_nu < 0.0):
-            return self.last_nu
-        return nu
-
     def _output(self, nav: NavState, accel: float, bearing: float, l1_m: float, xtrack: float,
                 along: float) -> Guidance:
         limit = GRAVITY_M_S2 * math.tan(self.params.bank_limit_rad)
@@ -164,7 +154,7 @@ class L1Controller:
             nu1 += self.xtrack_i
             nu = nu1 + nu2
             bearing = math.atan2(ab_e, ab_n) + nu1
-        nu = self._prevent_indecision(nu, nav, b)
+        nu = _prevent_indecision(nu, self.last_nu, nav.position, nav.heading_rad, b)
         self.last_nu = nu
         nu = min(max(nu, -math.pi / 2), math.pi / 2)
         accel = k_l1 * speed * speed / l1 * math.sin(nu)
@@ -183,132 +173,90 @@ class L1Controller:
     def follow_orbit(self, nav: NavState, orbit: Orbit, time_s: float) -> Guidance:
         """``update_loiter(centre, radius, direction)`` (no altitude radius scaling)."""
         del time_s  # the loiter law has no memory of time
-        p = self.params
-        radius, direction = orbit.radius_m, orbit.direction
-        omega = 2.0 * math.pi / p.period_s
-        k_x, k_v = omega * omega, 2.0 * p.damping * omega
-        k_l1 = 4.0 * p.damping * p.damping
-        speed = max(nav.ground_speed_m_s, 1.0)
-        v_n, v_e = nav.ground_speed_m_s * math.cos(nav.course_rad), nav.ground_speed_m_s * math.sin(nav.course_rad)
-        l1 = p.l1_distance_m(speed)
-        c, pos = orbit.centre, nav.position
-        ax_n, ax_e = pos.north_m - c.north_m, pos.east_m - c.east_m
-        dist = math.hypot(ax_n, ax_e)
-        if dist > 0.1:
-            u_n, u_e = ax_n / dist, ax_e / dist
-        elif math.hypot(v_n, v_e) >= 0.1:
-            u_n, u_e = v_n / math.hypot(v_n, v_e), v_e / math.hypot(v_n, v_e)
-        else:
-            u_n, u_e = math.cos(nav.heading_rad), math.sin(nav.heading_rad)
-        xtrack_vel_cap = _cross(u_n, u_e, v_n, v_e)
-        ltrack_vel_cap = -(v_n * u_n + v_e * u_e)
-        nu = self._prevent_indecision(math.atan2(xtrack_vel_cap, ltrack_vel_cap), nav, c)
-        self.last_nu = nu
-        nu = min(max(nu, -math.pi / 2), math.pi / 2)
-        accel_capture = k_l1 * speed * speed / l1 * math.sin(nu)
-        radial_err = dist - radius
-        pd = radial_err * k_x - ltrack_vel_cap * k_v
-        tangent_vel = xtrack_vel_cap * direction
-        if ltrack_vel_cap < 0.0 and tangent_vel < 0.0:
-            pd = max(pd, 0.0)
-        centripetal = tangent_vel * tangent_vel / max(0.5 * radius, radius + radial_err)
-        accel_circle = direction * (pd + centripetal)
-        if radial_err > 0.0 and direction * accel_capture < direction * accel_circle:
-            accel = accel_capture
-        else:
-            accel = accel_circle
+        speed = nav.ground_speed_m_s
+        loiter = loiter_accel(position=nav.position, velocity_ne_m_s=(speed * math.cos(nav.course_rad),
+                                                                      speed * math.sin(nav.course_rad)),
+                              ground_speed_m_s=speed, heading_rad=nav.heading_rad, orbit=orbit,
+                              params=self.params, last_eta_rad=self.last_nu)
+        self.last_nu = loiter.eta_rad
+        if loiter.on_circle:
             self.on_circle = True
-        bearing = math.atan2(-u_e, -u_n)
-        phi = math.atan2(ax_e, ax_n)
-        along = radius * ((direction * phi) % (2.0 * math.pi))
-        return self._output(nav, accel, bearing, l1, direction * (radius - dist), along)
+        c, pos, direction = orbit.centre, nav.position, orbit.direction
+        phi = math.atan2(pos.east_m - c.east_m, pos.north_m - c.north_m)
+        along = orbit.radius_m * ((direction * phi) % (2.0 * math.pi))
+        return self._output(nav, loiter.lateral_accel_m_s2, loiter.bearing_rad, loiter.l1_m,
+                            direction * (orbit.radius_m - loiter.distance_m), along)
 
 
-def leg_xtrack_m(position: PointNE, leg: Leg) -> float:
-    """Signed cross-track error to a leg, as the carrot law reports it (+ = right)."""
-    if leg.line is not None:
-        line = leg.line
-        if line.length_m < 1e-6:
-            return 0.0
-        theta = line.bearing_rad
-        d_n, d_e = position.north_m - line.start.north_m, position.east_m - line.start.east_m
-        return -d_n * math.sin(theta) + d_e * math.cos(theta)
-    assert leg.orbit is not None
-    o = leg.orbit
-    dist = math.hypot(position.north_m - o.centre.north_m, position.east_m - o.centre.east_m)
-    return o.direction * (o.radius_m - dist)
+def _prevent_indecision(nu: float, last_nu: float, position: PointNE, heading_rad: float, target: PointNE) -> float:
+    """ArduPilot's indecision prevention: pointing away from ``target`` with |eta| beyond
+    0.9 pi, a change of sign of eta keeps the last one."""
+    bearing = math.atan2(target.east_m - position.east_m, target.north_m - position.north_m)
+    if (abs(nu) > _INDECISION_NU and abs(last_nu) > _INDECISION_NU
+            and abs(wrap_pi(bearing - heading_rad)) > _INDECISION_BEARING_RAD and nu * last_nu < 0.0):
+        return last_nu
+    return nu
 
 
-def is_orbit_capture(leg: Leg, following: Leg | None) -> bool:
-    """A line that leads into an orbit of the same item (loiter entry, RTL's line home):
-    ArduPlane flies that whole item with its loiter law."""
-    return (leg.line is not None and following is not None and following.orbit is not None
-            and following.item_seq == leg.item_seq and following.reaches_item)
+@dataclass(frozen=True, kw_only=True, slots=True)
+class LoiterCommand:
+    """The loiter law's output.
+
+    lateral_accel_m_s2: u [m/s^2], + = right (not yet limited to the bank limit)
+    eta_rad: the capture law's eta after indecision prevention, before the +-pi/2 clamp
+        [rad] (the next call's ``last_eta_rad``)
+    on_circle: the circle law (not the capture law) gave ``u``
+    bearing_rad: bearing from the aircraft to the centre [rad]
+    distance_m: distance from the centre [m]
+    l1_m: the L1 distance at this ground speed [m]
+    """
+
+    lateral_accel_m_s2: float
+    eta_rad: float
+    on_circle: bool
+    bearing_rad: float
+    distance_m: float
+    l1_m: float
 
 
-class L1Pilot:
-    """The controller applied to our legs the way ArduPlane applies it to mission items."""
+def loiter_accel(*, position: PointNE, velocity_ne_m_s: tuple[float, float], ground_speed_m_s: float,
+                 heading_rad: float, orbit: Orbit, params: L1Params, last_eta_rad: float = 0.0) -> LoiterCommand:
+    """ArduPilot's ``update_loiter`` (see the module doc): capture, then hold ``orbit``.
 
-    def __init__(self, params: L1Params) -> None:
-        self.controller = L1Controller(params)
-
-    def guide(self, nav: NavState, leg: Leg, following: Leg | None, time_s: float) -> Guidance:
-        if leg.orbit is not None:
-            return self.controller.follow_orbit(nav, leg.orbit, time_s)
-        assert leg.line is not None
-        if is_orbit_capture(leg, following):
-            assert following is not None and following.orbit is not None
-            g = self.controller.follow_orbit(nav, following.orbit, time_s)
-        else:
-            g = self.controller.follow_line(nav, leg.line, time_s)
-        return Guidance(yaw_rate_rad_s=g.yaw_rate_rad_s, lateral_accel_m_s2=g.lateral_accel_m_s2,
-                        desired_course_rad=g.desired_course_rad, vtp=g.vtp,
-                        xtrack_m=leg_xtrack_m(nav.position, leg), along_track_m=g.along_track_m)
-
-
-class L1Sequencer(Sequencer):
-    """The sequencer with ArduPlane's waypoint switching for line legs (see module doc);
-    a line into an orbit of the same item ends on reaching the circle (or its finish line)."""
-
-    def __init__(self, *args, l1: L1Params, **kwargs) -> None:
-        self.l1 = l1
-        super().__init__(*args, **kwargs)
-
-    def _line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None) -> bool:
-        line = leg.line
-        assert line is not None
-        to_n, to_e = line.end.north_m - position.north_m, line.end.east_m - position.east_m
-        if line.length_m < 1e-6:
-            return True
-        theta = line.bearing_rad
-        if to_n * math.cos(theta) + to_e * math.sin(theta) <= 0.0:
-            return True  # past the finish line through B
-        following = self.peek_next()
-        if is_orbit_capture(leg, following):
-            assert following is not None and following.orbit is not None
-            centre = following.orbit.centre
-            return math.hypot(position.north_m - centre.north_m,
-                              position.east_m - centre.east_m) <= following.orbit.radius_m
-        return math.hypot(to_n, to_e) <= self._acceptance_m(leg, following, ground_speed_m_s or 0.0)
-
-    def _acceptance_m(self, leg: Leg, following: Leg | None, ground_speed_m_s: float) -> float:
-        items = self.builder.mission.items
-        item = items[leg.item_seq] if 0 <= leg.item_seq < len(items) else None
-        if item is not None and item.command == Cmd.NAV_WAYPOINT and item.param2 > 0.0:
-            return item.param2
-        return self.l1.turn_distance_m(ground_speed_m_s, _turn_rad(leg, following))
-
-
-def _turn_rad(leg: Leg, following: Leg | None) -> float | None:
-    """Course change at the end of a line leg: to the next leg's line, or toward the next
-    orbit's centre; None (ArduPlane's default, 90 degrees) when there is none."""
-    assert leg.line is not None
-    if following is None:
-        return None
-    if following.line is not None and following.line.length_m > 1e-6:
-        return wrap_pi(following.line.bearing_rad - leg.line.bearing_rad)
-    target = following.end_point
-    end = leg.line.end
-    if math.hypot(target.north_m - end.north_m, target.east_m - end.east_m) < 1e-6:
-        return None
-    return wrap_pi(math.atan2(target.east_m - end.east_m, target.north_m - end.north_m) - leg.line.bearing_rad)
+    position: local north/east [m]; velocity_ne_m_s: ground velocity (north, east) [m/s];
+    ground_speed_m_s: its magnitude as the caller measures it [m/s] (rates use at least
+    1 m/s); heading_rad: nose direction [rad], the outward direction on the centre itself
+    when the aircraft is (nearly) stopped; last_eta_rad: the previous call's ``eta_rad``
+    for indecision prevention (0 = no memory: never applied).
+    """
+    omega = 2.0 * math.pi / params.period_s
+    k_x, k_v = omega * omega, 2.0 * params.damping * omega
+    k_l1 = 4.0 * params.damping * params.damping
+    speed = max(ground_speed_m_s, 1.0)
+    v_n, v_e = velocity_ne_m_s
+    l1 = params.l1_distance_m(speed)
+    c, radius, direction = orbit.centre, orbit.radius_m, orbit.direction
+    ax_n, ax_e = position.north_m - c.north_m, position.east_m - c.east_m
+    dist = math.hypot(ax_n, ax_e)
+    if dist > 0.1:
+        u_n, u_e = ax_n / dist, ax_e / dist
+    elif math.hypot(v_n, v_e) >= 0.1:
+        u_n, u_e = v_n / math.hypot(v_n, v_e), v_e / math.hypot(v_n, v_e)
+    else:
+        u_n, u_e = math.cos(heading_rad), math.sin(heading_rad)
+    xtrack_vel_cap = _cross(u_n, u_e, v_n, v_e)  # + = moving clockwise about the centre
+    ltrack_vel_cap = -(v_n * u_n + v_e * u_e)  # + = moving toward the centre
+    nu = _prevent_indecision(math.atan2(xtrack_vel_cap, ltrack_vel_cap), last_eta_rad, position, heading_rad, c)
+    eta = nu
+    nu = min(max(nu, -math.pi / 2), math.pi / 2)
+    accel_capture = k_l1 * speed * speed / l1 * math.sin(nu)
+    radial_err = dist - radius
+    pd = radial_err * k_x - ltrack_vel_cap * k_v
+    tangent_vel = xtrack_vel_cap * direction
+    if ltrack_vel_cap < 0.0 and tangent_vel < 0.0:  # flying out and the wrong way round
+        pd = max(pd, 0.0)
+    centripetal = tangent_vel * tangent_vel / max(0.5 * radius, radius + radial_err)
+    accel_circle = direction * (pd + centripetal)
+    on_circle = not (radial_err > 0.0 and direction * accel_capture < direction * accel_circle)
+    return LoiterCommand(lateral_accel_m_s2=accel_circle if on_circle else accel_capture, eta_rad=eta,
+                         on_circle=on_circle, bearing_rad=math.atan2(-u_e, -u_n), distance_m=dist, l1_m=l1)

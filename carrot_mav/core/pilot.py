@@ -13,9 +13,11 @@ from dataclasses import dataclass, replace
 
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.guidance import CarrotGains, Guidance, NavState, follow_line, follow_orbit
-from carrot_mav.core.l1 import L1Params, L1Pilot, L1Sequencer
+from carrot_mav.core.l1 import L1Params
+from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
+from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
-from carrot_mav.core.sequencer import Leg, Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 
 LAWS = ("carrot", "carrot-paper", "l1")
 
@@ -45,10 +47,10 @@ def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: 
         # the carrot-only switching options do not apply to it
         settings = replace(choice.settings, turn_anticipation=False, orbit_entry_anticipation=False,
                            loiter_exit_alignment=False, anticipation_wind=False)
-        sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m,
-                                start_seq=start_seq, l1=choice.l1)
+        l1_sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m,
+                                   start_seq=start_seq, l1=choice.l1)
         pilot = L1Pilot(choice.l1)
-        return sequencer, lambda nav, leg, t: pilot.guide(nav, leg, sequencer.peek_next(), t)
+        return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
     sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
                           start_seq=start_seq)
     gains = choice.gains

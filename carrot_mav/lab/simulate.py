@@ -18,7 +18,7 @@ from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.pilot import carrot_steer
-from carrot_mav.core.sequencer import Leg, Plan, plan_legs
+from carrot_mav.core.legs import Leg, Plan, plan_legs
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 
 TRACE_FIELDS = (

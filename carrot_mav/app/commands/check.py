@@ -10,7 +10,7 @@ from carrot_mav.app.cli import emit_json
 from carrot_mav.files.config import load_config
 from carrot_mav.core.geo import PointNE
 from carrot_mav.files.mission_files import load_mission
-from carrot_mav.core.sequencer import plan_legs
+from carrot_mav.core.legs import plan_legs
 from carrot_mav.lab.simulate import mission_origin
 
 

@@ -1,0 +1,133 @@
+"""The L1 law flown over our legs the way ArduPlane flies mission items.
+
+``L1Pilot`` steers each leg with carrot_mav.core.l1's controller: a line with
+``follow_line``, an orbit with the loiter law, and a line that leads into an orbit of the
+same item (loiter entry, RTL's line home) with that orbit's loiter law, as ArduPlane flies
+the whole item. Cross-track errors are reported as the carrot law reports them.
+
+Waypoint switching (ArduPlane ``verify_nav_wp``), ``ArduPlaneSwitching``: a waypoint is
+reached inside ``min(WP_RADIUS, L1)`` scaled by turn / 90 degrees below a 90-degree turn
+(or inside the item's own acceptance radius when it gives one), or past the finish line
+through B; a line into an orbit of the same item ends on reaching the circle.
+``L1Sequencer`` is the sequencer with that rule. Pure: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GeoPoint, PointNE
+from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.l1 import L1Controller, L1Params
+from carrot_mav.core.legs import Leg
+from carrot_mav.core.mission import Cmd, Mission
+from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+
+
+def leg_xtrack_m(position: PointNE, leg: Leg) -> float:
+    """Signed cross-track error to a leg, as the carrot law reports it (+ = right)."""
+    if leg.line is not None:
+        line = leg.line
+        if line.length_m < 1e-6:
+            return 0.0
+        theta = line.bearing_rad
+        d_n, d_e = position.north_m - line.start.north_m, position.east_m - line.start.east_m
+        return -d_n * math.sin(theta) + d_e * math.cos(theta)
+    assert leg.orbit is not None
+    o = leg.orbit
+    dist = math.hypot(position.north_m - o.centre.north_m, position.east_m - o.centre.east_m)
+    return o.direction * (o.radius_m - dist)
+
+
+def is_orbit_capture(leg: Leg, following: Leg | None) -> bool:
+    """A line that leads into an orbit of the same item (loiter entry, RTL's line home):
+    ArduPlane flies that whole item with its loiter law."""
+    return (leg.line is not None and following is not None and following.orbit is not None
+            and following.item_seq == leg.item_seq and following.reaches_item)
+
+
+class L1Pilot:
+    """The controller applied to our legs the way ArduPlane applies it to mission items."""
+
+    def __init__(self, params: L1Params) -> None:
+        self.controller = L1Controller(params)
+
+    def guide(self, nav: NavState, leg: Leg, following: Leg | None, time_s: float) -> Guidance:
+        """The controller's output for ``leg`` (``following``: the leg after it, or None)
+        at ``time_s`` [s], with the cross-track error to ``leg`` itself."""
+        if leg.orbit is not None:
+            return self.controller.follow_orbit(nav, leg.orbit, time_s)
+        assert leg.line is not None
+        if is_orbit_capture(leg, following):
+            assert following is not None and following.orbit is not None
+            g = self.controller.follow_orbit(nav, following.orbit, time_s)
+        else:
+            g = self.controller.follow_line(nav, leg.line, time_s)
+        return Guidance(yaw_rate_rad_s=g.yaw_rate_rad_s, lateral_accel_m_s2=g.lateral_accel_m_s2,
+                        desired_course_rad=g.desired_course_rad, vtp=g.vtp,
+                        xtrack_m=leg_xtrack_m(nav.position, leg), along_track_m=g.along_track_m)
+
+
+class ArduPlaneSwitching:
+    """ArduPlane's waypoint switching as the sequencer's line rule (see the module doc).
+
+    l1: the L1 parameters (WP_RADIUS and the L1 distance give the turn distance);
+    mission: the mission flown (an item's own acceptance radius, param2, wins).
+    """
+
+    def __init__(self, l1: L1Params, mission: Mission) -> None:
+        self.l1 = l1
+        self.mission = mission
+
+    def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
+                  following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
+        """See ``carrot_mav.core.sequencer.LineSwitching.line_done`` (the wind is not used)."""
+        del wind_m_s
+        line = leg.line
+        assert line is not None
+        to_n, to_e = line.end.north_m - position.north_m, line.end.east_m - position.east_m
+        if line.length_m < 1e-6:
+            return True
+        theta = line.bearing_rad
+        if to_n * math.cos(theta) + to_e * math.sin(theta) <= 0.0:
+            return True  # past the finish line through B
+        after = following()
+        if is_orbit_capture(leg, after):
+            assert after is not None and after.orbit is not None
+            centre = after.orbit.centre
+            return math.hypot(position.north_m - centre.north_m,
+                              position.east_m - centre.east_m) <= after.orbit.radius_m
+        return math.hypot(to_n, to_e) <= self._acceptance_m(leg, after, ground_speed_m_s or 0.0)
+
+    def _acceptance_m(self, leg: Leg, following: Leg | None, ground_speed_m_s: float) -> float:
+        items = self.mission.items
+        item = items[leg.item_seq] if 0 <= leg.item_seq < len(items) else None
+        if item is not None and item.command == Cmd.NAV_WAYPOINT and item.param2 > 0.0:
+            return item.param2
+        return self.l1.turn_distance_m(ground_speed_m_s, _turn_rad(leg, following))
+
+
+class L1Sequencer(Sequencer):
+    """The sequencer with ArduPlane's waypoint switching (``ArduPlaneSwitching``) for line legs."""
+
+    def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *, start: PointNE,
+                 start_alt_m: float, start_seq: int = 1, l1: L1Params) -> None:
+        super().__init__(mission, origin, settings, start=start, start_alt_m=start_alt_m, start_seq=start_seq,
+                         switching=ArduPlaneSwitching(l1, mission))
+
+
+def _turn_rad(leg: Leg, following: Leg | None) -> float | None:
+    """Course change at the end of a line leg: to the next leg's line, or toward the next
+    orbit's centre; None (ArduPlane's default, 90 degrees) when there is none."""
+    assert leg.line is not None
+    if following is None:
+        return None
+    if following.line is not None and following.line.length_m > 1e-6:
+        return wrap_pi(following.line.bearing_rad - leg.line.bearing_rad)
+    target = following.end_point
+    end = leg.line.end
+    if math.hypot(target.north_m - end.north_m, target.east_m - end.east_m) < 1e-6:
+        return None
+    return wrap_pi(math.atan2(target.east_m - end.east_m, target.north_m - end.north_m) - leg.line.bearing_rad)

@@ -25,8 +25,9 @@ from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GeoPoint, PointNE
 from sitl.auto import MissionRunner
 from sitl.localgeo import ne_to_latlon
-from carrot_mav.core.model import AircraftState, Command, ModelParams, step
-from sitl.nav import L1Gains, bank_for_accel, heading_hold_bank, loiter_lateral_accel
+from carrot_mav.core.l1 import L1Params
+from carrot_mav.core.model import AircraftState, Command, ModelParams, bank_for_accel, step
+from sitl.nav import heading_hold_bank, loiter_lateral_accel
 from sitl.params import Tuning
 from sitl.personality import Personality
 
@@ -274,7 +275,7 @@ class Vehicle:
 
     def _loiter_command(self) -> Command:
         vn, ve = self.ground_velocity()
-        gains = L1Gains(period_s=self.tuning.l1_period_s, damping=self.tuning.l1_damping)
+        gains = L1Params(period_s=self.tuning.l1_period_s, damping=self.tuning.l1_damping)
         radius, clockwise = self.tuning.loiter_radius_m, self.tuning.loiter_clockwise
         if self.mode == GUIDED:
             clockwise = True  # ArduPlane's guided loiter

@@ -131,6 +131,13 @@ def bank_for_turn_rate(turn_rate_rad_s: float, airspeed_m_s: float) -> float:
     return math.atan(max(airspeed_m_s, 0.0) * turn_rate_rad_s / GRAVITY_M_S2)
 
 
+def bank_for_accel(accel_m_s2: float, bank_limit_rad: float) -> float:
+    """Bank of a coordinated turn with this lateral acceleration [rad]: atan(u / g), within
+    +-``bank_limit_rad``."""
+    bank = math.atan(accel_m_s2 / GRAVITY_M_S2)
+    return min(max(bank, -bank_limit_rad), bank_limit_rad)
+
+
 def turn_rate_for_bank(bank_rad: float, airspeed_m_s: float, efficiency: float = 1.0) -> float:
     """Heading rate at a bank [rad/s]: efficiency * g tan(phi) / V (0 at V = 0)."""
     if airspeed_m_s < 1e-3:

@@ -10,7 +10,8 @@ import time
 
 from carrot_mav.files.config import load_config
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import Line, NavState, Orbit, follow_line, follow_orbit
+from carrot_mav.core.guidance import NavState, follow_line, follow_orbit
+from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.l1 import L1Controller
 
 N = 20000

@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
-from carrot_mav.core.guidance import Orbit
 from carrot_mav.core.l1 import L1Params, loiter_accel
+from carrot_mav.core.shapes import Orbit
 
 
 def loiter_lateral_accel(

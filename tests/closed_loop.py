@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import CarrotGains, Line, NavState, Orbit, follow_line, follow_orbit
+from carrot_mav.core.guidance import CarrotGains, NavState, follow_line, follow_orbit
+from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 
 

@@ -5,7 +5,8 @@ import math
 import pytest
 
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import Line, NavState, Orbit
+from carrot_mav.core.guidance import NavState
+from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.l1 import L1Controller, L1Params
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 

@@ -7,7 +7,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CORE = ["carrot_mav/core/geo.py", "carrot_mav/core/pilot.py", "carrot_mav/core/guidance.py", "carrot_mav/core/sequencer.py", "carrot_mav/core/mission.py",
         "carrot_mav/core/mav_cmd.py", "carrot_mav/core/metrics.py", "carrot_mav/core/errors.py", "carrot_mav/core/model.py",
         "carrot_mav/core/l1.py", "carrot_mav/core/angles.py", "carrot_mav/core/modes.py",
-        "carrot_mav/core/legs.py", "carrot_mav/core/leg_geometry.py", "carrot_mav/core/l1_pilot.py"]
+        "carrot_mav/core/legs.py", "carrot_mav/core/leg_geometry.py", "carrot_mav/core/l1_pilot.py", "carrot_mav/core/shapes.py"]
 FORBIDDEN_IN_CORE = {"pymavlink", "yaml", "socket", "time", "matplotlib", "asyncio", "threading", "select"}
 CORE_MODULES = {p.removesuffix(".py").replace("/", ".") for p in CORE}
 

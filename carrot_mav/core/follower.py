@@ -18,9 +18,9 @@ from dataclasses import dataclass
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LawChoice, make_pilot
-from carrot_mav.core.legs import Leg
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.shapes import Line, Orbit
 
 _EPS_M = 1e-6
 _MIN_SPEED_M_S = 1.0  # below this, rates are computed as if flying at 1 m/s
@@ -37,40 +38,6 @@ REVERSAL_ERROR_RAD = math.radians(150.0)
 """``reversal_upwind``: course errors larger than this [rad] are turned toward the wind's side."""
 REVERSAL_MIN_CROSSWIND_M_S = 0.5
 """``reversal_upwind``: a crosswind weaker than this [m/s] does not choose the side."""
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class Line:
-    """A straight leg from ``start`` to ``end`` (local metres)."""
-
-    start: PointNE
-    end: PointNE
-
-    @property
-    def length_m(self) -> float:
-        return math.hypot(self.end.north_m - self.start.north_m, self.end.east_m - self.start.east_m)
-
-    @property
-    def bearing_rad(self) -> float:
-        return math.atan2(self.end.east_m - self.start.east_m, self.end.north_m - self.start.north_m)
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class Orbit:
-    """A circle to fly: centre (local metres), radius [m] > 0, direction."""
-
-    centre: PointNE
-    radius_m: float
-    clockwise: bool = True
-
-    def __post_init__(self) -> None:
-        if not self.radius_m > 0.0:
-            raise ValueError(f"radius_m must be > 0, got {self.radius_m}")
-
-    @property
-    def direction(self) -> int:
-        """+1 clockwise (turning right), -1 counter-clockwise."""
-        return 1 if self.clockwise else -1
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
-from carrot_mav.core.guidance import Guidance, Line, NavState, Orbit
+from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.shapes import Line, Orbit
 
 _SIN_45 = 0.7071
 _INDECISION_NU = 0.9 * math.pi

@@ -12,8 +12,8 @@ import math
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2
-from carrot_mav.core.guidance import Orbit
 from carrot_mav.core.legs import Leg
+from carrot_mav.core.shapes import Orbit
 
 
 def turn_radius_m(speed_m_s: float, bank_rad: float) -> float:

@@ -25,8 +25,8 @@ from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.guidance import Line, Orbit
 from carrot_mav.core.mission import LOITER_COMMANDS, Cmd, Frame, Mission, MissionItem
+from carrot_mav.core.shapes import Line, Orbit
 
 _SKIPPED_NAV = {
     Cmd.NAV_TAKEOFF: "take-off is flown by the autopilot",

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import Line, Orbit
+from carrot_mav.core.shapes import Line, Orbit
 
 CAPTURE_M = 5.0
 

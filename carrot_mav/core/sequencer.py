@@ -20,7 +20,12 @@ from typing import Protocol
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
-from carrot_mav.core.leg_geometry import loiter_exit_bearing, orbit_follows, turn_radius_m, wind_turn_anticipation_m
+from carrot_mav.core.leg_geometry import (
+    loiter_exit_bearing,
+    orbit_follows,
+    turn_radius_m,
+    wind_turn_anticipation_m,
+)
 from carrot_mav.core.legs import Leg, LegBuilder
 from carrot_mav.core.mission import Mission
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.guidance import Line, Orbit
+from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.legs import Leg
 
 FIELDS = (

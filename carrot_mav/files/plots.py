@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from carrot_mav.core.errors import CarrotMavError
-from carrot_mav.core.guidance import Line, Orbit
+from carrot_mav.core.shapes import Line, Orbit
 
 
 def _pyplot():

@@ -21,11 +21,12 @@ from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.guidance import REVERSAL_ERROR_RAD as _REVERSAL_RAD
 from carrot_mav.core.guidance import REVERSAL_MIN_CROSSWIND_M_S as _REVERSAL_WIND_M_S
-from carrot_mav.core.guidance import CarrotGains, Line
+from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.metrics import CAPTURE_M, planned_shapes
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.leg_geometry import loiter_exit_bearing, orbit_follows
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD as _EXIT_LATE_RAD
+from carrot_mav.core.shapes import Line
 from carrot_mav.lab.simulate import _start_state, model_params, start_plan
 from carrot_mav.core.model import Wind
 

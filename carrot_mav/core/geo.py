@@ -19,7 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+"""What the conversions return: numpy float arrays (0-d for scalar input)."""
 
 WGS84_A_M = 6378137.0
 """WGS84 semi-major axis [m]."""
@@ -56,7 +59,8 @@ class PointNE:
     east_m: float
 
 
-def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_m: ArrayLike = 0.0):
+def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike,
+                     alt_m: ArrayLike = 0.0) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Geodetic -> ECEF x, y, z [m]."""
     lat = np.radians(lat_deg)
     lon = np.radians(lon_deg)
@@ -69,7 +73,7 @@ def geodetic_to_ecef(lat_deg: ArrayLike, lon_deg: ArrayLike, alt_m: ArrayLike = 
     return x, y, z
 
 
-def ecef_to_geodetic(x: ArrayLike, y: ArrayLike, z: ArrayLike):
+def ecef_to_geodetic(x: ArrayLike, y: ArrayLike, z: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
     """ECEF [m] -> latitude, longitude [deg], height [m] (Bowring's iteration).
 
     The height formula used is well conditioned at the poles as well as the equator.
@@ -89,7 +93,7 @@ def ecef_to_geodetic(x: ArrayLike, y: ArrayLike, z: ArrayLike):
     return np.degrees(lat), np.degrees(lon), h
 
 
-def _rotation(lat0_deg: float, lon0_deg: float):
+def _rotation(lat0_deg: float, lon0_deg: float) -> tuple[float, float, float, float]:
     lat0 = np.radians(lat0_deg)
     lon0 = np.radians(lon0_deg)
     return np.sin(lat0), np.cos(lat0), np.sin(lon0), np.cos(lon0)
@@ -102,7 +106,7 @@ def geodetic_to_neu(
     lat0_deg: float,
     lon0_deg: float,
     alt0_m: float = 0.0,
-):
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Geodetic -> local north, east, up [m] about the origin (lat0, lon0, alt0)."""
     x, y, z = geodetic_to_ecef(lat_deg, lon_deg, alt_m)
     x0, y0, z0 = geodetic_to_ecef(lat0_deg, lon0_deg, alt0_m)
@@ -121,7 +125,7 @@ def neu_to_geodetic(
     lat0_deg: float,
     lon0_deg: float,
     alt0_m: float = 0.0,
-):
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Local north, east, up [m] about the origin -> latitude, longitude [deg], height [m]."""
     n = np.asarray(north_m, dtype=float)
     e = np.asarray(east_m, dtype=float)
@@ -135,7 +139,8 @@ def neu_to_geodetic(
     return lat, _wrap_lon_deg(lon), h
 
 
-def geodetic_to_ne(lat_deg: ArrayLike, lon_deg: ArrayLike, origin: GeoPoint, alt_m: ArrayLike | None = None):
+def geodetic_to_ne(lat_deg: ArrayLike, lon_deg: ArrayLike, origin: GeoPoint,
+                   alt_m: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
     """Geodetic -> local north, east [m] about ``origin``.
 
     The point is taken at height ``alt_m`` (default: the origin's height) and projected
@@ -146,7 +151,8 @@ def geodetic_to_ne(lat_deg: ArrayLike, lon_deg: ArrayLike, origin: GeoPoint, alt
     return north, east
 
 
-def ne_to_geodetic(north_m: ArrayLike, east_m: ArrayLike, origin: GeoPoint, alt_m: ArrayLike | None = None):
+def ne_to_geodetic(north_m: ArrayLike, east_m: ArrayLike, origin: GeoPoint,
+                   alt_m: ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
     """Local north, east [m] about ``origin`` -> latitude, longitude [deg].
 
     Finds the point at height ``alt_m`` (default: the origin's height) whose projection
@@ -164,7 +170,7 @@ def ne_to_geodetic(north_m: ArrayLike, east_m: ArrayLike, origin: GeoPoint, alt_
     return lat, lon
 
 
-def _wrap_lon_deg(lon_deg):
+def _wrap_lon_deg(lon_deg: ArrayLike) -> FloatArray:
     return (np.asarray(lon_deg) + 180.0) % 360.0 - 180.0
 
 

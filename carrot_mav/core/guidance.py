@@ -165,7 +165,7 @@ def _steering(nav: NavState, gains: CarrotGains) -> tuple[float, float]:
 
 
 def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains: CarrotGains,
-             nav: NavState | None = None):
+             nav: NavState | None = None) -> tuple[float, float]:
     """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V
     (or, with ``wind_rate_correction`` while steering the course, u / (V_air cos crab))."""
     error = wrap_pi(psi_d - psi)

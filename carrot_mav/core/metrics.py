@@ -12,6 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from carrot_mav.core.geo import PointNE
+from carrot_mav.core.legs import Leg
 from carrot_mav.core.shapes import Line, Orbit
 
 CAPTURE_M = 5.0
@@ -20,7 +21,7 @@ CAPTURE_M = 5.0
 _ENDLESS_LINE_M = 100_000.0
 
 
-def planned_shapes(legs: Sequence, *, extend_endless: bool = True) -> list[Line | Orbit]:
+def planned_shapes(legs: Sequence[Leg], *, extend_endless: bool = True) -> list[Line | Orbit]:
     """The distinct line segments and circles of a list of legs.
 
     A line leg that never ends (a held last leg) is the whole line ahead of its start,

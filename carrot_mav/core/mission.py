@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 from enum import IntEnum
+from typing import Any
 
 from carrot_mav.core.mav_cmd import MAV_CMD_NAMES
 
@@ -179,7 +180,7 @@ class Mission:
     hold_last_leg: bool = False
     first_item_is_leg_start: bool = False
     duration_s: float | None = None
-    config_overrides: dict | None = None
+    config_overrides: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         for index, item in enumerate(self.items):

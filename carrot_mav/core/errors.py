@@ -1,4 +1,4 @@
-"""The package's error hierarchy.
+"""The package's error hierarchy (every layer raises these; this module owns them all).
 
 Every error a user can cause (bad file, bad flag, bad config) is a subclass of
 ``CarrotMavError``; the CLI turns those into one clear line and exit code 2.

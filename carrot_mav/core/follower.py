@@ -44,6 +44,7 @@ class Sample:
 
     @property
     def airspeed_or_ground_m_s(self) -> float:
+        """The airspeed [m/s], or the ground speed when the vehicle reports none."""
         return self.ground_speed_m_s if self.airspeed_m_s is None else self.airspeed_m_s
 
     def wind_estimate(self) -> tuple[float, float] | None:
@@ -73,6 +74,7 @@ class Follower:
         self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m)
 
     def step(self, sample: Sample) -> StepOutput:
+        """Advance the sequencer to ``sample`` and run the law on the active leg."""
         leg = self.sequencer.update(sample.position, sample.alt_m, sample.time_s, sample.ground_speed_m_s,
                                     wind_m_s=sample.wind_estimate())
         nav = NavState(position=sample.position, course_rad=sample.course_rad,

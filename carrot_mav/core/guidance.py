@@ -19,7 +19,9 @@ Options beyond the paper (all off in ``CarrotGains.paper()``): a lookahead that 
 ground speed, a cap on the intercept angle, curvature feed-forward on orbits, the orbit
 flown as a line bent round the circle (``orbit_tangent``), and a turn rate corrected for
 the wind (``wind_rate_correction``); measured one by one in README "Tuning".
-Every function is pure: no clock, no I/O.
+This module owns the law (``follow_line``, ``follow_orbit``), its gains (``CarrotGains``),
+its input (``NavState``) and output (``Guidance``); the shapes it flies are
+carrot_mav.core.shapes. Every function is pure: no clock, no I/O.
 """
 
 from __future__ import annotations
@@ -113,6 +115,7 @@ class CarrotGains:
 
     @property
     def accel_limit_m_s2(self) -> float:
+        """The bank limit as a lateral acceleration, g tan(bank_limit_rad) [m/s^2]."""
         return lateral_accel_limit(self.bank_limit_rad)
 
     @classmethod

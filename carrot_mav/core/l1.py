@@ -71,6 +71,7 @@ class L1Params:
                 raise ValueError(f"{message}, got {value}")
 
     def l1_distance_m(self, ground_speed_m_s: float) -> float:
+        """L1 = damping * period * V_ground / pi [m] at this ground speed [m/s]."""
         return self.damping * self.period_s * ground_speed_m_s / math.pi
 
     def turn_distance_m(self, ground_speed_m_s: float, turn_rad: float | None) -> float:

@@ -82,10 +82,12 @@ class Leg:
 
     @property
     def endless(self) -> bool:
+        """The leg never ends (exit "never"): the mission's last leg."""
         return self.exit == "never"
 
     @property
     def end_point(self) -> PointNE:
+        """Where the leg leads: a line's end, an orbit's centre (local metres)."""
         if self.line is not None:
             return self.line.end
         assert self.orbit is not None
@@ -114,15 +116,18 @@ class LegBuilder:
         self.capped = False
 
     def local(self, item: MissionItem) -> PointNE:
+        """The item's position in the local plane about the origin [m]."""
         north, east = geodetic_to_ne(item.lat_deg, item.lon_deg, self.origin)
         return PointNE(north_m=float(north), east_m=float(east))
 
     def alt_above_origin(self, item: MissionItem) -> float:
+        """The item's altitude above the origin [m] (AMSL frames less the origin's altitude)."""
         if item.frame in (Frame.GLOBAL, Frame.GLOBAL_INT):
             return item.alt_m - self.origin.alt_m
         return item.alt_m
 
     def home(self) -> PointNE:
+        """Home in the local plane (the origin when the mission has no home position)."""
         home = self.mission.home
         if home is None or (home.lat_deg == 0.0 and home.lon_deg == 0.0):
             return PointNE(north_m=0.0, east_m=0.0)

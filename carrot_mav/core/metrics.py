@@ -1,4 +1,5 @@
-"""Tracking metrics shared by simulate, fly, demo and compare (DESIGN.md "Summaries").
+"""Tracking metrics shared by simulate, fly, demo and compare (DESIGN.md "Summaries"):
+the planned path's shapes, the distance to it, and the summary figures over a trace.
 
 ``xtrack_*``: the error to the active leg. ``path_*``: the distance to the nearest point
 of the whole planned path (its line segments and loiter circles). Both over every

@@ -3,6 +3,9 @@
 A ``MissionItem`` holds a mission row as the files and the wire carry it: positions
 in degrees and metres, parameters as given (NaN where a `.plan` file has ``null``).
 Numbering follows DESIGN.md: item 0 is home, items 1..N are the mission.
+This module owns ``MissionItem``, ``Mission`` (items plus what a file adds: start state,
+duration, config overrides), the ``Cmd`` and ``Frame`` numbers the core interprets, and
+command names. Pure data: no I/O.
 """
 
 from __future__ import annotations
@@ -116,6 +119,7 @@ class MissionItem:
 
     @property
     def name(self) -> str:
+        """The command's short MAV_CMD name (``NAV_WAYPOINT``; ``CMD_<n>`` if unknown)."""
         return command_name(self.command)
 
     @property
@@ -130,9 +134,11 @@ class MissionItem:
 
     @property
     def params(self) -> tuple[float, float, float, float]:
+        """(param1, param2, param3, param4)."""
         return (self.param1, self.param2, self.param3, self.param4)
 
     def with_seq(self, seq: int) -> MissionItem:
+        """The same item renumbered to ``seq``."""
         return replace(self, seq=seq)
 
     def matches(self, other: MissionItem, *, position_tol_deg: float = 0.0, tol: float = 0.0) -> bool:
@@ -189,6 +195,7 @@ class Mission:
 
     @property
     def home(self) -> MissionItem | None:
+        """Item 0 (home), or None for an empty mission."""
         return self.items[0] if self.items else None
 
     def __len__(self) -> int:

@@ -1,5 +1,7 @@
 """Point-mass fixed-wing model: the fake vehicle's physics and the offline simulator's.
 
+Owns the airframe (``ModelParams``), ``Wind``, ``AircraftState``, ``Command``, ``step`` and
+the coordinated-turn relations (bank <-> turn rate, bank for a lateral acceleration).
 Pure: no clock, no I/O. ``step(state, command, params, wind, dt_s)`` advances one step.
 
 Kinematics (flat local north/east plane, heading psi from north, clockwise positive):
@@ -68,6 +70,7 @@ class Wind:
 
     @property
     def speed_m_s(self) -> float:
+        """Wind speed [m/s]."""
         return math.hypot(self.north_m_s, self.east_m_s)
 
 
@@ -108,6 +111,7 @@ class AircraftState:
         return math.atan2(ve, vn)
 
     def ground_speed_m_s(self, wind: Wind = CALM) -> float:
+        """Ground speed [m/s] in ``wind``."""
         return math.hypot(*self.ground_velocity(wind))
 
 

@@ -1,9 +1,10 @@
 """A pilot = a sequencer plus the law that flies its legs, chosen by name.
 
+``LAWS`` is the one list of law names (the config, the command line and compare use it).
 ``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser;
 ``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1 controller.
-Shared by the offline simulator and the companion's follower, so that a law behaves
-the same in both. Pure: no clock, no I/O.
+Shared by the offline simulator, the companion's follower and the fake vehicle's AUTO,
+so that a law behaves the same in all three. Pure: no clock, no I/O.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from carrot_mav.core.mission import Mission
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 
 LAWS = ("carrot", "carrot-paper", "l1")
+"""The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1."""
 
 Steer = Callable[[NavState, Leg, float], Guidance]
 """(nav, active leg, time_s) -> the law's output."""

@@ -23,7 +23,7 @@ def ne_to_latlon(north_m: float, east_m: float, origin: GeoPoint, alt_m: float) 
     normal = (WGS84_A_M / w + alt_m) * max(math.cos(lat0), 1e-9)
     lat = origin.lat_deg + math.degrees(north_m / meridian)
     lon = origin.lon_deg + math.degrees(east_m / normal)
-    for _ in range(3):
+    for _ in range(8):  # usually 1-2 steps; far from the origin at high latitude, more
         n, e = geodetic_to_ne(lat, lon, origin, alt_m)
         dn, de = north_m - float(n), east_m - float(e)
         if abs(dn) < 1e-5 and abs(de) < 1e-5:

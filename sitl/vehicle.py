@@ -275,7 +275,8 @@ class Vehicle:
 
     def _loiter_command(self) -> Command:
         vn, ve = self.ground_velocity()
-        gains = L1Params(period_s=self.tuning.l1_period_s, damping=self.tuning.l1_damping)
+        gains = L1Params(period_s=self.tuning.l1_period_s, damping=self.tuning.l1_damping, xtrack_i_gain=0.02,
+                         wp_radius_m=self.tuning.acceptance_radius_m, bank_limit_rad=self.tuning.bank_limit_rad)
         radius, clockwise = self.tuning.loiter_radius_m, self.tuning.loiter_clockwise
         if self.mode == GUIDED:
             clockwise = True  # ArduPlane's guided loiter

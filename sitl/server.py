@@ -31,7 +31,11 @@ from sitl.telemetry import LinkStats
 from sitl.vehicle import PHYSICS_DT_S
 
 log = logging.getLogger(__name__)
-MAX_SLIP_S = 0.25  # simulated seconds the loop may fall behind before it lets time slip
+MAX_SLIP_S = PHYSICS_DT_S
+"""Simulated seconds the loop may fall behind before it lets time slip. One step: a late
+wake-up (a busy machine) is never made up by a burst of steps that the links cannot answer
+in between, which at a speed-up would hand the companion a latency of the wake-up delay
+times the speed-up (0.25 s here let 6 ms late at x40 fly 12 steps on one old setpoint)."""
 MAX_MESSAGES_PER_POLL = 500
 _SIGNATURE_REFUSED = "Invalid signature"
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.metrics import distance_to_path, planned_shapes
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.core.legs import plan_legs
-from tests.sitl_helpers import AUTO, ROOT, M, running_sitl
+from tests.sitl_helpers import AUTO, ROOT, M, running_sitl, stop_process
 from tests.udp_proxy import free_udp_port
 
 MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
@@ -51,15 +52,39 @@ def _auto_flight(wind: tuple[str, ...]):
 
 
 def _fly_flight(wind: tuple[str, ...], tmp_path):
+    # The companion is up and listening before the vehicle's clock starts, as the AUTO flight's
+    # ground station is. Started after the vehicle, it would take over wherever LOITER had
+    # carried the vehicle during the companion's process start-up (~0.4 s of wall time: 5 s of
+    # loiter entry at speedup 10, 12 s at 40), and that point decides the result, not the
+    # guidance: AUTO entered at those points scores 6-31 m, and fly the same.
     port = free_udp_port()
-    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *wind, personality="arduplane", speedup=SPEEDUP,
-                      duration_s=1500.0):
-        done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect",
-                               f"udpin:127.0.0.1:{port}", "--mission", str(MISSION), "--upload", "--take-control",
-                               "--exit-on-complete", "--max-flight-s", "90", "--out", str(tmp_path), "--json"],
-                              capture_output=True, text=True, timeout=150, cwd=ROOT, check=False)
-    summary = json.loads(done.stdout.strip().splitlines()[-1])
-    assert done.returncode == 0 and summary["profile"] == "attitude"
+    stdout_path = tmp_path / "fly.json"
+    with stdout_path.open("w", encoding="utf-8") as stdout:
+        fly = subprocess.Popen([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect",
+                                f"udpin:127.0.0.1:{port}", "--mission", str(MISSION), "--upload",
+                                "--take-control", "--exit-on-complete", "--max-flight-s", "90", "--out", str(tmp_path),
+                                "--json"], stdout=stdout, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    stderr_lines: list[str] = []
+    listening = threading.Event()
+
+    def drain_stderr() -> None:  # also keeps the pipe from filling during the flight
+        for line in fly.stderr:
+            stderr_lines.append(line)
+            if f"127.0.0.1:{port} open" in line:
+                listening.set()
+
+    reader = threading.Thread(target=drain_stderr, daemon=True)
+    reader.start()
+    try:
+        assert listening.wait(timeout=30.0), "".join(stderr_lines)
+        with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *wind, personality="arduplane",
+                          speedup=SPEEDUP, duration_s=1500.0):
+            fly.wait(timeout=150)
+    finally:
+        stop_process(fly)
+        reader.join(timeout=5.0)
+    summary = json.loads(stdout_path.read_text(encoding="utf-8").strip().splitlines()[-1])
+    assert fly.returncode == 0 and summary["profile"] == "attitude", "".join(stderr_lines)[-3000:]
     return read_flight_log(tmp_path / "flight.csv")
 
 

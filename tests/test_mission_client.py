@@ -14,14 +14,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.errors import LinkTimeout, MissionError, ProtocolError
 from carrot_mav.core.mission import MissionItem
-from carrot_mav.mavlink.mission_client import (
-    MissionClient,
-    MissionTiming,
-    Phase,
-    item_to_message,
-    message_to_item,
-    wire_form,
-)
+from carrot_mav.mavlink.mission_client import MissionClient, Phase
+from carrot_mav.mavlink.mission_wire import MissionTiming, item_to_message, message_to_item, wire_form
 
 ME = (255, 191)
 

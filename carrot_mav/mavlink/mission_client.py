@@ -19,45 +19,41 @@ a duplicated item without ending its upload (timeouts still bound the transactio
 OPERATION_CANCELLED during an upload, which is the vehicle's own timeout: LinkTimeout.
 
 Which system sent a message is the link's business (it drops foreign packets);
-the client only checks the message type and mission_type.
-
-Wire form of x/y in MISSION_ITEM_INT: degrees x 1e7 in the global frames; in
-MAV_FRAME_MISSION (and any non-global frame) params 5/6 go unscaled, rounded to
-integers (mavlink.io "Param 5, 6 For Non-Positional Data"; QGroundControl does the
-same). NaN, which an int32 cannot carry, goes out as 0. ``wire_form`` says what a
-faithful vehicle therefore gives back.
+the client only checks the message type and mission_type. Items on the wire and the
+timing are in ``carrot_mav.mavlink.mission_wire``; the client's phases and its one
+transition table are here.
 """
 
 from __future__ import annotations
 
-import math
-import struct
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from enum import Enum
 from typing import Any
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
 from carrot_mav.core.errors import LinkTimeout, MissionError, ProtocolError
-from carrot_mav.core.mission import MISSION_FRAMES, Frame, MissionItem
+from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_wire import (
+    MAV_MISSION_ACCEPTED,
+    MAV_MISSION_INVALID_SEQUENCE,
+    MAV_MISSION_OPERATION_CANCELLED,
+    MAV_MISSION_TYPE_MISSION,
+    SPEC_TIMING,
+    MissionMessages,
+    MissionTiming,
+    item_to_message,
+    message_to_item,
+    mission_result_name,
+)
 
-MAV_MISSION_ACCEPTED = mavlink2.MAV_MISSION_ACCEPTED
-MAV_MISSION_INVALID_SEQUENCE = mavlink2.MAV_MISSION_INVALID_SEQUENCE
-MAV_MISSION_OPERATION_CANCELLED = mavlink2.MAV_MISSION_OPERATION_CANCELLED
-MAV_MISSION_TYPE_MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 MISSION_MESSAGES = frozenset(
     {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM"}
 )
-_INT32 = 2**31
-
-
-def mission_result_name(result: int) -> str:
-    entry = mavlink2.enums["MAV_MISSION_RESULT"].get(int(result))
-    return entry.name if entry is not None else f"MAV_MISSION_RESULT_{int(result)}"
+"""The message types the client reads; every other type is passed over."""
 
 
 class Phase(Enum):
+    """Where the client is in its transaction (the keys of the transition table)."""
+
     IDLE = "idle"
     AWAIT_FIRST_REQUEST = "await_first_request"  # upload: MISSION_COUNT sent
     UPLOADING = "uploading"  # upload: the vehicle is pulling items
@@ -69,89 +65,7 @@ class Phase(Enum):
 
 
 ACTIVE = frozenset({Phase.AWAIT_FIRST_REQUEST, Phase.UPLOADING, Phase.AWAIT_COUNT, Phase.DOWNLOADING, Phase.CLEARING})
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class MissionTiming:
-    """Timeouts [s] and resends of the mission protocol (defaults: the MAVLink spec)."""
-
-    timeout_s: float = 1.5
-    item_timeout_s: float = 0.25
-    retries: int = 5
-
-    def __post_init__(self) -> None:
-        if not (self.timeout_s > 0 and self.item_timeout_s > 0 and self.retries >= 0):
-            raise ValueError(f"bad mission timing {self}")
-
-
-SPEC_TIMING = MissionTiming()
-"""The MAVLink spec's recommendation: 1.5 s, 0.25 s for download items, 5 resends."""
-
-
-# -- items on the wire -------------------------------------------------------------------
-
-
-GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
-"""Frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT)."""
-
-
-def _xy_scale(frame: int) -> float:
-    return 1e7 if frame in GLOBAL_FRAMES else 1.0
-
-
-def _to_int32(value: float, scale: float, seq: int, name: str) -> int:
-    if math.isnan(value):
-        return 0
-    scaled = round(value * scale)
-    if not -_INT32 <= scaled < _INT32:
-        raise MissionError(f"item {seq}: {name} = {value} does not fit MISSION_ITEM_INT")
-    return scaled
-
-
-def _float32(value: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", value))[0]
-
-
-def item_to_message(
-    item: MissionItem, *, target_system: int, target_component: int, mission_type: int = MAV_MISSION_TYPE_MISSION
-) -> mavlink2.MAVLink_mission_item_int_message:
-    """MISSION_ITEM_INT for ``item`` (see the module docstring for x/y)."""
-    scale = _xy_scale(item.frame)
-    return mavlink2.MAVLink_mission_item_int_message(
-        target_system, target_component, item.seq, item.frame, item.command, int(item.current),
-        int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,
-        _to_int32(item.lat_deg, scale, item.seq, "latitude/param5"),
-        _to_int32(item.lon_deg, scale, item.seq, "longitude/param6"),
-        item.alt_m, mission_type,
-    )
-
-
-def message_to_item(msg: Any) -> MissionItem:
-    """MissionItem from MISSION_ITEM_INT (x/y degE7) or legacy MISSION_ITEM (x/y degrees)."""
-    frame = int(msg.frame)
-    scale = _xy_scale(frame) if msg.get_type() == "MISSION_ITEM_INT" else 1.0
-    return MissionItem(
-        seq=int(msg.seq), frame=frame, command=int(msg.command),
-        param1=float(msg.param1), param2=float(msg.param2), param3=float(msg.param3), param4=float(msg.param4),
-        lat_deg=msg.x / scale, lon_deg=msg.y / scale, alt_m=float(msg.z),
-        autocontinue=bool(msg.autocontinue), current=bool(msg.current),
-    )
-
-
-def wire_form(item: MissionItem) -> MissionItem:
-    """``item`` as a faithful vehicle gives it back: float32 params, int32 x/y."""
-    scale = _xy_scale(item.frame)
-    return MissionItem(
-        seq=item.seq, frame=item.frame, command=item.command,
-        param1=_float32(item.param1), param2=_float32(item.param2),
-        param3=_float32(item.param3), param4=_float32(item.param4),
-        lat_deg=_to_int32(item.lat_deg, scale, item.seq, "latitude/param5") / scale,
-        lon_deg=_to_int32(item.lon_deg, scale, item.seq, "longitude/param6") / scale,
-        alt_m=_float32(item.alt_m), autocontinue=item.autocontinue, current=item.current,
-    )
-
-
-# -- the state machine -------------------------------------------------------------------
+"""Phases in which a transaction is running (messages are awaited, timeouts count)."""
 
 
 class MissionClient:
@@ -169,6 +83,9 @@ class MissionClient:
         self.target_component = target_component
         self.mission_type = mission_type
         self.timing = timing
+        self._wire = MissionMessages(
+            target_system=target_system, target_component=target_component, mission_type=mission_type
+        )
         self.phase = Phase.IDLE
         self.operation = ""
         self.error: LinkTimeout | ProtocolError | None = None
@@ -188,10 +105,12 @@ class MissionClient:
 
     @property
     def done(self) -> bool:
+        """True once the transaction has ended, well or not."""
         return self.phase in (Phase.DONE, Phase.FAILED)
 
     @property
     def ok(self) -> bool:
+        """True once the transaction has ended well."""
         return self.phase is Phase.DONE
 
     @property
@@ -208,23 +127,17 @@ class MissionClient:
         self._begin("upload", Phase.AWAIT_FIRST_REQUEST)
         self._items = tuple(items)
         self._count = len(items)
-        return self._send_first(self._msg_count(), now_s, self.timing.timeout_s)
+        return self._send_first(self._wire.count(self._count), now_s, self.timing.timeout_s)
 
     def start_download(self, now_s: float) -> list[Any]:
         """Begin a download. Returns MISSION_REQUEST_LIST."""
         self._begin("download", Phase.AWAIT_COUNT)
-        msg = mavlink2.MAVLink_mission_request_list_message(
-            self.target_system, self.target_component, self.mission_type
-        )
-        return self._send_first(msg, now_s, self.timing.timeout_s)
+        return self._send_first(self._wire.request_list(), now_s, self.timing.timeout_s)
 
     def start_clear(self, now_s: float) -> list[Any]:
         """Begin clearing the vehicle's mission. Returns MISSION_CLEAR_ALL."""
         self._begin("clear", Phase.CLEARING)
-        msg = mavlink2.MAVLink_mission_clear_all_message(
-            self.target_system, self.target_component, self.mission_type
-        )
-        return self._send_first(msg, now_s, self.timing.timeout_s)
+        return self._send_first(self._wire.clear_all(), now_s, self.timing.timeout_s)
 
     def handle(self, msg: Any, now_s: float) -> list[Any]:
         """Feed one received message; returns the messages to send in answer."""
@@ -279,10 +192,7 @@ class MissionClient:
         if seq > self._highest_requested:
             self._highest_requested = seq
             self._tries = 0
-        self._last_sent = item_to_message(
-            self._items[seq], target_system=self.target_system,
-            target_component=self.target_component, mission_type=self.mission_type,
-        )
+        self._last_sent = self._wire.item(self._items[seq])
         self.deadline_s = now_s + self.timing.timeout_s
         return [self._last_sent]
 
@@ -312,7 +222,7 @@ class MissionClient:
         if self._count == 0:
             return self._finish(ack=True)
         self.phase = Phase.DOWNLOADING
-        self._last_sent = self._msg_request(0)
+        self._last_sent = self._wire.request(0)
         self.deadline_s = now_s + self.timing.item_timeout_s
         return [self._last_sent]
 
@@ -332,7 +242,7 @@ class MissionClient:
         self._tries = 0
         if len(self._received) == self._count:
             return self._finish(ack=True)
-        self._last_sent = self._msg_request(len(self._received))
+        self._last_sent = self._wire.request(len(self._received))
         self.deadline_s = now_s + self.timing.item_timeout_s
         return [self._last_sent]
 
@@ -369,31 +279,16 @@ class MissionClient:
     def _finish(self, *, ack: bool = False) -> list[Any]:
         self.phase = Phase.DONE
         self.deadline_s = None
-        return [self._msg_ack(MAV_MISSION_ACCEPTED)] if ack else []
+        return [self._wire.ack(MAV_MISSION_ACCEPTED)] if ack else []
 
     def _fail(self, error: LinkTimeout | ProtocolError, *, cancel: bool = False) -> list[Any]:
         self.phase = Phase.FAILED
         self.error = error
         self.deadline_s = None
-        return [self._msg_ack(MAV_MISSION_OPERATION_CANCELLED)] if cancel else []
-
-    def _msg_count(self) -> Any:
-        return mavlink2.MAVLink_mission_count_message(
-            self.target_system, self.target_component, self._count, self.mission_type
-        )
-
-    def _msg_request(self, seq: int) -> Any:
-        return mavlink2.MAVLink_mission_request_int_message(
-            self.target_system, self.target_component, seq, self.mission_type
-        )
-
-    def _msg_ack(self, result: int) -> Any:
-        return mavlink2.MAVLink_mission_ack_message(
-            self.target_system, self.target_component, result, self.mission_type
-        )
+        return [self._wire.ack(MAV_MISSION_OPERATION_CANCELLED)] if cancel else []
 
 
-_TRANSITIONS = {
+_TRANSITIONS: dict[tuple[Phase, str], Callable[[MissionClient, Any, float], list[Any]]] = {
     (Phase.AWAIT_FIRST_REQUEST, "MISSION_REQUEST_INT"): MissionClient._on_request,
     (Phase.AWAIT_FIRST_REQUEST, "MISSION_REQUEST"): MissionClient._on_request,
     (Phase.AWAIT_FIRST_REQUEST, "MISSION_ACK"): MissionClient._on_upload_ack,

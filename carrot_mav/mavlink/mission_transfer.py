@@ -16,7 +16,8 @@ from typing import Any, Protocol
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import MissionItem
-from carrot_mav.mavlink.mission_client import SPEC_TIMING, MissionClient, MissionTiming, wire_form
+from carrot_mav.mavlink.mission_client import MissionClient
+from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming, wire_form
 
 log = logging.getLogger(__name__)
 

@@ -6,8 +6,9 @@ import math
 
 import pytest
 
+from carrot_mav.core.modes import ArduPlaneMode as PLANE_MODES
 from carrot_mav.mavlink.link import Link
-from carrot_mav.mavlink.telemetry import PLANE_MODES, AutopilotKind
+from carrot_mav.mavlink.telemetry import AutopilotKind
 from tests.test_upload_download import fake_vehicle
 
 pytest.importorskip("sitl.server")

@@ -40,6 +40,7 @@ from carrot_mav.core.follower import Follower, Sample
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission
+from carrot_mav.core.modes import arduplane_mode_name
 from carrot_mav.mavlink.mission_transfer import resync_mission
 from carrot_mav.app.profiles import ProfileSender, resolve_profile
 from carrot_mav.core.legs import plan_legs
@@ -192,7 +193,7 @@ class Companion:
         self.state = "waiting for guided"
         if self.options.take_control and self._mode() != GUIDED:
             self.link.set_mode(GUIDED)
-        log.info("waiting for GUIDED (now %s)", telemetry.plane_mode_name(self._mode() or 0))
+        log.info("waiting for GUIDED (now %s)", arduplane_mode_name(self._mode() or 0))
         self._wait(lambda: self._mode() == GUIDED, self.options.wait_guided_s, "the vehicle did not enter GUIDED")
 
     # -- the loop -----------------------------------------------------------------------
@@ -351,7 +352,7 @@ class Companion:
                 "bank_cmd_deg": None if sent.bank_rad is None else math.degrees(sent.bank_rad),
                 "lateral_accel_m_s2": g.lateral_accel_m_s2, "xtrack_m": g.xtrack_m, "along_track_m": g.along_track_m,
                 "leg": out.leg.index, "item_seq": out.leg.item_seq, "vtp_north_m": g.vtp.north_m,
-                "vtp_east_m": g.vtp.east_m, "mode": telemetry.plane_mode_name(self._mode() or 0),
+                "vtp_east_m": g.vtp.east_m, "mode": arduplane_mode_name(self._mode() or 0),
                 "profile": self.profile, **leg_columns(out.leg),
             })
         self._status(out)
@@ -368,7 +369,7 @@ class Companion:
         to_go = math.hypot(end.north_m - north, end.east_m - east)
         text = (f"leg {out.leg.index + 1} ({out.leg.kind}, item {out.leg.item_seq}) "
                 f"done {seq.legs_completed}  to go {to_go:6.0f} m  xtrack {out.guidance.xtrack_m:+7.1f} m  "
-                f"{telemetry.plane_mode_name(self._mode() or 0)}  {self.profile}")
+                f"{arduplane_mode_name(self._mode() or 0)}  {self.profile}")
         if self.options.status_line:
             sys.stderr.write("\r" + text[:110].ljust(110))
             sys.stderr.flush()

@@ -38,11 +38,9 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.mavlink import encode
-
-from carrot_mav.mavlink import telemetry
 from carrot_mav.core.errors import ConfigError, LinkTimeout
 from carrot_mav.core.geo import GeoPoint
+from carrot_mav.mavlink import decoders, encode, telemetry
 from carrot_mav.mavlink.link_ops import LinkOps
 from carrot_mav.mavlink.link_state import LinkState, LinkStats
 
@@ -245,11 +243,11 @@ class Link(LinkOps):
         return encode.Target(system=self.target_system, component=self.target_component)
 
     @property
-    def position(self) -> telemetry.Position | None:
+    def position(self) -> decoders.Position | None:
         return self.latest.get("GLOBAL_POSITION_INT")
 
     @property
-    def attitude(self) -> telemetry.Attitude | None:
+    def attitude(self) -> decoders.Attitude | None:
         return self.latest.get("ATTITUDE")
 
     @property
@@ -309,11 +307,13 @@ class Link(LinkOps):
         """The next typed value (messages without a decoder are skipped), or None."""
         deadline = self._clock() + max(0.0, timeout_s)
         while True:
+            decoded_before = self.state.decoded
             msg = self.recv(deadline - self._clock())
             if msg is None:
                 return None
-            if getattr(msg, "_carrot_decoded", False):
-                return self.latest[msg.get_type()]
+            if self.state.decoded != decoded_before:
+                value: telemetry.Telemetry = self.latest[msg.get_type()]
+                return value
 
     def wait_for(self, match: Callable[[Any], bool], timeout_s: float) -> Any | None:
         """The first new accepted message for which ``match`` is true, or None after ``timeout_s``."""

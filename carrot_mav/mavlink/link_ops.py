@@ -13,12 +13,11 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.mavlink import encode
-
-from carrot_mav.mavlink import telemetry
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import command_name
+from carrot_mav.core.modes import arduplane_mode_name
+from carrot_mav.mavlink import decoders, encode, telemetry
 
 log = logging.getLogger("carrot_mav.mavlink.link")
 
@@ -97,7 +96,7 @@ class LinkOps:
 
     def command_long(
         self, command: int, params: tuple[float, ...] = (), *, timeout_s: float = 1.0, retries: int = 2
-    ) -> telemetry.CommandAck:
+    ) -> decoders.CommandAck:
         """Send COMMAND_LONG and wait for its ACK, resending (confirmation + 1) on silence.
 
         Raises LinkTimeout after ``retries + 1`` silent tries of ``timeout_s`` each.
@@ -111,7 +110,7 @@ class LinkOps:
 
     def command_int(
         self, msg: Any, *, timeout_s: float = 1.0, retries: int = 2
-    ) -> telemetry.CommandAck:
+    ) -> decoders.CommandAck:
         """Send a prepared COMMAND_INT (see carrot_mav.mavlink.encode) and wait for its ACK."""
         for _ in range(retries + 1):
             self.send(msg)
@@ -120,7 +119,7 @@ class LinkOps:
                 return ack
         raise LinkTimeout(f"no COMMAND_ACK for {command_name(msg.command)} after {retries + 1} tries")
 
-    def _wait_ack(self, command: int, timeout_s: float) -> telemetry.CommandAck | None:
+    def _wait_ack(self, command: int, timeout_s: float) -> decoders.CommandAck | None:
         deadline = self.now() + timeout_s
         while True:
             msg = self.wait_for(
@@ -128,18 +127,18 @@ class LinkOps:
             )
             if msg is None:
                 return None
-            ack = telemetry.decode_command_ack(msg)
+            ack = decoders.decode_command_ack(msg)
             if ack.result != MAV_RESULT_IN_PROGRESS:
                 return ack
             deadline = max(deadline, self.now() + timeout_s)
 
-    def _send_maybe_wait(self, msg: Any, wait_s: float | None) -> telemetry.CommandAck | None:
+    def _send_maybe_wait(self, msg: Any, wait_s: float | None) -> decoders.CommandAck | None:
         if wait_s is None:
             self.send(msg)
             return None
         return self.command_int(msg, timeout_s=wait_s, retries=0)
 
-    def set_mode(self, custom_mode: int, *, timeout_s: float = 3.0) -> telemetry.CommandAck:
+    def set_mode(self, custom_mode: int, *, timeout_s: float = 3.0) -> decoders.CommandAck:
         """MAV_CMD_DO_SET_MODE (param1 = 1, param2 = mode); ProtocolError unless ACCEPTED.
 
         Up to 5 tries within ``timeout_s``. On a lossy link the command may get through while
@@ -155,13 +154,13 @@ class LinkOps:
             beat = self.latest.get("HEARTBEAT")
             if beat is None or beat.custom_mode != custom_mode or self.age_s("HEARTBEAT") > self.now() - started:
                 raise
-            log.info("mode %s: no ACK heard, but the heartbeat shows it", telemetry.plane_mode_name(custom_mode))
-            ack = telemetry.CommandAck(command=encode.MAV_CMD_DO_SET_MODE, result=MAV_RESULT_ACCEPTED)
+            log.info("mode %s: no ACK heard, but the heartbeat shows it", arduplane_mode_name(custom_mode))
+            ack = decoders.CommandAck(command=encode.MAV_CMD_DO_SET_MODE, result=MAV_RESULT_ACCEPTED)
         if not ack.accepted:
             raise ProtocolError(
-                f"DO_SET_MODE {telemetry.plane_mode_name(custom_mode)} refused: MAV_RESULT_{ack.result_name}"
+                f"DO_SET_MODE {arduplane_mode_name(custom_mode)} refused: MAV_RESULT_{ack.result_name}"
             )
-        log.info("mode %s accepted", telemetry.plane_mode_name(custom_mode))
+        log.info("mode %s accepted", arduplane_mode_name(custom_mode))
         return ack
 
     # -- streams ------------------------------------------------------------------------
@@ -302,17 +301,17 @@ class LinkOps:
 
     def change_altitude(
         self, alt_m: float, *, frame: int = encode.FRAME_GLOBAL_RELATIVE_ALT_INT, wait_s: float | None = None
-    ) -> telemetry.CommandAck | None:
+    ) -> decoders.CommandAck | None:
         """MAV_CMD_GUIDED_CHANGE_ALTITUDE; with ``wait_s`` waits for (and returns) the ACK."""
         return self._send_maybe_wait(encode.change_altitude_command(self.target, alt_m, frame=frame), wait_s)
 
-    def change_speed(self, airspeed_m_s: float, *, wait_s: float | None = None) -> telemetry.CommandAck | None:
+    def change_speed(self, airspeed_m_s: float, *, wait_s: float | None = None) -> decoders.CommandAck | None:
         """MAV_CMD_GUIDED_CHANGE_SPEED (airspeed)."""
         return self._send_maybe_wait(encode.change_speed_command(self.target, airspeed_m_s), wait_s)
 
     def change_heading(
         self, course_rad: float, max_lateral_accel_m_s2: float, *, wait_s: float | None = None
-    ) -> telemetry.CommandAck | None:
+    ) -> decoders.CommandAck | None:
         """``heading`` profile: MAV_CMD_GUIDED_CHANGE_HEADING (course over ground)."""
         return self._send_maybe_wait(
             encode.change_heading_command(self.target, course_rad, max_lateral_accel_m_s2), wait_s

@@ -16,6 +16,10 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
   mode is unknown until it says); UDP reordering at a fake vehicle's speed-up does not
   look like one. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
   one comes back (``link_losses``).
+
+Pymavlink's message objects are read, never changed: ``decoded`` counts the values
+stored in ``latest``, so a caller that compares it before and after ``accept`` knows
+whether that message was decoded.
 """
 
 from __future__ import annotations
@@ -25,10 +29,12 @@ from dataclasses import dataclass
 from typing import Any
 
 from carrot_mav.mavlink import telemetry
+from carrot_mav.mavlink.decoders import StatusText
 
 log = logging.getLogger("carrot_mav.mavlink.link")
 
 REBOOT_BACKSTEP_S = 1.0
+"""A ``time_boot_ms`` must go back by more than this [s] (and under half) to be a reboot."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -46,6 +52,7 @@ class LinkStats:
     link_losses: int = 0
 
     def as_dict(self) -> dict[str, int]:
+        """Counter name -> value."""
         return {name: getattr(self, name) for name in self.__slots__}
 
 
@@ -73,16 +80,21 @@ class LinkState:
         self.received_at_s: dict[str, float] = {}
         """Message name -> ``now_s`` when its latest value arrived."""
         self.counts = dict.fromkeys(LinkStats.__slots__, 0)
+        self.decoded = 0
+        """Values stored in ``latest`` so far (a sequence number: it grows by one per decoded message)."""
         self._last_boot_s: float | None = None
 
     @property
     def stats(self) -> LinkStats:
+        """A snapshot of the counters."""
         return LinkStats(**self.counts)
 
     def count(self, name: str) -> None:
+        """Add one to the counter ``name`` (a LinkStats field)."""
         self.counts[name] += 1
 
     def age_s(self, name: str, now_s: float) -> float:
+        """Seconds from the latest ``name`` value to ``now_s`` (inf if none came)."""
         at = self.received_at_s.get(name)
         return float("inf") if at is None else now_s - at
 
@@ -132,19 +144,19 @@ class LinkState:
             self.count("bad_values")
             log.debug("dropped %s: %s", kind, exc)
             return False
-        if kind == "HEARTBEAT":
+        if isinstance(value, telemetry.Heartbeat):
             if not value.is_autopilot_candidate:
                 self.count("foreign")
                 return False
             self._on_heartbeat(value, now_s)
-        elif kind == "STATUSTEXT":
+        elif isinstance(value, StatusText):
             log.info("vehicle: %s", value.text)
         boot_s = getattr(value, "time_boot_s", None)
         if boot_s is not None:
             self._track_boot(boot_s)
         self.latest[kind] = value
         self.received_at_s[kind] = now_s
-        msg._carrot_decoded = True
+        self.decoded += 1
         return True
 
     def _on_heartbeat(self, beat: telemetry.Heartbeat, now_s: float) -> None:

@@ -21,8 +21,8 @@ import pytest
 from MAVProxy.modules.mavproxy_signing import SigningModule
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.mavlink.link import signing_key_from_file
 from carrot_mav.files.mission_files import loads_yaml
+from carrot_mav.mavlink.endpoints import signing_key_from_file
 from carrot_mav.mavlink.mission_transfer import compare_missions
 from sitl.__main__ import read_signing_key
 from tests.sitl_helpers import GUIDED, LOITER, ROOT, running_sitl, stop_process

@@ -21,7 +21,8 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
-from carrot_mav.mavlink.link import Link, signing_key_from_file
+from carrot_mav.mavlink.endpoints import signing_key_from_file
+from carrot_mav.mavlink.link import Link
 from carrot_mav.mavlink.telemetry import AutopilotKind
 
 M = mavlink2

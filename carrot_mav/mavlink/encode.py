@@ -56,8 +56,18 @@ MAV_CMD_GUIDED_CHANGE_HEADING = 43002
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Target:
+    """The (system, component) a message is addressed to."""
+
     system: int
     component: int = 1
+
+
+def message_id(name: str) -> int:
+    """The MAVLink message id of ``name`` (``"HOME_POSITION"`` -> 242); ValueError if unknown."""
+    try:
+        return int(getattr(mavlink2, f"MAVLINK_MSG_ID_{name}"))
+    except AttributeError:
+        raise ValueError(f"unknown MAVLink message {name!r}") from None
 
 
 def _finite(**values: float) -> None:
@@ -67,7 +77,8 @@ def _finite(**values: float) -> None:
 
 
 def _float32(value: float) -> float:
-    return struct.unpack("<f", struct.pack("<f", value))[0]
+    result: float = struct.unpack("<f", struct.pack("<f", value))[0]
+    return result
 
 
 def heartbeat() -> mavlink2.MAVLink_heartbeat_message:
@@ -193,6 +204,7 @@ def message_interval_command(
 def request_message_command(
     target: Target, message_id: int, *, confirmation: int = 0
 ) -> mavlink2.MAVLink_command_long_message:
+    """MAV_CMD_REQUEST_MESSAGE: ask for one message ``message_id`` now."""
     return command_long(target, MAV_CMD_REQUEST_MESSAGE, (message_id,), confirmation=confirmation)
 
 

@@ -1,5 +1,12 @@
 """The companion's MAVLink link: the only module of carrot_mav that uses pymavlink's mavutil.
 
+The Link opens the connection, owns the pure state (``link_state.LinkState``) and moves
+packets through a ``connection.Connection`` (sending, the heartbeat, reading each
+datagram). The operations above it are plain functions of a port
+(``carrot_mav.mavlink.port``) in ``commands`` (ACKed commands, modes), ``streams`` and
+``home``; the Link's methods of the same names call them with itself. Setpoints are
+built by ``encode`` and sent here.
+
 Threading and timing: there is no background thread. The caller owns the loop and
 calls ``recv(timeout_s)`` (or ``service()``) often; every method that waits does so
 for at most its ``timeout_s`` and sends the companion's HEARTBEAT (1 Hz by default)
@@ -7,81 +14,41 @@ whenever one is due, so a loop that calls ``recv`` with waits under a second kee
 the heartbeat going. The clock is monotonic wall time (``now()``); vehicle time comes
 from the messages' ``time_boot_ms``.
 
-Every packet read goes through ``link_state.LinkState``: garbage, bad CRC, bad or
-missing signatures (with signing on) and packets of other systems/components are
-counted and dropped, never raised; decoded values become ``latest``; vehicle reboots
+Every packet read goes through the LinkState: garbage, bad CRC, bad or missing
+signatures (with signing on) and packets of other systems/components are counted and
+dropped, never raised; decoded values become ``latest``; vehicle reboots
 (``reboot_count``) and heartbeat gaps (``vehicle_lost``, ``link_loss_count``) are
 exposed. The companion re-requests streams and re-syncs the mission on either.
-On UDP, each datagram is parsed on its own: a frame cut short in one datagram cannot
-swallow the good frames of the next.
-
 Messages consumed while a method waits for an answer (a COMMAND_ACK, a mission
 message) still update the latest values but are not queued for ``recv``.
-Stream requests, commands, modes, home and setpoints are in ``link_ops.LinkOps``,
-mixed in here.
 """
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import os
-import struct
 import time
-from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any, BinaryIO
 
 os.environ["MAVLINK20"] = "1"
 
 from pymavlink import mavutil
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.errors import ConfigError, LinkTimeout
 from carrot_mav.core.geo import GeoPoint
-from carrot_mav.mavlink import decoders, encode, telemetry
-from carrot_mav.mavlink.link_ops import LinkOps
+from carrot_mav.mavlink import commands, encode, home, port, streams, telemetry
+from carrot_mav.mavlink.connection import Connection
+from carrot_mav.mavlink.decoders import Attitude, CommandAck, Position
+from carrot_mav.mavlink.endpoints import parse_connect_url
 from carrot_mav.mavlink.link_state import LinkState, LinkStats
 
 log = logging.getLogger(__name__)
 
-NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
-_READ_BURST = 200
-"""Packets read before the clock and the heartbeat are checked again (flood bound)."""
-_PARSE_ERRORS = (mavlink2.MAVError, struct.error, ValueError, IndexError, TypeError, KeyError)
-
-
-def signing_key_from_file(path: str | Path) -> bytes:
-    """MAVLink 2 signing key: SHA-256 of the file's passphrase (stripped), as MAVProxy's
-    ``signing setup PASSPHRASE`` derives it. The key is never logged."""
-    try:
-        passphrase = Path(path).read_text(encoding="utf-8").strip()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"signing key file {path}: cannot read it ({exc.__class__.__name__})") from None
-    if not passphrase:
-        raise ConfigError(f"signing key file {path}: empty passphrase")
-    return hashlib.sha256(passphrase.encode("utf-8")).digest()
-
 
 def _open(url: str, source_system: int, source_component: int) -> Any:
-    if url.startswith(NETWORK_PREFIXES):
-        device, baud = url, 115200
-    else:
-        device = url.removeprefix("serial:")
-        baud = 57600
-        for sep in (",", "@"):
-            if sep in device:
-                device, _, baud_text = device.rpartition(sep)
-                try:
-                    baud = int(baud_text)
-                except ValueError:
-                    raise ConfigError(f"--connect {url}: bad baud rate {baud_text!r}") from None
-        if not (device.startswith("/dev/") or device.upper().startswith("COM")):
-            raise ConfigError(
-                f"--connect {url}: not a connection string (udpin:HOST:PORT, udpout:HOST:PORT, "
-                "tcp:HOST:PORT or a serial device such as /dev/ttyUSB0,57600)"
-            )
+    device, baud = parse_connect_url(url)
     try:
         conn = mavutil.mavlink_connection(
             device, baud=baud, source_system=source_system, source_component=source_component,
@@ -96,23 +63,14 @@ def _open(url: str, source_system: int, source_component: int) -> Any:
     return conn
 
 
-class Link(LinkOps):
+class Link:
     """A MAVLink 2 connection to one autopilot. Build it with ``Link.connect``."""
 
     def __init__(
-        self,
-        conn: Any,
-        *,
-        url: str,
-        target_system: int | None,
-        target_component: int,
-        heartbeat_period_s: float,
-        heartbeat_timeout_s: float,
-        clock: Callable[[], float],
-        tlog: BinaryIO | None,
-        signed: bool,
+        self, conn: Any, *, url: str, target_system: int | None, target_component: int,
+        heartbeat_period_s: float, heartbeat_timeout_s: float, clock: Callable[[], float],
+        tlog: BinaryIO | None, signed: bool,
     ) -> None:
-        self._conn = conn
         self.url = url
         self.signed = signed
         self.state = LinkState(
@@ -120,29 +78,17 @@ class Link(LinkOps):
             target_system=target_system, target_component=target_component,
             heartbeat_timeout_s=heartbeat_timeout_s,
         )
-        self._clock = clock
-        self._t0 = clock()
-        self._heartbeat_period_s = heartbeat_period_s
-        self._next_heartbeat_s = self._t0
-        self._tlog = tlog
-        self._io_error_logged = False
-        self._datagrams = isinstance(conn, mavutil.mavudp)
-        self._parsed: deque[Any] = deque()
+        self._io = Connection(
+            conn, state=self.state, datagrams=isinstance(conn, mavutil.mavudp),
+            heartbeat_period_s=heartbeat_period_s, clock=clock, tlog=tlog,
+        )
 
     @classmethod
     def connect(
-        cls,
-        url: str,
-        *,
-        source_system: int = 255,
-        source_component: int = 191,
-        target_system: int | None = None,
-        target_component: int = 1,
-        signing_key: bytes | None = None,
-        heartbeat_period_s: float = 1.0,
-        heartbeat_timeout_s: float = 3.0,
-        tlog_path: str | Path | None = None,
-        clock: Callable[[], float] = time.monotonic,
+        cls, url: str, *, source_system: int = 255, source_component: int = 191,
+        target_system: int | None = None, target_component: int = 1, signing_key: bytes | None = None,
+        heartbeat_period_s: float = 1.0, heartbeat_timeout_s: float = 3.0,
+        tlog_path: str | Path | None = None, clock: Callable[[], float] = time.monotonic,
     ) -> Link:
         """Open ``url`` (pymavlink connection string: udpin:, udpout:, tcp:, a serial device).
 
@@ -177,50 +123,47 @@ class Link(LinkOps):
         self.close()
 
     def close(self) -> None:
-        try:
-            self._conn.close()
-        except OSError:
-            pass
-        if self._tlog is not None:
-            self._tlog.close()
-            self._tlog = None
+        """Close the connection and the tlog (if any)."""
+        self._io.close()
 
-    # -- time, counters ---------------------------------------------------------------
+    # -- time, counters, latest values --------------------------------------------------
 
     @property
     def local_port(self) -> int | None:
         """The local UDP/TCP port (useful with ``udpin:127.0.0.1:0``), None for serial."""
-        sock = getattr(self._conn, "port", None)
-        try:
-            return int(sock.getsockname()[1])
-        except (AttributeError, OSError, IndexError, TypeError):
-            return None
+        return self._io.local_port
 
     def now(self) -> float:
-        return self._clock()
+        """The link's clock: monotonic wall time [s]."""
+        return self._io.now()
 
     def time_boot_ms(self) -> int:
         """The companion's own milliseconds since the link opened (for setpoint stamps)."""
-        return int((self._clock() - self._t0) * 1000.0) & 0xFFFFFFFF
+        return self._io.time_boot_ms()
 
     @property
     def stats(self) -> LinkStats:
+        """The link's counters (packets received, sent, dropped and why)."""
         return self.state.stats
 
     @property
     def target_system(self) -> int | None:
+        """The autopilot's system id (None until its heartbeat is heard)."""
         return self.state.target_system
 
     @property
     def target_component(self) -> int:
+        """The autopilot's component id."""
         return self.state.target_component
 
     @property
     def vehicle(self) -> telemetry.VehicleInfo | None:
+        """Who the autopilot is, from its first heartbeat."""
         return self.state.vehicle
 
     @property
     def vehicle_lost(self) -> bool:
+        """True while the autopilot's heartbeats have stopped for the heartbeat timeout."""
         return self.state.vehicle_lost
 
     @property
@@ -230,85 +173,63 @@ class Link(LinkOps):
 
     @property
     def reboot_count(self) -> int:
+        """Vehicle reboots seen (``time_boot_ms`` started again)."""
         return self.state.counts["reboots"]
 
     @property
     def link_loss_count(self) -> int:
+        """Heartbeat gaps seen that ended with the heartbeat back."""
         return self.state.counts["link_losses"]
 
     @property
     def target(self) -> encode.Target:
-        if self.target_system is None:
-            raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
-        return encode.Target(system=self.target_system, component=self.target_component)
+        """The autopilot as a message address; LinkTimeout before its heartbeat."""
+        return port.target_of(self)
 
     @property
-    def position(self) -> decoders.Position | None:
+    def position(self) -> Position | None:
+        """The latest GLOBAL_POSITION_INT."""
         return self.latest.get("GLOBAL_POSITION_INT")
 
     @property
-    def attitude(self) -> decoders.Attitude | None:
+    def attitude(self) -> Attitude | None:
+        """The latest ATTITUDE."""
         return self.latest.get("ATTITUDE")
 
     @property
     def heartbeat(self) -> telemetry.Heartbeat | None:
+        """The autopilot's latest HEARTBEAT (None again after a reboot until it sends one)."""
         return self.latest.get("HEARTBEAT")
 
     @property
     def home(self) -> GeoPoint | None:
+        """The latest HOME_POSITION (see ``read_home`` to ask for it)."""
         return self.latest.get("HOME_POSITION")
 
     def age_s(self, name: str) -> float:
         """Wall seconds since the latest ``name`` message arrived (inf if never)."""
-        return self.state.age_s(name, self._clock())
+        return self.state.age_s(name, self._io.now())
 
-    # -- sending ------------------------------------------------------------------------
+    # -- sending and receiving ----------------------------------------------------------
 
     def send(self, msg: Any) -> None:
         """Send one message (signed when signing is on)."""
-        try:
-            self._conn.mav.send(msg)
-        except OSError as exc:
-            self.state.count("io_errors")
-            log.debug("send failed: %s", exc)
-            return
-        self.state.count("sent")
-        self._log_tlog(msg)
+        self._io.send(msg)
 
     def service(self) -> None:
         """Send the heartbeat if one is due; notice a silent vehicle."""
-        now = self._clock()
-        if now >= self._next_heartbeat_s:
-            self.send(encode.heartbeat())
-            self._next_heartbeat_s = max(self._next_heartbeat_s + self._heartbeat_period_s, now)
-        self.state.check_silence(now)
-
-    # -- receiving ----------------------------------------------------------------------
+        self._io.service()
 
     def recv(self, timeout_s: float) -> Any | None:
         """The next accepted message from the autopilot, waiting at most ``timeout_s``."""
-        deadline = self._clock() + max(0.0, timeout_s)
-        while True:
-            self.service()
-            msg = self._read_available()
-            if msg is not None:
-                return msg
-            now = self._clock()
-            if now >= deadline:
-                return None
-            wait = min(deadline, self._next_heartbeat_s) - now
-            try:
-                self._conn.select(max(0.0, min(wait, 0.5)))
-            except (OSError, ValueError):
-                self.state.count("io_errors")
-                time.sleep(min(max(wait, 0.0), 0.05))
+        return self._io.recv(timeout_s)
 
     def recv_decoded(self, timeout_s: float) -> telemetry.Telemetry | None:
         """The next typed value (messages without a decoder are skipped), or None."""
-        deadline = self._clock() + max(0.0, timeout_s)
+        deadline = self.now() + max(0.0, timeout_s)
         while True:
             decoded_before = self.state.decoded
-            msg = self.recv(deadline - self._clock())
+            msg = self.recv(deadline - self.now())
             if msg is None:
                 return None
             if self.state.decoded != decoded_before:
@@ -317,11 +238,7 @@ class Link(LinkOps):
 
     def wait_for(self, match: Callable[[Any], bool], timeout_s: float) -> Any | None:
         """The first new accepted message for which ``match`` is true, or None after ``timeout_s``."""
-        deadline = self._clock() + max(0.0, timeout_s)
-        while True:
-            msg = self.recv(deadline - self._clock())
-            if msg is None or match(msg):
-                return msg
+        return port.wait_for(self, match, timeout_s)
 
     def wait_heartbeat(self, timeout_s: float) -> telemetry.VehicleInfo:
         """Wait for the autopilot's heartbeat; raise LinkTimeout after ``timeout_s``.
@@ -338,49 +255,56 @@ class Link(LinkOps):
             raise LinkTimeout(f"no autopilot heartbeat on {self.url} within {timeout_s:g} s{why}")
         return self.vehicle
 
-    def _read_available(self) -> Any | None:
-        for _ in range(_READ_BURST):
-            try:
-                raw = self._next_raw()
-            except _PARSE_ERRORS as exc:
-                self.state.count("bad_data")
-                log.debug("unparseable packet: %s", exc)
-                continue
-            except OSError as exc:
-                self.state.count("io_errors")
-                if not self._io_error_logged:
-                    log.warning("link I/O error: %s", exc)
-                    self._io_error_logged = True
-                return None
-            if raw is None:
-                return None
-            if self.state.accept(raw, self._clock()):
-                self._log_tlog(raw)
-                return raw
-        return None
+    # -- operations (carrot_mav.mavlink.commands, streams, home) -------------------------
 
-    def _next_raw(self) -> Any | None:
-        if self._parsed:
-            return self._parsed.popleft()
-        if not self._datagrams:
-            return self._conn.recv_msg()
-        data = self._conn.recv()
-        if not data:
-            return None
-        mav = self._conn.mav
-        try:
-            self._parsed.extend(mav.parse_buffer(data) or ())
-        finally:
-            if mav.buf_len() > 0:
-                # A datagram holds whole frames: a partial one left over is garbage, and
-                # must not swallow the next datagram's good frames.
-                self.state.count("bad_data")
-                mav.buf, mav.buf_index = bytearray(), 0
-                mav.expected_length = mavlink2.HEADER_LEN_V1 + 2
-        return self._parsed.popleft() if self._parsed else None
+    def set_mode(self, custom_mode: int, *, timeout_s: float = 3.0) -> CommandAck:
+        """Switch to ArduPlane mode ``custom_mode`` (see ``commands.set_mode``)."""
+        return commands.set_mode(self, custom_mode, timeout_s=timeout_s)
 
-    def _log_tlog(self, msg: Any) -> None:
-        if self._tlog is None:
-            return
-        usec = int(time.time() * 1.0e6) & ~3
-        self._tlog.write(struct.pack(">Q", usec) + bytes(msg.get_msgbuf()))
+    def request_streams(
+        self, rate_hz: float, messages: Iterable[str] = ("GLOBAL_POSITION_INT", "ATTITUDE"), *,
+        timeout_s: float = 1.0, measure_s: float = 2.0,
+    ) -> streams.StreamReport:
+        """Ask for ``messages`` at ``rate_hz`` and measure them (see ``streams.request_streams``)."""
+        return streams.request_streams(self, rate_hz, messages, timeout_s=timeout_s, measure_s=measure_s)
+
+    def read_home(self, timeout_s: float = 3.0) -> GeoPoint | None:
+        """The vehicle's home, asked for if needed (see ``home.read_home``)."""
+        return home.read_home(self, timeout_s)
+
+    # -- setpoints (streamed: no ACK expected) and guided changes -------------------------
+
+    def send_yaw_rate(self, yaw_rate_rad_s: float, alt_above_origin_m: float) -> None:
+        """``yaw-rate`` profile setpoint (SET_POSITION_TARGET_LOCAL_NED, frame 1, 0x5FB)."""
+        self.send(encode.yaw_rate_setpoint(
+            self.target, time_boot_ms=self.time_boot_ms(), yaw_rate_rad_s=yaw_rate_rad_s,
+            alt_above_origin_m=alt_above_origin_m,
+        ))
+
+    def send_bank(self, roll_rad: float, yaw_rad: float) -> None:
+        """``attitude`` profile setpoint (SET_ATTITUDE_TARGET, mask 0xC6, roll only)."""
+        self.send(encode.attitude_setpoint(
+            self.target, time_boot_ms=self.time_boot_ms(), roll_rad=roll_rad, yaw_rad=yaw_rad
+        ))
+
+    def send_altitude(self, alt_m: float, *, frame: int = encode.FRAME_GLOBAL_RELATIVE_ALT_INT) -> None:
+        """Altitude target through SET_POSITION_TARGET_GLOBAL_INT (ArduPlane reads only it)."""
+        self.send(encode.altitude_setpoint(self.target, time_boot_ms=self.time_boot_ms(), alt_m=alt_m, frame=frame))
+
+    def change_altitude(
+        self, alt_m: float, *, frame: int = encode.FRAME_GLOBAL_RELATIVE_ALT_INT, wait_s: float | None = None
+    ) -> CommandAck | None:
+        """MAV_CMD_GUIDED_CHANGE_ALTITUDE; with ``wait_s`` waits for (and returns) the ACK."""
+        msg = encode.change_altitude_command(self.target, alt_m, frame=frame)
+        return commands.send_maybe_wait(self, msg, wait_s)
+
+    def change_speed(self, airspeed_m_s: float, *, wait_s: float | None = None) -> CommandAck | None:
+        """MAV_CMD_GUIDED_CHANGE_SPEED (airspeed)."""
+        return commands.send_maybe_wait(self, encode.change_speed_command(self.target, airspeed_m_s), wait_s)
+
+    def change_heading(
+        self, course_rad: float, max_lateral_accel_m_s2: float, *, wait_s: float | None = None
+    ) -> CommandAck | None:
+        """``heading`` profile: MAV_CMD_GUIDED_CHANGE_HEADING (course over ground)."""
+        msg = encode.change_heading_command(self.target, course_rad, max_lateral_accel_m_s2)
+        return commands.send_maybe_wait(self, msg, wait_s)

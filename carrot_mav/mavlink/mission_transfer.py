@@ -1,8 +1,9 @@
 """Mission upload, download and clear over a link, each bounded in time.
 
-Runs ``carrot_mav.mavlink.mission_client.MissionClient`` over anything with the Link's
-primitives (``now()``, ``recv(timeout_s)``, ``send(msg)``, ``target_system``,
-``target_component``). ``upload_and_verify`` is what ``carrot-mav upload`` does: the
+Runs ``carrot_mav.mavlink.mission_client.MissionClient`` over a
+``carrot_mav.mavlink.port.MessagePort`` (``now()``, ``recv(timeout_s)``, ``send(msg)``,
+``target_system``, ``target_component``): a Link, or a test's fake; this module never
+imports the link. ``upload_and_verify`` is what ``carrot-mav upload`` does: the
 upload must end in MISSION_ACK ACCEPTED, then the mission is read back (with its own
 retries) and compared item by item.
 """
@@ -12,29 +13,20 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import MissionItem
 from carrot_mav.mavlink.mission_client import MissionClient
 from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming, wire_form
+from carrot_mav.mavlink.port import MessagePort
 
 log = logging.getLogger(__name__)
 
 POSITION_TOL_DEG = 1e-7
+"""Tolerance on latitude/longitude when comparing missions: one degE7 step."""
 PARAM_TOL = 1e-4
 """Absolute tolerance on params and altitude: float32 rounding, nothing more."""
-
-
-class MissionLink(Protocol):
-    target_system: int | None
-    target_component: int
-
-    def now(self) -> float: ...
-
-    def recv(self, timeout_s: float) -> Any | None: ...
-
-    def send(self, msg: Any) -> None: ...
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -51,10 +43,11 @@ class UploadReport:
 
     @property
     def ok(self) -> bool:
+        """True when the upload was ACCEPTED and the read-back matched."""
         return self.accepted and self.verified
 
 
-def _client(link: MissionLink, timing: MissionTiming) -> MissionClient:
+def _client(link: MessagePort, timing: MissionTiming) -> MissionClient:
     if link.target_system is None:
         raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
     return MissionClient(
@@ -62,7 +55,7 @@ def _client(link: MissionLink, timing: MissionTiming) -> MissionClient:
     )
 
 
-def run_client(link: MissionLink, client: MissionClient, first: list[Any], *, timeout_s: float) -> None:
+def run_client(link: MessagePort, client: MissionClient, first: list[Any], *, timeout_s: float) -> None:
     """Drive ``client`` until it is done or ``timeout_s`` has passed (then cancel and raise)."""
     deadline = link.now() + timeout_s
     for msg in first:
@@ -85,7 +78,7 @@ def run_client(link: MissionLink, client: MissionClient, first: list[Any], *, ti
 
 
 def upload_mission(
-    link: MissionLink, items: Sequence[MissionItem], *, timeout_s: float = 60.0,
+    link: MessagePort, items: Sequence[MissionItem], *, timeout_s: float = 60.0,
     timing: MissionTiming = SPEC_TIMING,
 ) -> None:
     """Upload ``items`` (item 0 = home); returns when the vehicle ACKed ACCEPTED.
@@ -98,7 +91,7 @@ def upload_mission(
 
 
 def download_mission(
-    link: MissionLink, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING
+    link: MessagePort, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING
 ) -> list[MissionItem]:
     """The vehicle's mission, item 0 (home) first."""
     client = _client(link, timing)
@@ -106,7 +99,8 @@ def download_mission(
     return list(client.items)
 
 
-def clear_mission(link: MissionLink, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING) -> None:
+def clear_mission(link: MessagePort, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING) -> None:
+    """Clear the vehicle's mission; returns when it ACKed ACCEPTED (else LinkTimeout or ProtocolError)."""
     client = _client(link, timing)
     run_client(link, client, client.start_clear(link.now()), timeout_s=timeout_s)
 
@@ -137,7 +131,7 @@ def compare_missions(
 
 
 def upload_and_verify(
-    link: MissionLink,
+    link: MessagePort,
     items: Sequence[MissionItem],
     *,
     keeps_home: bool,
@@ -186,7 +180,7 @@ def upload_and_verify(
 
 
 def resync_mission(
-    link: MissionLink, items: Sequence[MissionItem], mode: str, *, keeps_home: bool, timeout_s: float = 30.0,
+    link: MessagePort, items: Sequence[MissionItem], mode: str, *, keeps_home: bool, timeout_s: float = 30.0,
     timing: MissionTiming = SPEC_TIMING,
 ) -> bool:
     """After a vehicle restart, make sure it holds ``items`` again; True when it was re-uploaded.

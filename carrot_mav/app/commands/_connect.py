@@ -10,7 +10,8 @@ from contextlib import contextmanager
 from carrot_mav.app.cli import emit_json
 from carrot_mav.app.commands._common import UsageError
 from carrot_mav.core.errors import CarrotMavError
-from carrot_mav.mavlink.link import Link, signing_key_from_file
+from carrot_mav.mavlink.endpoints import signing_key_from_file
+from carrot_mav.mavlink.link import Link
 from carrot_mav.mavlink.telemetry import VehicleInfo
 
 

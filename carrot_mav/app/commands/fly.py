@@ -88,7 +88,7 @@ def _terminate(signum, frame):
 
 
 def run(args: argparse.Namespace) -> int:
-    from carrot_mav.mavlink.link import signing_key_from_file
+    from carrot_mav.mavlink.endpoints import signing_key_from_file
     from carrot_mav.files.mission_files import load_mission
 
     if args.upload and not args.mission:

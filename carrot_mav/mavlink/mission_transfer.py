@@ -149,14 +149,7 @@ def upload_and_verify(
     together stays within ``timeout_s``.
     """
     deadline = link.now() + timeout_s
-    for attempt in range(1, upload_attempts + 1):
-        try:
-            upload_mission(link, items, timeout_s=max(0.0, deadline - link.now()), timing=timing)
-            break
-        except LinkTimeout as exc:
-            if attempt == upload_attempts or link.now() >= deadline:
-                raise
-            log.warning("upload %d/%d timed out (%s): uploading again", attempt, upload_attempts, exc)
+    _upload_with_retries(link, items, deadline, upload_attempts, timing)
     last_error = None
     for attempt in range(1, read_attempts + 1):
         remaining = deadline - link.now()
@@ -177,6 +170,19 @@ def upload_and_verify(
         items=len(items), accepted=True, verified=False, read_attempts=read_attempts,
         error=f"read-back failed: {last_error or 'out of time'}",
     )
+
+
+def _upload_with_retries(
+    link: MessagePort, items: Sequence[MissionItem], deadline: float, attempts: int, timing: MissionTiming
+) -> None:
+    for attempt in range(1, attempts + 1):
+        try:
+            upload_mission(link, items, timeout_s=max(0.0, deadline - link.now()), timing=timing)
+            return
+        except LinkTimeout as exc:
+            if attempt == attempts or link.now() >= deadline:
+                raise
+            log.warning("upload %d/%d timed out (%s): uploading again", attempt, attempts, exc)
 
 
 def resync_mission(

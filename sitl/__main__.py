@@ -55,6 +55,7 @@ def _finite_float(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The command line of ``python -m sitl``."""
     p = argparse.ArgumentParser(prog="python -m sitl", description=__doc__.split("\n\n")[0],
                                 epilog="Parameters: " + ", ".join(f"{s.name} ({s.doc}, default {s.default:g})"
                                                                   for s in SPECS.values()))
@@ -109,6 +110,7 @@ def read_signing_key(path: Path) -> bytes:
 
 
 def build_params(args: argparse.Namespace) -> ParamStore:
+    """The parameter store the command line asks for (personality defaults, flags, then --param)."""
     character = personality(args.personality)
     overrides: dict[str, float] = {"SIM_TURN_EFF": character.turn_efficiency, "WP_RADIUS": character.wp_radius_m}
     for flag, name in (("airspeed_m_s", "AIRSPEED_CRUISE"), ("wind_speed_m_s", "SIM_WIND_SPD"),
@@ -120,6 +122,7 @@ def build_params(args: argparse.Namespace) -> ParamStore:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the fake vehicle; the exit code (0 clean stop, 2 bad arguments)."""
     parser = build_parser()
     args = parser.parse_args(preprocess_argv(sys.argv[1:] if argv is None else argv))
     logging.basicConfig(level=logging.INFO, stream=sys.stderr, format="sitl: %(message)s")

@@ -15,11 +15,11 @@ import math
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.guidance import CarrotGains, Guidance, NavState
 from carrot_mav.core.l1 import L1Params
-from carrot_mav.core.mission import Mission, MissionItem
-from carrot_mav.core.pilot import LawChoice, make_pilot
 from carrot_mav.core.legs import Leg
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState
+from carrot_mav.core.pilot import LawChoice, make_pilot
+from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 from sitl.params import Tuning
 
 
@@ -41,10 +41,12 @@ class MissionRunner:
 
     @property
     def has_mission(self) -> bool:
+        """A mission with at least one item after home (AUTO can fly it)."""
         return self.mission is not None and len(self.mission.items) > 1
 
     @property
     def count(self) -> int:
+        """Number of stored items, home included."""
         return 0 if self.mission is None else len(self.mission.items)
 
     @property
@@ -54,9 +56,11 @@ class MissionRunner:
 
     @property
     def complete(self) -> bool:
+        """The sequencer has flown every leg that has an end."""
         return self.sequencer is not None and self.sequencer.complete
 
     def local(self, lat_deg: float, lon_deg: float) -> PointNE:
+        """A geodetic point as local north / east of home [m]."""
         north, east = geodetic_to_ne(lat_deg, lon_deg, self.home)
         return PointNE(north_m=float(north), east_m=float(east))
 
@@ -73,6 +77,7 @@ class MissionRunner:
                 self.stop()
 
     def set_current(self, seq: int) -> None:
+        """Make ``seq`` the current item; if flying, fly on toward it from here."""
         self.current_seq = seq
         if self.active:
             self.start()
@@ -94,6 +99,7 @@ class MissionRunner:
         self._start_seq = max(1, min(self.current_seq, len(self.mission.items) - 1))
 
     def stop(self) -> None:
+        """Stop flying the mission (AUTO left); the current item is kept."""
         self._flying = False
         self.sequencer = None
         self.speed_m_s = None
@@ -126,13 +132,16 @@ class MissionRunner:
 
     @property
     def leg(self) -> Leg | None:
+        """The leg being flown, None when not flying."""
         return None if self.sequencer is None else self.sequencer.leg
 
     def alt_m(self, default_m: float) -> float:
+        """Altitude target of the active leg [m above home], ``default_m`` without one."""
         leg = self.leg
         return default_m if leg is None else leg.alt_m
 
     def target_bearing(self, position: PointNE) -> float:
+        """Bearing from ``position`` to the active leg's end [rad], 0 without a leg."""
         leg = self.leg
         if leg is None:
             return 0.0
@@ -140,6 +149,7 @@ class MissionRunner:
         return math.atan2(end.east_m - position.east_m, end.north_m - position.north_m)
 
     def target_dist(self, position: PointNE) -> float:
+        """Distance from ``position`` to the active leg's end [m], 0 without a leg."""
         leg = self.leg
         if leg is None:
             return 0.0
@@ -147,6 +157,7 @@ class MissionRunner:
         return math.hypot(end.east_m - position.east_m, end.north_m - position.north_m)
 
     def take_reached(self) -> list[int]:
+        """Seqs of the items reached since the last call."""
         if self.sequencer is None:
             return []
         new = self.sequencer.reached[self._reached_reported:]
@@ -154,6 +165,7 @@ class MissionRunner:
         return list(new)
 
     def just_completed(self) -> bool:
+        """True once, at the first call after the mission completed."""
         if self.complete and not self._complete_reported:
             self._complete_reported = True
             return True

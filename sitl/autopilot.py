@@ -29,7 +29,8 @@ from sitl.telemetry import (
     StreamSchedule,
     identity_for,
 )
-from sitl.vehicle import SEVERITY_INFO, ItemReached, StatusText, Vehicle
+from sitl.vehicle import Vehicle
+from sitl.vehicle_values import SEVERITY_INFO, ItemReached, StatusText
 
 log = logging.getLogger(__name__)
 M = mavlink2
@@ -41,11 +42,15 @@ _MISSION_MESSAGES = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITE
 
 @dataclass(frozen=True, slots=True)
 class Outgoing:
+    """A message to send: on ``link``, or on every link when ``link`` is None."""
+
     link: int | None
     msg: object
 
 
 class Autopilot:
+    """The fake vehicle's MAVLink face: messages in, messages out (see the module doc)."""
+
     def __init__(self, *, vehicle: Vehicle, params: ParamStore, personality: Personality, sysid: int,
                  compid: int = 1, seed: int | None = None) -> None:
         self.vehicle = vehicle
@@ -68,17 +73,21 @@ class Autopilot:
 
     # ---- helpers used by sitl.commands --------------------------------------------
     def schedule(self, link: int) -> StreamSchedule:
+        """The stream schedule of ``link`` (created at the default rates on first use)."""
         if link not in self._schedules:
             self._schedules[link] = StreamSchedule(self.vehicle.time_s)
         return self._schedules[link]
 
     def encode(self, msg_id: int):
+        """The message ``msg_id`` (a key of telemetry.ON_REQUEST) as it would be sent now."""
         return getattr(self.encoder, ON_REQUEST[msg_id])()
 
     def text(self, severity: int, text: str) -> Outgoing:
+        """A STATUSTEXT for every link."""
         return Outgoing(None, self.encoder.statustext(severity, text))
 
     def set_mission_current(self, seq: int) -> bool:
+        """Make ``seq`` the current mission item; False if there is no such item."""
         if not self.mission.set_current(seq):
             return False
         self.vehicle.runner.set_current(seq)
@@ -86,6 +95,7 @@ class Autopilot:
 
     # ---- input ---------------------------------------------------------------------
     def add_link(self, link: int) -> None:
+        """Start streaming telemetry on a new link at the default rates."""
         self.schedule(link)
 
     def handle(self, msg, link: int) -> list[Outgoing]:

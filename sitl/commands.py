@@ -11,17 +11,17 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from carrot_mav.core.modes import ArduPlaneMode
 from sitl.mission_codec import GLOBAL_FRAMES
+from sitl.personality import Personality
 from sitl.setpoints import alt_above_home
-from sitl.telemetry import ON_REQUEST, STREAMS
-from sitl.vehicle import GUIDED, SEVERITY_WARNING, HeadingHold
-
-if TYPE_CHECKING:
-    from sitl.autopilot import Autopilot
+from sitl.telemetry import ON_REQUEST, STREAMS, StreamSchedule
+from sitl.vehicle import Vehicle
+from sitl.vehicle_values import SEVERITY_WARNING, HeadingHold
 
 M = mavlink2
 ACCEPTED, DENIED, FAILED, UNSUPPORTED = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED, M.MAV_RESULT_FAILED,
@@ -43,7 +43,28 @@ class CommandArgs:
     source: tuple[int, int]
 
 
+class CommandHost(Protocol):
+    """What a handler may use of the autopilot that received the command
+    (``sitl.autopilot.Autopilot`` is one; this module never imports it)."""
+
+    vehicle: Vehicle
+    personality: Personality
+
+    def schedule(self, link: int) -> StreamSchedule:
+        """The stream rates of ``link``."""
+
+    def encode(self, msg_id: int) -> object:
+        """The message ``msg_id`` (a key of telemetry.ON_REQUEST) as it would be sent now."""
+
+    def text(self, severity: int, text: str) -> object:
+        """A STATUSTEXT, ready to send to every link."""
+
+    def set_mission_current(self, seq: int) -> bool:
+        """Make ``seq`` the current mission item; False if there is no such item."""
+
+
 def decode_command(msg, link: int) -> CommandArgs:
+    """A received COMMAND_LONG or COMMAND_INT as ``CommandArgs``."""
     is_int = msg.get_type() == "COMMAND_INT"
     if is_int:
         frame = int(msg.frame)
@@ -63,16 +84,18 @@ def _int(value: float, default: int = -1) -> int:
 
 
 Result = tuple[int, list]
-Handler = Callable[["Autopilot", CommandArgs], Result]
+Handler = Callable[[CommandHost, CommandArgs], Result]
 
 
-def do_set_mode(ap: Autopilot, a: CommandArgs) -> Result:
+def do_set_mode(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_DO_SET_MODE: param1 needs the custom-mode flag, param2 is the mode."""
     if not math.isfinite(a.p[1]) or not _int(a.p[0], 0) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, []
     return (ACCEPTED if ap.vehicle.set_mode(int(a.p[1])) else FAILED), []
 
 
-def arm_disarm(ap: Autopilot, a: CommandArgs) -> Result:
+def arm_disarm(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_COMPONENT_ARM_DISARM: disarming in flight needs param2 = 21196 (force)."""
     if a.p[0] == 1.0:
         ap.vehicle.arm(True)
         return ACCEPTED, []
@@ -84,13 +107,15 @@ def arm_disarm(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def set_mission_current(ap: Autopilot, a: CommandArgs) -> Result:
+def set_mission_current(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_DO_SET_MISSION_CURRENT: param1 = seq."""
     if not ap.set_mission_current(_int(a.p[0])):
         return DENIED, []
     return ACCEPTED, []
 
 
-def set_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
+def set_message_interval(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_SET_MESSAGE_INTERVAL: param2 [us]; -1 stops, 0 the default; capped by the personality."""
     msg_id, interval_us = _int(a.p[0]), a.p[1]
     if msg_id not in STREAMS or not math.isfinite(interval_us):
         return DENIED, []
@@ -107,7 +132,8 @@ def set_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def get_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
+def get_message_interval(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_GET_MESSAGE_INTERVAL: answered with MESSAGE_INTERVAL."""
     msg_id = _int(a.p[0])
     if not 0 <= msg_id <= 0xFFFF:
         return DENIED, []
@@ -117,24 +143,28 @@ def get_message_interval(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, [M.MAVLink_message_interval_message(msg_id, -1 if interval is None else round(interval * 1e6))]
 
 
-def request_message(ap: Autopilot, a: CommandArgs) -> Result:
+def request_message(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_REQUEST_MESSAGE: the message, after the ACK."""
     msg_id = _int(a.p[0])
     if msg_id not in ON_REQUEST:
         return DENIED, []
     return ACCEPTED, [ap.encode(msg_id)]
 
 
-def request_capabilities(ap: Autopilot, a: CommandArgs) -> Result:
+def request_capabilities(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: AUTOPILOT_VERSION after the ACK."""
     return ACCEPTED, [ap.encode(M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)]
 
 
-def get_home_position(ap: Autopilot, a: CommandArgs) -> Result:
+def get_home_position(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_GET_HOME_POSITION: HOME_POSITION after the ACK."""
     return ACCEPTED, [ap.encode(M.MAVLINK_MSG_ID_HOME_POSITION)]
 
 
-def guided_change_heading(ap: Autopilot, a: CommandArgs) -> Result:
+def guided_change_heading(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_GUIDED_CHANGE_HEADING (GUIDED only): hold a course or heading, or cancel."""
     v = ap.vehicle
-    if v.mode != GUIDED:
+    if v.mode != ArduPlaneMode.GUIDED:
         return FAILED, []
     kind = a.p[0]
     if kind == 2.0:
@@ -148,9 +178,10 @@ def guided_change_heading(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def guided_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
+def guided_change_speed(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_GUIDED_CHANGE_SPEED (GUIDED only): airspeed type only, within the airspeed range."""
     v = ap.vehicle
-    if v.mode != GUIDED:
+    if v.mode != ArduPlaneMode.GUIDED:
         return FAILED, []
     if a.p[0] != M.SPEED_TYPE_AIRSPEED or not _airspeed_ok(ap, a.p[1]):
         return DENIED, []
@@ -158,9 +189,10 @@ def guided_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def guided_change_altitude(ap: Autopilot, a: CommandArgs) -> Result:
+def guided_change_altitude(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_GUIDED_CHANGE_ALTITUDE (GUIDED only): param7 in the command's frame."""
     v = ap.vehicle
-    if v.mode != GUIDED:
+    if v.mode != ArduPlaneMode.GUIDED:
         return FAILED, []
     if not math.isfinite(a.p[6]):
         return DENIED, []
@@ -168,19 +200,21 @@ def guided_change_altitude(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def do_reposition(ap: Autopilot, a: CommandArgs) -> Result:
+def do_reposition(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_DO_REPOSITION (COMMAND_INT only): loiter around the point; param2 bit 1 enters GUIDED."""
     v = ap.vehicle
     lat, lon, alt = a.p[4], a.p[5], a.p[6]
     if a.frame not in GLOBAL_FRAMES or not (abs(lat) <= 90.0 and abs(lon) <= 180.0) or (lat == 0 and lon == 0):
         return DENIED, []
     change_mode = _int(a.p[1], 0) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
-    if v.mode != GUIDED and not change_mode:
+    if v.mode != ArduPlaneMode.GUIDED and not change_mode:
         return FAILED, []
     v.reposition(v.local(lat, lon), alt_above_home(v, alt, a.frame) if math.isfinite(alt) else None)
     return ACCEPTED, []
 
 
-def do_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
+def do_change_speed(ap: CommandHost, a: CommandArgs) -> Result:
+    """MAV_CMD_DO_CHANGE_SPEED: new airspeed for the rest of the flight, within the airspeed range."""
     kind, speed = a.p[0], a.p[1]
     if kind not in (M.SPEED_TYPE_AIRSPEED, M.SPEED_TYPE_GROUNDSPEED) or not _airspeed_ok(ap, speed):
         return DENIED, []
@@ -188,7 +222,7 @@ def do_change_speed(ap: Autopilot, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def _airspeed_ok(ap: Autopilot, speed: float) -> bool:
+def _airspeed_ok(ap: CommandHost, speed: float) -> bool:
     t = ap.vehicle.tuning
     return math.isfinite(speed) and t.airspeed_min_m_s <= speed <= t.airspeed_max_m_s
 
@@ -211,7 +245,8 @@ COMMANDS: dict[int, Handler] = {
 INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION})
 
 
-def run_command(ap: Autopilot, args: CommandArgs) -> Result:
+def run_command(ap: CommandHost, args: CommandArgs) -> Result:
+    """The handler's result for ``args``; UNSUPPORTED for a command not in the table."""
     handler = COMMANDS.get(args.command)
     if handler is None or (args.command in INT_ONLY and not args.is_int):
         return UNSUPPORTED, []

@@ -12,7 +12,13 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.core.mission import MISSION_FRAMES, NAV_POSITION_COMMANDS, Frame, MissionItem, is_known_command
+from carrot_mav.core.mission import (
+    MISSION_FRAMES,
+    NAV_POSITION_COMMANDS,
+    Frame,
+    MissionItem,
+    is_known_command,
+)
 
 GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
 _INT32_MAX = 2**31 - 1
@@ -69,6 +75,7 @@ def _to_int32(value: float) -> int:
 
 def encode_item_int(item: MissionItem, target_system: int, target_component: int, mission_type: int = 0,
                     *, current: bool = False) -> mavlink2.MAVLink_mission_item_int_message:
+    """``item`` as MISSION_ITEM_INT (degE7 in the global frames)."""
     scale = 1.0 / _scale(item.frame, True)
     return mavlink2.MAVLink_mission_item_int_message(
         target_system, target_component, item.seq, item.frame, item.command, int(current),
@@ -78,6 +85,7 @@ def encode_item_int(item: MissionItem, target_system: int, target_component: int
 
 def encode_item_float(item: MissionItem, target_system: int, target_component: int, mission_type: int = 0,
                       *, current: bool = False) -> mavlink2.MAVLink_mission_item_message:
+    """``item`` as the legacy float MISSION_ITEM."""
     return mavlink2.MAVLink_mission_item_message(
         target_system, target_component, item.seq, item.frame, item.command, int(current),
         int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,

@@ -81,9 +81,11 @@ class MissionServer:
 
     @property
     def busy(self) -> bool:
+        """An upload is in progress."""
         return self._upload is not None
 
     def set_current(self, seq: int) -> bool:
+        """Make ``seq`` the current item; False if there is no such item."""
         if not 0 <= seq < len(self.items):
             return False
         self.current_seq = seq

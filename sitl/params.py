@@ -87,9 +87,11 @@ class ParamStore:
         return len(self._values)
 
     def index(self, name: str) -> int:
+        """The parameter's index in the fixed order."""
         return NAMES.index(name)
 
     def items(self) -> list[tuple[str, float]]:
+        """(name, value) of every parameter, in the fixed order."""
         return [(name, self._values[name]) for name in NAMES]
 
     def set(self, name: str, value: float) -> bool:
@@ -131,6 +133,7 @@ class Tuning:
 
     @classmethod
     def from_params(cls, params: ParamStore) -> Tuning:
+        """The tuning the parameters in ``params`` give."""
         radius = params["WP_LOITER_RAD"]
         rtl = params["RTL_ALTITUDE"]
         return cls(

@@ -37,6 +37,7 @@ class Personality:
 
     @property
     def is_arduplane(self) -> bool:
+        """This is the ``arduplane`` personality."""
         return self.name == "arduplane"
 
 

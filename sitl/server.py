@@ -42,6 +42,8 @@ _SIGNATURE_REFUSED = "Invalid signature"
 
 @dataclass(slots=True)
 class Endpoint:
+    """One MAVLink endpoint: its connection string, pymavlink connection, link number and counters."""
+
     url: str
     conn: object
     link: int
@@ -49,13 +51,17 @@ class Endpoint:
 
     @property
     def datagram(self) -> bool:
+        """The endpoint is UDP (each datagram is parsed on its own)."""
         return isinstance(self.conn, mavutil.mavudp)
 
     def fileno(self) -> int:
+        """The file descriptor ``select`` waits on."""
         return self.conn.fd
 
 
 class SitlServer:
+    """Joins an Autopilot to its endpoints and runs the simulated clock (see the module doc)."""
+
     def __init__(self, autopilot: Autopilot, urls: list[str], *, speedup: float = 1.0,
                  signing_key: bytes | None = None, duration_s: float | None = None) -> None:
         if speedup <= 0.0:
@@ -84,6 +90,7 @@ class SitlServer:
         self._stop = True
 
     def close(self) -> None:
+        """Close every endpoint."""
         for endpoint in self.endpoints:
             try:
                 endpoint.conn.close()
@@ -92,6 +99,7 @@ class SitlServer:
 
     # ---- the loop ------------------------------------------------------------------
     def run(self) -> None:
+        """Step the vehicle in simulated time and answer input until stopped or the duration is reached."""
         vehicle = self.autopilot.vehicle
         wall0, sim0 = time.monotonic(), vehicle.time_s
         while not self._stop:

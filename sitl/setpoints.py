@@ -15,7 +15,8 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from sitl.vehicle import GUIDED, Vehicle
+from carrot_mav.core.modes import ArduPlaneMode
+from sitl.vehicle import Vehicle
 
 M = mavlink2
 _IGNORE_Z = M.POSITION_TARGET_TYPEMASK_Z_IGNORE
@@ -36,7 +37,7 @@ def alt_above_home(vehicle: Vehicle, alt_m: float, frame: int) -> float:
 
 def local_ned(vehicle: Vehicle, msg, obeys_yaw_rate: bool) -> str | None:
     """Apply a SET_POSITION_TARGET_LOCAL_NED; returns a STATUSTEXT to send, if any."""
-    if vehicle.mode != GUIDED:
+    if vehicle.mode != ArduPlaneMode.GUIDED:
         return None
     frame, mask = int(msg.coordinate_frame), int(msg.type_mask)
     if not obeys_yaw_rate:
@@ -55,7 +56,7 @@ def local_ned(vehicle: Vehicle, msg, obeys_yaw_rate: bool) -> str | None:
 
 def global_int(vehicle: Vehicle, msg) -> None:
     """SET_POSITION_TARGET_GLOBAL_INT: only the altitude is used."""
-    if vehicle.mode != GUIDED or int(msg.type_mask) & _IGNORE_Z or not _finite(msg.alt):
+    if vehicle.mode != ArduPlaneMode.GUIDED or int(msg.type_mask) & _IGNORE_Z or not _finite(msg.alt):
         return
     vehicle.set_alt_target(alt_above_home(vehicle, float(msg.alt), int(msg.coordinate_frame)))
 
@@ -75,7 +76,7 @@ def quaternion_roll_pitch(q) -> tuple[float, float] | None:
 
 def attitude_target(vehicle: Vehicle, msg) -> None:
     """SET_ATTITUDE_TARGET, read as ArduPlane reads it."""
-    if vehicle.mode != GUIDED:
+    if vehicle.mode != ArduPlaneMode.GUIDED:
         return
     angles = quaternion_roll_pitch(list(msg.q))
     if angles is None:

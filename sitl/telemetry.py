@@ -15,7 +15,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from sitl.vehicle import AUTO, FBWA, MANUAL, Vehicle
+from carrot_mav.core.modes import ArduPlaneMode
+from sitl.vehicle import Vehicle
 
 M = mavlink2
 
@@ -31,6 +32,7 @@ class Identity:
 
 
 def identity_for(personality_name: str, sysid: int) -> Identity:
+    """The identity the personality ``personality_name`` reports as system ``sysid``."""
     caps = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
             | M.MAV_PROTOCOL_CAPABILITY_MISSION_INT | M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
             | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
@@ -57,9 +59,9 @@ class LinkStats:
 def base_mode(vehicle: Vehicle) -> int:
     """ArduPlane's base_mode flags for the mode (GCS_MAVLink_Plane::base_mode)."""
     flags = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
-    if vehicle.mode != MANUAL:
+    if vehicle.mode != ArduPlaneMode.MANUAL:
         flags |= M.MAV_MODE_FLAG_STABILIZE_ENABLED
-    if vehicle.mode not in (MANUAL, FBWA):
+    if vehicle.mode not in (ArduPlaneMode.MANUAL, ArduPlaneMode.FBWA):
         flags |= M.MAV_MODE_FLAG_GUIDED_ENABLED
     if vehicle.armed:
         flags |= M.MAV_MODE_FLAG_SAFETY_ARMED
@@ -94,12 +96,14 @@ class Encoder:
         return round(lat * 1e7), round(lon * 1e7)
 
     def heartbeat(self):
+        """HEARTBEAT: fixed wing, the personality's autopilot, the mode and arming state."""
         v = self.vehicle
         status = M.MAV_STATE_ACTIVE if v.armed else M.MAV_STATE_STANDBY
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, self.identity.autopilot, base_mode(v),
                                            v.mode, status, 3)
 
     def sys_status(self):
+        """SYS_STATUS: healthy sensors; the receive error counters in errors_comm / errors_count1..2."""
         sensors = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
                    | M.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | M.MAV_SYS_STATUS_SENSOR_GPS
                    | M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
@@ -112,6 +116,7 @@ class Encoder:
                                             min(s.unknown, 65535), 0, 0)
 
     def gps_raw_int(self):
+        """GPS_RAW_INT: a 3D fix at the (noisy) position, AMSL altitude, ground speed and course."""
         v = self.vehicle
         lat, lon = self._latlon_e7()
         speed = v.state.ground_speed_m_s(v.tuning.wind)
@@ -121,6 +126,7 @@ class Encoder:
                                              round(cog * 100.0) % 36000, 12)
 
     def global_position_int(self):
+        """GLOBAL_POSITION_INT: the (noisy) position, altitudes, velocity and heading."""
         v = self.vehicle
         lat, lon = self._latlon_e7()
         vn, ve = v.ground_velocity()
@@ -130,6 +136,7 @@ class Encoder:
             round(vn * 100.0), round(ve * 100.0), round(-v.state.climb_rate_m_s * 100.0), hdg)
 
     def attitude(self):
+        """ATTITUDE: bank, the flight-path pitch, heading and turn rate."""
         v = self.vehicle
         s = v.state
         pitch = math.asin(max(-1.0, min(1.0, s.climb_rate_m_s / max(s.airspeed_m_s, 1.0))))
@@ -137,6 +144,7 @@ class Encoder:
                                           s.turn_rate_rad_s)
 
     def vfr_hud(self):
+        """VFR_HUD: airspeed, ground speed, heading, throttle, altitude and climb."""
         v = self.vehicle
         s = v.state
         heading = round(math.degrees(s.heading_rad) % 360.0) % 360
@@ -144,12 +152,14 @@ class Encoder:
                                          round(v.throttle * 100.0), v.alt_amsl_m, s.climb_rate_m_s)
 
     def home_position(self):
+        """HOME_POSITION: home, AMSL."""
         h = self.vehicle.home
         return M.MAVLink_home_position_message(round(h.lat_deg * 1e7), round(h.lon_deg * 1e7),
                                                round(h.alt_m * 1000.0), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
                                                0.0, 0.0, 0.0, self._us())
 
     def mission_current(self):
+        """MISSION_CURRENT: current seq, total, mission state and mode."""
         v = self.vehicle
         total = self.mission_total()
         runner = v.runner
@@ -157,15 +167,16 @@ class Encoder:
             state = M.MISSION_STATE_NO_MISSION
         elif runner.complete:
             state = M.MISSION_STATE_COMPLETE
-        elif v.mode == AUTO:
+        elif v.mode == ArduPlaneMode.AUTO:
             state = M.MISSION_STATE_ACTIVE
         else:
             state = M.MISSION_STATE_PAUSED if runner.started else M.MISSION_STATE_NOT_STARTED
-        mode = 1 if v.mode == AUTO else 2  # mission_mode: 1 in mission mode, 2 suspended
+        mode = 1 if v.mode == ArduPlaneMode.AUTO else 2  # mission_mode: 1 in mission mode, 2 suspended
         return M.MAVLink_mission_current_message(runner.current_seq if total > 1 else 0,
                                                  total - 1 if total > 1 else 65535, state, mode)
 
     def nav_controller_output(self):
+        """NAV_CONTROLLER_OUTPUT: the navigation figures and the altitude and airspeed errors."""
         v = self.vehicle
         n = v.nav
         return M.MAVLink_nav_controller_output_message(
@@ -175,11 +186,13 @@ class Encoder:
             v.airspeed_target_m_s - v.state.airspeed_m_s, n.xtrack_m)
 
     def autopilot_version(self):
+        """AUTOPILOT_VERSION: capabilities, versions and uid."""
         ident = self.identity
         return M.MAVLink_autopilot_version_message(ident.capabilities, ident.flight_sw_version, 0, 0, 0,
                                                    [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5349, ident.uid)
 
     def statustext(self, severity: int, text: str):
+        """STATUSTEXT of at most 50 ASCII characters."""
         return M.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50])
 
 

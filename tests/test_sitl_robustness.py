@@ -7,11 +7,12 @@ import math
 import random
 
 from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.modes import ArduPlaneMode
 from sitl.autopilot import Autopilot
 from sitl.params import ParamStore, Tuning
 from sitl.personality import ARDUPLANE, GENERIC
 from sitl.server import SitlServer
-from sitl.vehicle import GUIDED, Vehicle
+from sitl.vehicle import Vehicle
 from tests.sitl_helpers import Gcs, M
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
@@ -72,7 +73,7 @@ def test_given_garbage_and_extreme_well_formed_frames_then_nothing_breaks_and_th
             for _ in range(3):
                 server._send(ap.step())  # the vehicle speaks first: the Gcs learns its address
             gcs.wait("HEARTBEAT", timeout_s=2.0)
-            ap.vehicle.set_mode(GUIDED)
+            ap.vehicle.set_mode(ArduPlaneMode.GUIDED)
             client = M.MAVLink(None, srcSystem=255, srcComponent=190)
             garbage = 0
             for i in range(1500):
@@ -108,7 +109,7 @@ def test_given_the_server_in_a_thread_then_a_test_can_see_when_setpoints_last_ar
     try:
         with threaded_sitl(f"udpout:127.0.0.1:{gcs.port}", speedup=20.0) as server:
             gcs.wait("HEARTBEAT", timeout_s=5.0)
-            gcs.set_mode(GUIDED)
+            gcs.set_mode(ArduPlaneMode.GUIDED)
             msg = M.MAVLink_set_attitude_target_message(0, 1, 1, 0xC6, [1.0, 0.0, 0.0, 0.0], 0, 0, 0, 0)
             for _ in range(5):
                 gcs.conn.mav.send(msg)

@@ -12,12 +12,15 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.core.modes import ArduPlaneMode as Mode
 from sitl.autopilot import Autopilot
 from sitl.localgeo import ne_to_latlon
 from sitl.params import ParamStore, Tuning
 from sitl.personality import ARDUPLANE, GENERIC
 from sitl.telemetry import base_mode
-from sitl.vehicle import FBWA, GUIDED, LOITER, MANUAL, RTL, Vehicle
+from sitl.vehicle import Vehicle
+
+FBWA, GUIDED, LOITER, MANUAL, RTL = Mode.FBWA, Mode.GUIDED, Mode.LOITER, Mode.MANUAL, Mode.RTL
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 _client = M.MAVLink(None, srcSystem=255, srcComponent=190)
@@ -202,7 +205,7 @@ def _square():
 
 
 def test_given_auto_when_the_current_item_is_set_or_the_mission_replaced_then_it_flies_on_from_where_it_is():
-    from sitl.vehicle import AUTO
+    AUTO = Mode.AUTO
 
     ap = make()
     ap.mission._store(_square())

@@ -5,17 +5,21 @@ returns what to send; ``Autopilot.step()`` advances the vehicle one physics step
 returns the telemetry, mission re-requests and notices that are due. Links are small
 integers owned by the caller (sitl/server.py); ``Outgoing.link is None`` means every link.
 Replies go back on the link the request came from; STATUSTEXT, PARAM_VALUE after a
-PARAM_SET and MISSION_ITEM_REACHED go to every link (as ArduPilot).
+PARAM_SET and MISSION_ITEM_REACHED go to every link (as ArduPilot). A telemetry message
+that cannot be built is dropped and counted in ``stats.unsent``, never fatal: the other
+streams keep flowing.
 """
 
 from __future__ import annotations
 
 import logging
+import struct
 from collections import Counter
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from carrot_mav.core.modes import ArduPlaneMode
 from sitl import commands, setpoints
 from sitl.mission_server import MissionServer
 from sitl.params import ParamStore, Tuning
@@ -142,6 +146,8 @@ class Autopilot:
     def _mission_message(self, msg, link: int) -> list[Outgoing]:
         if msg.get_type() == "MISSION_COUNT":
             self._mission_link = link
+        runner = self.vehicle.runner
+        self.mission.running = self.vehicle.mode == ArduPlaneMode.AUTO and runner.active and not runner.complete
         replies = self.mission.handle(msg, self.vehicle.time_s)
         out = [Outgoing(None if r.get_type() == "STATUSTEXT" else link, r) for r in replies]
         if msg.get_type() == "MISSION_SET_CURRENT" and self.mission.current_seq == int(msg.seq):
@@ -153,7 +159,7 @@ class Autopilot:
     def _sync_mission(self) -> None:
         if self.mission.revision != self._mission_revision:
             self._mission_revision = self.mission.revision
-            self.vehicle.runner.load(self.mission.items)
+            self.vehicle.load_mission(self.mission.items)
 
     def _param_value(self, name: str):
         return M.MAVLink_param_value_message(name.encode(), self.params[name], M.MAV_PARAM_TYPE_REAL32,
@@ -210,12 +216,22 @@ class Autopilot:
         for link, schedule in self._schedules.items():
             for msg_id in schedule.due(now):
                 if msg_id not in cache:
-                    cache[msg_id] = self.encode(msg_id)
-                out.append(Outgoing(link, cache[msg_id]))
+                    cache[msg_id] = self._encode_stream(msg_id)
+                if cache[msg_id] is not None:
+                    out.append(Outgoing(link, cache[msg_id]))
         if now >= self._next_report_s:
             self._next_report_s = now + LINK_REPORT_INTERVAL_S
             out.extend(self._link_report())
         return out
+
+    def _encode_stream(self, msg_id: int) -> object | None:
+        try:
+            return self.encode(msg_id)
+        except (ValueError, ArithmeticError, TypeError, struct.error) as exc:
+            self.stats.unsent += 1
+            if self.stats.unsent == 1 or self.stats.unsent % 1000 == 0:
+                log.warning("telemetry %s not sent (%d so far): %s", ON_REQUEST[msg_id], self.stats.unsent, exc)
+            return None
 
     def _link_report(self) -> list[Outgoing]:
         counts = (self.stats.malformed, self.stats.signing_rejected)

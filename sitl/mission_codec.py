@@ -4,6 +4,15 @@ The only place in sitl where degE7 appears. x / y are latitude / longitude in th
 frames (degE7 in MISSION_ITEM_INT, degrees in MISSION_ITEM); in MAV_FRAME_MISSION (2) they
 are plain parameters 5 and 6, carried unscaled (as QGroundControl sends them). NaN cannot
 travel in an int32: an item whose x / y is NaN goes out as 0 in MISSION_ITEM_INT.
+
+A received item is refused, naming the field (MAV_MISSION_INVALID_PARAM1..7), for: an
+infinite value anywhere; NaN in a param the vehicle flies by (``FLOWN_PARAMS``: a waypoint's
+acceptance radius, a loiter's turns, time and radius, DO_JUMP's target and repeats,
+DO_CHANGE_SPEED's speed); a NaN or out-of-range latitude / longitude of a command that flies
+to a position, in a global frame; a NaN altitude, or one of 83 km or more in size, for a
+command that carries one (both as ArduPilot, AP_Mission.cpp: LOCATION_ALT_MAX_M). NaN where
+the vehicle reads nothing (a waypoint's yaw or hold time, a loiter's exit heading: fields
+QGroundControl leaves null) is stored and read back as sent.
 """
 
 from __future__ import annotations
@@ -15,12 +24,30 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from carrot_mav.core.mission import (
     MISSION_FRAMES,
     NAV_POSITION_COMMANDS,
+    Cmd,
     Frame,
     MissionItem,
     is_known_command,
 )
 
 GLOBAL_FRAMES = frozenset(MISSION_FRAMES - {Frame.MISSION})
+"""Frames whose x / y are latitude / longitude."""
+ALT_LIMIT_M = 83_000.0
+"""Largest altitude magnitude an item may carry [m] (ArduPilot: LOCATION_ALT_MAX_M)."""
+ALTITUDE_COMMANDS = frozenset(NAV_POSITION_COMMANDS | {Cmd.NAV_TAKEOFF, Cmd.NAV_LAND,
+                                                        Cmd.NAV_CONTINUE_AND_CHANGE_ALT})
+"""Commands whose param7 is an altitude the vehicle may fly to."""
+FLOWN_PARAMS: dict[int, tuple[int, ...]] = {
+    Cmd.NAV_WAYPOINT: (2,),
+    Cmd.NAV_SPLINE_WAYPOINT: (2,),
+    Cmd.NAV_LOITER_UNLIM: (3,),
+    Cmd.NAV_LOITER_TURNS: (1, 3),
+    Cmd.NAV_LOITER_TIME: (1, 3),
+    Cmd.NAV_LOITER_TO_ALT: (2,),
+    Cmd.DO_JUMP: (1, 2),
+    Cmd.DO_CHANGE_SPEED: (2,),
+}
+"""The params (1-4) of each command that the vehicle's AUTO reads: never NaN."""
 _INT32_MAX = 2**31 - 1
 _PARAM_ERRORS = (
     mavlink2.MAV_MISSION_INVALID_PARAM1,
@@ -34,6 +61,30 @@ def _scale(frame: int, is_int: bool) -> float:
     return 1e-7 if is_int and frame in GLOBAL_FRAMES else 1.0
 
 
+def _param_error(command: int, params: tuple[float, ...]) -> int | None:
+    flown = FLOWN_PARAMS.get(command, ())
+    for number, (value, error) in enumerate(zip(params, _PARAM_ERRORS), start=1):
+        if math.isinf(value) or (math.isnan(value) and number in flown):
+            return error
+    return None
+
+
+def _position_error(frame: int, command: int, lat: float, lon: float, alt: float) -> int | None:
+    if math.isinf(lat):
+        return mavlink2.MAV_MISSION_INVALID_PARAM5_X
+    if math.isinf(lon):
+        return mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    if math.isinf(alt) or (command in ALTITUDE_COMMANDS and not abs(alt) < ALT_LIMIT_M):
+        return mavlink2.MAV_MISSION_INVALID_PARAM7
+    if frame in GLOBAL_FRAMES:
+        needs_position = command in NAV_POSITION_COMMANDS
+        if (math.isnan(lat) and needs_position) or abs(lat) > 90.0:
+            return mavlink2.MAV_MISSION_INVALID_PARAM5_X
+        if (math.isnan(lon) and needs_position) or abs(lon) > 180.0:
+            return mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    return None
+
+
 def decode_item(msg) -> tuple[MissionItem | None, int]:
     """A received MISSION_ITEM_INT or MISSION_ITEM as (item, MAV_MISSION_ACCEPTED), or
     (None, the MAV_MISSION_RESULT that says what is wrong with it)."""
@@ -44,23 +95,11 @@ def decode_item(msg) -> tuple[MissionItem | None, int]:
     if not is_known_command(command):
         return None, mavlink2.MAV_MISSION_UNSUPPORTED
     params = (float(msg.param1), float(msg.param2), float(msg.param3), float(msg.param4))
-    for value, error in zip(params, _PARAM_ERRORS):
-        if math.isinf(value):
-            return None, error
     scale = _scale(frame, is_int)
     lat, lon, alt = float(msg.x) * scale, float(msg.y) * scale, float(msg.z)
-    if math.isinf(lat):
-        return None, mavlink2.MAV_MISSION_INVALID_PARAM5_X
-    if math.isinf(lon):
-        return None, mavlink2.MAV_MISSION_INVALID_PARAM6_Y
-    if math.isinf(alt):
-        return None, mavlink2.MAV_MISSION_INVALID_PARAM7
-    if frame in GLOBAL_FRAMES:
-        needs_position = command in NAV_POSITION_COMMANDS
-        if (math.isnan(lat) and needs_position) or abs(lat) > 90.0:
-            return None, mavlink2.MAV_MISSION_INVALID_PARAM5_X
-        if (math.isnan(lon) and needs_position) or abs(lon) > 180.0:
-            return None, mavlink2.MAV_MISSION_INVALID_PARAM6_Y
+    error = _param_error(command, params) or _position_error(frame, command, lat, lon, alt)
+    if error is not None:
+        return None, error
     item = MissionItem(seq=int(msg.seq), frame=frame, command=command, param1=params[0], param2=params[1],
                        param3=params[2], param4=params[3], lat_deg=lat, lon_deg=lon, alt_m=alt,
                        autocontinue=bool(msg.autocontinue), current=bool(msg.current))

@@ -20,6 +20,10 @@ MISSION_REQUEST -> MISSION_ITEM (with a warning in the arduplane personality).
 Only MAV_MISSION_TYPE_MISSION is stored; fence and rally lists are always empty.
 In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploaded
 item 0 is discarded, and frames 5 / 6 / 11 are stored as 0 / 3 / 10.
+
+MISSION_CLEAR_ALL empties the mission (MAV_MISSION_ERROR during an upload); in the
+arduplane personality also while ``running`` (the owner sets it while AUTO flies the
+mission), as ArduPilot refuses to clear a running mission.
 """
 
 from __future__ import annotations
@@ -66,6 +70,7 @@ class MissionServer:
         self._items: tuple[MissionItem, ...] = ()
         self.current_seq = 0
         self.revision = 0  # +1 each time the stored mission changes
+        self.running = False  # AUTO is flying the stored mission (set by the owner)
         self._upload: _Upload | None = None
         self._last_upload: tuple[tuple[int, int], int] | None = None  # (partner, count) of the last ACCEPTED
 
@@ -220,7 +225,8 @@ class MissionServer:
     def _on_clear_all(self, msg, partner, mission_type, now_s) -> list:
         if mission_type not in (MISSION, ALL_TYPES):
             return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
-        if self._upload is not None:
+        refused = self.running and self.personality.clear_refused_while_running
+        if self._upload is not None or refused:
             return [self._ack(partner, mavlink2.MAV_MISSION_ERROR, mission_type)]
         self._store([])
         return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]

@@ -5,7 +5,8 @@
 ``arduplane`` behaves as a real ArduPlane was measured to behave (AUTOPILOTS.md): it
 ignores yaw-rate setpoints (frame 7 only moves the altitude target), turns at about
 74 % of g tan(bank) / V, caps telemetry at 40 Hz, asks for mission items with the
-legacy MISSION_REQUEST and keeps its own home as mission item 0.
+legacy MISSION_REQUEST, keeps its own home as mission item 0 and refuses MISSION_CLEAR_ALL
+while AUTO is flying the mission (AP_Mission::clear).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ class Personality:
     auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
         navigation (L1 with its waypoint switching), "carrot" for the generic vehicle
     wp_radius_m: default WP_RADIUS [m] (ArduPlane's is 90 m: L1 turns min(90 m, L1) early)
+    clear_refused_while_running: MISSION_CLEAR_ALL is answered MAV_MISSION_ERROR while AUTO
+        flies the mission (ArduPilot); otherwise it is accepted and AUTO stops and loiters
     """
 
     name: str
@@ -34,6 +37,7 @@ class Personality:
     home_is_item0: bool
     auto_law: str = "carrot"
     wp_radius_m: float = 30.0
+    clear_refused_while_running: bool = False
 
     @property
     def is_arduplane(self) -> bool:
@@ -59,6 +63,7 @@ ARDUPLANE = Personality(
     home_is_item0=True,
     auto_law="l1",
     wp_radius_m=90.0,
+    clear_refused_while_running=True,
 )
 
 PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE)}

@@ -10,7 +10,8 @@ Robustness: every received datagram is parsed on its own; garbage, bad CRCs, bad
 lengths and truncated frames are counted (``stats.malformed``) and dropped; with a
 signing key, unsigned or wrongly signed messages are refused and counted
 (``stats.signing_rejected``), except RADIO_STATUS (as ArduPilot). A message that upsets a
-handler is logged and counted, never fatal.
+handler is logged and counted, never fatal; so is an outgoing message that cannot be packed
+(``stats.unsent``): it is dropped and everything else is still sent.
 """
 
 from __future__ import annotations
@@ -191,8 +192,9 @@ class SitlServer:
                     endpoint.conn.mav.send(out.msg)
                 except (OSError, mavutil.mavlink.MAVError) as exc:
                     log.debug("send error on %s: %s", endpoint.url, exc)
-                except struct.error as exc:  # a value that does not fit its field: a bug, never fatal
+                except (struct.error, OverflowError, ValueError) as exc:  # does not fit its field: never fatal
                     self.handler_errors += 1
+                    self.stats.unsent += 1
                     log.warning("cannot pack %s: %s", out.msg.get_type(), exc)
                     break
 

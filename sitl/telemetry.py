@@ -4,6 +4,10 @@ Units are converted here and nowhere else in sitl (degE7, mm, cm/s, centidegrees
 Every timestamp is simulated time since boot. Default rates are 1 Hz for every stream
 (as a freshly booted ArduPlane); SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change them
 per link.
+
+Every field is filled within its wire type: integers are rounded and held within the
+field's range (NaN goes out as 0), floats within float32's, so no state, however wild,
+makes a message that cannot be packed.
 """
 
 from __future__ import annotations
@@ -19,6 +23,24 @@ from carrot_mav.core.modes import ArduPlaneMode
 from sitl.vehicle import Vehicle
 
 M = mavlink2
+_F32_MAX = 3.4028234663852886e38
+_I16, _I32 = (-(2**15), 2**15 - 1), (-(2**31), 2**31 - 1)
+_U16 = (0, 2**16 - 1)
+
+
+def _int(value: float, bounds: tuple[int, int]) -> int:
+    """``value`` rounded and held within an integer field's ``bounds``; NaN -> 0."""
+    if math.isnan(value):
+        return 0
+    low, high = bounds
+    if value <= low or value >= high:
+        return low if value <= low else high
+    return min(max(round(value), low), high)
+
+
+def _f32(value: float) -> float:
+    """``value`` held within float32's range (NaN stays NaN)."""
+    return min(max(value, -_F32_MAX), _F32_MAX) if not math.isnan(value) else value
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -48,12 +70,14 @@ def identity_for(personality_name: str, sysid: int) -> Identity:
 
 @dataclass(slots=True)
 class LinkStats:
-    """Receive counters of one link (or of all links together)."""
+    """Receive counters of one link (or of all links together), and ``unsent``: outgoing
+    messages dropped because they could not be built or packed (counted, never fatal)."""
 
     received: int = 0
     malformed: int = 0
     signing_rejected: int = 0
     unknown: int = 0
+    unsent: int = 0
 
 
 def base_mode(vehicle: Vehicle) -> int:
@@ -93,7 +117,7 @@ class Encoder:
                 self._noise = (self.vehicle.steps, self._rng.gauss(0.0, sigma), self._rng.gauss(0.0, sigma))
             lat += math.degrees(self._noise[1] / 6378137.0)
             lon += math.degrees(self._noise[2] / (6378137.0 * max(math.cos(math.radians(lat)), 1e-6)))
-        return round(lat * 1e7), round(lon * 1e7)
+        return _int(lat * 1e7, _I32), _int(lon * 1e7, _I32)
 
     def heartbeat(self):
         """HEARTBEAT: fixed wing, the personality's autopilot, the mode and arming state."""
@@ -122,34 +146,34 @@ class Encoder:
         speed = v.state.ground_speed_m_s(v.tuning.wind)
         cog = math.degrees(v.state.course_rad(v.tuning.wind)) % 360.0
         return M.MAVLink_gps_raw_int_message(self._us(), M.GPS_FIX_TYPE_3D_FIX, lat, lon,
-                                             round(v.alt_amsl_m * 1000.0), 121, 200, round(speed * 100.0),
-                                             round(cog * 100.0) % 36000, 12)
+                                             _int(v.alt_amsl_m * 1000.0, _I32), 121, 200,
+                                             _int(speed * 100.0, (0, 65534)), _int(cog * 100.0, _U16) % 36000, 12)
 
     def global_position_int(self):
         """GLOBAL_POSITION_INT: the (noisy) position, altitudes, velocity and heading."""
         v = self.vehicle
         lat, lon = self._latlon_e7()
         vn, ve = v.ground_velocity()
-        hdg = round(math.degrees(v.state.heading_rad) % 360.0 * 100.0) % 36000
+        hdg = _int(math.degrees(v.state.heading_rad) % 360.0 * 100.0, _U16) % 36000
         return M.MAVLink_global_position_int_message(
-            self._ms(), lat, lon, round(v.alt_amsl_m * 1000.0), round(v.state.alt_m * 1000.0),
-            round(vn * 100.0), round(ve * 100.0), round(-v.state.climb_rate_m_s * 100.0), hdg)
+            self._ms(), lat, lon, _int(v.alt_amsl_m * 1000.0, _I32), _int(v.state.alt_m * 1000.0, _I32),
+            _int(vn * 100.0, _I16), _int(ve * 100.0, _I16), _int(-v.state.climb_rate_m_s * 100.0, _I16), hdg)
 
     def attitude(self):
         """ATTITUDE: bank, the flight-path pitch, heading and turn rate."""
         v = self.vehicle
         s = v.state
         pitch = math.asin(max(-1.0, min(1.0, s.climb_rate_m_s / max(s.airspeed_m_s, 1.0))))
-        return M.MAVLink_attitude_message(self._ms(), s.bank_rad, pitch, s.heading_rad, 0.0, 0.0,
-                                          s.turn_rate_rad_s)
+        return M.MAVLink_attitude_message(self._ms(), _f32(s.bank_rad), pitch, _f32(s.heading_rad), 0.0, 0.0,
+                                          _f32(s.turn_rate_rad_s))
 
     def vfr_hud(self):
         """VFR_HUD: airspeed, ground speed, heading, throttle, altitude and climb."""
         v = self.vehicle
         s = v.state
-        heading = round(math.degrees(s.heading_rad) % 360.0) % 360
-        return M.MAVLink_vfr_hud_message(s.airspeed_m_s, s.ground_speed_m_s(v.tuning.wind), heading,
-                                         round(v.throttle * 100.0), v.alt_amsl_m, s.climb_rate_m_s)
+        heading = _int(math.degrees(s.heading_rad) % 360.0, _I16) % 360
+        return M.MAVLink_vfr_hud_message(_f32(s.airspeed_m_s), _f32(s.ground_speed_m_s(v.tuning.wind)), heading,
+                                         _int(v.throttle * 100.0, _U16), _f32(v.alt_amsl_m), _f32(s.climb_rate_m_s))
 
     def home_position(self):
         """HOME_POSITION: home, AMSL."""
@@ -180,10 +204,10 @@ class Encoder:
         v = self.vehicle
         n = v.nav
         return M.MAVLink_nav_controller_output_message(
-            math.degrees(n.bank_rad), math.degrees(n.pitch_rad),
-            round(math.degrees(n.desired_course_rad)), round(math.degrees(n.target_bearing_rad)),
-            min(round(n.target_dist_m), 65535), v.alt_target_m - v.state.alt_m,
-            v.airspeed_target_m_s - v.state.airspeed_m_s, n.xtrack_m)
+            _f32(math.degrees(n.bank_rad)), _f32(math.degrees(n.pitch_rad)),
+            _int(math.degrees(n.desired_course_rad), _I16), _int(math.degrees(n.target_bearing_rad), _I16),
+            _int(n.target_dist_m, _U16), _f32(v.alt_target_m - v.state.alt_m),
+            _f32(v.airspeed_target_m_s - v.state.airspeed_m_s), _f32(n.xtrack_m))
 
     def autopilot_version(self):
         """AUTOPILOT_VERSION: capabilities, versions and uid."""

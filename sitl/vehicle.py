@@ -10,13 +10,21 @@ airborne, armed, ``alt_m`` above home, LOITER around home. Guided control follow
 ArduPlane's priority (mode_guided.cpp): a fresh attitude setpoint (3 s), then (generic only)
 a fresh yaw-rate setpoint (GUID_TIMEOUT), then a heading hold, else a loiter around the
 guided point. The control in each mode is in sitl/control.py; AUTO in sitl/auto.py.
+
+Targets never leave the airframe's range, whatever the input: altitude targets are held
+within [ALT_TARGET_MIN_M, ALT_TARGET_MAX_M] above home and airspeed targets within
+[AIRSPEED_MIN, AIRSPEED_MAX], so the state stays finite and every telemetry field fits.
+AUTO with nothing to fly (the mission cleared or emptied under it, or an item the core
+cannot fly) stops the mission and loiters where the aircraft is, in LOITER, and says so.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 from carrot_mav.core.geo import GeoPoint, PointNE
+from carrot_mav.core.mission import MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, step
 from carrot_mav.core.modes import ArduPlaneMode as Mode
 from sitl import control
@@ -42,6 +50,10 @@ PHYSICS_DT_S = 0.02
 """Simulated time of one physics step [s] (50 Hz)."""
 ATTITUDE_TIMEOUT_S = 3.0
 """An attitude setpoint older than this [s] is dropped (as ArduPlane)."""
+ALT_TARGET_MIN_M = -1_000.0
+"""Lowest altitude target above home [m]: below home is the ground (the model stops there)."""
+ALT_TARGET_MAX_M = 10_000.0
+"""Highest altitude target above home [m]: above a small fixed-wing aircraft's ceiling."""
 
 
 class Vehicle:
@@ -150,8 +162,9 @@ class Vehicle:
         self.heading_hold = hold
 
     def set_alt_target(self, alt_m: float) -> None:
-        """New altitude target above home [m]."""
-        self.alt_target_m = alt_m
+        """New altitude target above home [m], held within the airframe's range (NaN: ignored)."""
+        if not math.isnan(alt_m):
+            self.alt_target_m = min(max(alt_m, ALT_TARGET_MIN_M), ALT_TARGET_MAX_M)
 
     def set_guided_speed(self, airspeed_m_s: float) -> None:
         """GUIDED_CHANGE_SPEED: airspeed [m/s] while in GUIDED."""
@@ -168,7 +181,14 @@ class Vehicle:
         self._clear_guided()
         self.centre = point
         if alt_m is not None:
-            self.alt_target_m = alt_m
+            self.set_alt_target(alt_m)
+
+    def load_mission(self, items: tuple[MissionItem, ...]) -> None:
+        """A new stored mission (item 0 = home). In AUTO: flown on from the current item, or,
+        if it leaves nothing to fly, the mission stops and the aircraft loiters where it is."""
+        self.runner.load(items)
+        if self.mode == Mode.AUTO and not self.runner.has_mission:
+            self._leave_auto("Mission cleared")
 
     def set_tuning(self, tuning: Tuning) -> None:
         """New parameters, in effect from the next step."""
@@ -215,31 +235,31 @@ class Vehicle:
         return "holding heading" if self.heading_hold is not None else "loitering"
 
     def _lateral_command(self) -> Command:
-        mode, state = self.mode, self.state
-        if mode in (Mode.MANUAL, Mode.FBWA):
-            command, self.nav = control.external(Command(bank_rad=0.0), state, state.heading_rad)
-            return command
-        if mode == Mode.AUTO:
+        if self.mode == Mode.AUTO:
             return self._auto_command()
-        if mode == Mode.GUIDED:
-            if self.attitude_setpoint is not None:
-                command, self.nav = control.external(Command(bank_rad=self.attitude_setpoint.roll_rad), state,
-                                                     state.heading_rad)
-                return command
-            if self.yaw_rate_setpoint is not None:
-                command, self.nav = control.external(Command(turn_rate_rad_s=self.yaw_rate_setpoint[0]), state,
-                                                     state.heading_rad)
-                return command
-            if self.heading_hold is not None:
-                command, self.nav = control.heading_hold(state, self.tuning, self.heading_hold)
-                return command
-        clockwise = True if mode == Mode.GUIDED else self.tuning.loiter_clockwise  # ArduPlane's guided loiter
-        command, self.nav = control.loiter(state, self.tuning, self.centre, clockwise)
+        command, self.nav = self._mode_command()
         return command
 
+    def _mode_command(self) -> tuple[Command, NavOutput]:
+        mode, state = self.mode, self.state
+        if mode in (Mode.MANUAL, Mode.FBWA):
+            return control.external(Command(bank_rad=0.0), state, state.heading_rad)
+        if mode == Mode.GUIDED and self.attitude_setpoint is not None:
+            return control.external(Command(bank_rad=self.attitude_setpoint.roll_rad), state, state.heading_rad)
+        if mode == Mode.GUIDED and self.yaw_rate_setpoint is not None:
+            return control.external(Command(turn_rate_rad_s=self.yaw_rate_setpoint[0]), state, state.heading_rad)
+        if mode == Mode.GUIDED and self.heading_hold is not None:
+            return control.heading_hold(state, self.tuning, self.heading_hold)
+        clockwise = True if mode == Mode.GUIDED else self.tuning.loiter_clockwise  # ArduPlane's guided loiter
+        return control.loiter(state, self.tuning, self.centre, clockwise)
+
     def _auto_command(self) -> Command:
-        guidance = self.runner.update(self.state, self.tuning, self.time_s)
-        self.alt_target_m = self.runner.alt_m(self.alt_target_m)
+        try:
+            guidance = self.runner.update(self.state, self.tuning, self.time_s)
+        except (ValueError, ArithmeticError) as exc:  # an item the core cannot fly: never fatal
+            self._leave_auto(f"Mission item {self.runner.current_seq} not flyable ({type(exc).__name__})")
+            return self._lateral_command()
+        self.set_alt_target(self.runner.alt_m(self.alt_target_m))
         bank = control.autopilot_bank(guidance.lateral_accel_m_s2, self.tuning)
         here = self.position
         self.nav = NavOutput(bank_rad=bank, desired_course_rad=guidance.desired_course_rad,
@@ -247,13 +267,19 @@ class Vehicle:
                              target_dist_m=self.runner.target_dist(here), xtrack_m=guidance.xtrack_m)
         return Command(bank_rad=bank)
 
+    def _leave_auto(self, reason: str) -> None:
+        self.set_mode(Mode.LOITER)
+        self._say(SEVERITY_WARNING, f"{reason}: loitering")
+
     def _airspeed_target(self) -> float:
-        speed = self.speed_override_m_s or self.tuning.cruise_airspeed_m_s
+        commanded = self.speed_override_m_s
         if self.mode == Mode.GUIDED and self.guided_speed_m_s is not None:
-            speed = self.guided_speed_m_s
+            commanded = self.guided_speed_m_s
         elif self.mode == Mode.AUTO and self.runner.speed_m_s is not None:
-            speed = self.runner.speed_m_s
-        return speed
+            commanded = self.runner.speed_m_s
+        if not commanded or math.isnan(commanded):
+            return self.tuning.cruise_airspeed_m_s
+        return min(max(commanded, self.tuning.airspeed_min_m_s), self.tuning.airspeed_max_m_s)
 
     def _clear_guided(self) -> None:
         self.yaw_rate_setpoint = None

@@ -1,4 +1,8 @@
-"""carrot_mav: carrot-chasing path following for fixed-wing aircraft over MAVLink."""
+"""carrot_mav: carrot-chasing path following for fixed-wing aircraft over MAVLink.
+
+This module owns the public API: the core's errors, geometry and mission types, re-exported
+with ``__all__``. The layers live in the sub-packages core, mavlink, files, lab and app.
+"""
 
 from carrot_mav.core.errors import (
     CarrotMavError,

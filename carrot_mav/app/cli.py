@@ -1,29 +1,32 @@
-"""The ``carrot-mav`` command line.
+"""The carrot-mav command line: the parser, logging set-up, and the one place that turns
+errors into exit codes.
 
 Each subcommand lives in ``carrot_mav/app/commands/<name>.py`` and provides
 ``register(subparsers)``, which adds its parser and sets ``func(args) -> int``.
-Conventions (DESIGN.md): ``--json`` prints exactly one JSON object on stdout; logs go
-to stderr; exit 0 success, 1 the operation failed, 2 bad input (one line, no traceback).
+Conventions (DESIGN.md): ``--json`` prints exactly one JSON object on stdout (through
+``args.json_out``, see carrot_mav.app.output); logs go to stderr; exit 0 success, 1 the
+operation failed, 2 bad input (one line, no traceback).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import logging
 import os
 import sys
 from collections.abc import Sequence
 
+from carrot_mav.app.output import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.core.errors import CarrotMavError, LinkTimeout, ProtocolError
 
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
+__all__ = ["EXIT_BAD_INPUT", "EXIT_FAILED", "EXIT_OK", "build_parser", "exit_code_for", "main"]
+
+DESCRIPTION = "carrot-mav: fly fixed-wing missions with carrot-chasing guidance over MAVLink."
 
 COMMAND_MODULES = (
     "check",
+    "missions",
     "simulate",
     "plot",
     "upload",
@@ -43,7 +46,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="carrot-mav", description=__doc__.splitlines()[0])
+    """The ``carrot-mav`` parser with every subcommand registered."""
+    parser = _Parser(prog="carrot-mav", description=DESCRIPTION)
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging on stderr")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
@@ -58,33 +62,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_emitted = False
-
-
-def emit_json(summary: dict) -> None:
-    """Print ``summary`` as one JSON line on stdout (the only thing on stdout)."""
-    global _emitted
-    sys.stdout.write(json.dumps(summary, allow_nan=False, default=_json_default) + "\n")
-    sys.stdout.flush()
-    _emitted = True
-
-
-def _json_default(value: object) -> object:
-    if hasattr(value, "item"):  # numpy scalars
-        return value.item()
-    raise TypeError(f"not JSON serialisable: {value!r}")
-
-
 def exit_code_for(error: CarrotMavError) -> int:
     """Link and protocol failures are failed operations (1); the rest is bad input (2)."""
     return EXIT_FAILED if isinstance(error, (LinkTimeout, ProtocolError)) else EXIT_BAD_INPUT
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    global _emitted
-    _emitted = False
+    """Run one command line (``argv`` None: ``sys.argv[1:]``); returns the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.json_out = json_out = JsonOutput()
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(levelname)s %(name)s: %(message)s",
@@ -94,9 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except CarrotMavError as exc:
         code = exit_code_for(exc)
-        if code == EXIT_FAILED and getattr(args, "json", False) and not _emitted:
+        if code == EXIT_FAILED and getattr(args, "json", False) and not json_out.emitted:
             # a failed operation still answers --json (bad input answers on stderr only)
-            emit_json({"ok": False, "completed": False, "error": str(exc)})
+            json_out.emit({"ok": False, "completed": False, "error": str(exc)})
         sys.stderr.write(f"carrot-mav {args.command}: error: {exc}\n")
         return code
     except KeyboardInterrupt:
@@ -108,8 +95,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    # run the imported module's main, so that commands and this entry share one state
-    # (``python -m carrot_mav.app.cli`` would otherwise hold two copies of this module)
-    from carrot_mav.app import cli as _cli
-
-    sys.exit(_cli.main())
+    sys.exit(main())

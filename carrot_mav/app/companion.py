@@ -51,6 +51,12 @@ GUIDED = 15
 HAND_BACK_MODES = {"loiter": 12, "rtl": 11}
 _DRAIN_MAX = 500  # messages read in one go before the loop checks its clock again
 _AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
+BEHIND_WARN_S = 0.5
+"""Vehicle seconds of queued position samples that one catch-up may pass over before it is
+logged as a fault (WARNING). The rule: the companion acts on the newest sample and skips the
+older ones; when the skipped samples span at most this long (a sample or two at a --speedup,
+a scheduling hiccup) that is normal and logged at DEBUG; longer means the companion is
+really behind the vehicle (a starved CPU, a radio that buffered its telemetry)."""
 MODE_LOSS_GRACE_S = 2.0
 """Wall seconds a lost GUIDED waits for a vehicle restart to explain it before the flight ends."""
 RESYNC_TIMEOUT_S = 30.0
@@ -190,6 +196,7 @@ class Companion:
         return None if beat is None else beat.custom_mode
 
     def wait_guided(self) -> None:
+        """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it."""
         self.state = "waiting for guided"
         if self.options.take_control and self._mode() != GUIDED:
             self.link.set_mode(GUIDED)
@@ -199,6 +206,9 @@ class Companion:
     # -- the loop -----------------------------------------------------------------------
 
     def follow(self, csv_path: Path | None) -> None:
+        """The control loop: one step per new position sample while GUIDED and the telemetry is
+        fresh, until the mission completes (with ``exit_on_complete``), the time limit, or the
+        pilot takes over; rows go to ``csv_path`` when given."""
         self.state = "following"
         writer = FlightLogWriter(csv_path) if csv_path is not None else None
         self.log_csv = csv_path
@@ -240,20 +250,29 @@ class Companion:
         on every old one, and see any mode change in the queue before acting."""
         if msg is None:
             return None
+        skipped, oldest_ms = 0, None
         for _ in range(_DRAIN_MAX):
             queued = self.link.recv(0.0)
             if queued is None:
                 break
             if queued.get_type() == "GLOBAL_POSITION_INT":
                 if msg.get_type() == "GLOBAL_POSITION_INT":
-                    self.record.skipped_samples += 1
-                    if self.record.skipped_samples in (1, 100, 10_000):
-                        log.warning("behind the telemetry: %d old position samples skipped so far",
-                                    self.record.skipped_samples)
+                    skipped += 1
+                    oldest_ms = msg.time_boot_ms if oldest_ms is None else oldest_ms
                 msg = queued
             elif msg.get_type() != "GLOBAL_POSITION_INT":
                 msg = queued
+        if skipped:
+            self._note_skipped(skipped, (msg.time_boot_ms - oldest_ms) / 1000.0)
         return msg
+
+    def _note_skipped(self, skipped: int, behind_s: float) -> None:
+        """Count the samples one catch-up passed over; a WARNING only when they spanned more
+        than ``BEHIND_WARN_S`` of vehicle time (see there), DEBUG otherwise."""
+        self.record.skipped_samples += skipped
+        level = logging.WARNING if behind_s > BEHIND_WARN_S else logging.DEBUG
+        log.log(level, "behind the telemetry by %.2f s of vehicle time: %d old position sample(s) skipped "
+                "(%d so far)", behind_s, skipped, self.record.skipped_samples)
 
     def _pause(self, why: str) -> bool:
         """Enter or stay paused; False when the pause ends the flight (no resume allowed)."""
@@ -379,6 +398,7 @@ class Companion:
     # -- the end ------------------------------------------------------------------------
 
     def hand_back(self) -> None:
+        """Switch the vehicle to the ``on_exit`` mode (none: leave it as it is); a refusal is logged."""
         mode = HAND_BACK_MODES.get(self.options.on_exit)
         if mode is None:
             return
@@ -388,6 +408,7 @@ class Companion:
             log.warning("could not hand back %s: %s", self.options.on_exit, exc)
 
     def summary(self) -> dict:
+        """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""
         seq = self.follower.sequencer if self.follower is not None else None
         rec = self.record
         legs = []

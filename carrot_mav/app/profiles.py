@@ -70,6 +70,8 @@ class ProfileSender:
         self.sent = 0
 
     def send(self, sample: Sample, out: StepOutput) -> SentCommand:
+        """Send the command for one follower step in this profile (plus the altitude and speed
+        targets when they changed or are due again); returns what was sent, for the log."""
         rate = out.guidance.yaw_rate_rad_s
         if self.profile == "yaw-rate":
             self.link.send_yaw_rate(rate, out.alt_m)

@@ -69,11 +69,13 @@ class FlightLogWriter:
         self.rows = 0
 
     def write(self, row: Mapping[str, Any]) -> None:
+        """Write one row (missing columns empty) and flush it."""
         self._writer.writerow(_format(row.get(name)) for name in FIELDS)
         self._handle.flush()
         self.rows += 1
 
     def close(self) -> None:
+        """Close the file (again is harmless)."""
         if not self._handle.closed:
             self._handle.close()
 

@@ -16,7 +16,9 @@ from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.shapes import Line, Orbit
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's ``pyplot`` on the file-only Agg backend; a CarrotMavError naming the
+    ``plot`` extra when matplotlib is not installed."""
     try:
         import matplotlib
 
@@ -47,7 +49,7 @@ def draw_shapes(ax, shapes: Sequence[Line | Orbit]) -> None:
 def plot_track(trace: Mapping[str, np.ndarray], shapes: Sequence[Line | Orbit], path: str | Path, *,
                title: str = "", vtp_every: int = 20) -> Path:
     """Write a PNG: track over the planned path (with VTPs), and cross-track error vs time."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, (ax_map, ax_err) = plt.subplots(2, 1, figsize=(8, 9), gridspec_kw={"height_ratios": [3, 1]})
     draw_shapes(ax_map, shapes)
     ax_map.plot(trace["east_m"], trace["north_m"], "-", color="tab:blue", lw=1.3, label="flown track", zorder=3)

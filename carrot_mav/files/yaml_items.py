@@ -72,6 +72,7 @@ class ItemContext:
 
     @property
     def seq(self) -> int:
+        """The item's mission seq (home is 0, so items[0] is seq 1)."""
         return self.index + 1
 
     def fail(self, key: object, message: str, *, at: object = None) -> NoReturn:

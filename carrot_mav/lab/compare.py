@@ -49,6 +49,8 @@ def law_overrides(law: str, base: dict | None = None) -> dict:
 
 def law_config(mission: Mission, law: str, config_path: str | Path | None = None,
                extra: dict | None = None, source: str = "mission config") -> Config:
+    """The config for flying ``mission`` with ``law``: defaults, ``config_path``, the mission's
+    own settings, ``extra`` (section -> values), then the law's fixed settings."""
     overrides = copy.deepcopy(mission.config_overrides or {})
     for section, values in (extra or {}).items():
         overrides.setdefault(section, {}).update(values)
@@ -113,6 +115,7 @@ def compare_mission(mission: Mission, laws: Sequence[str], wind: Wind, *, name: 
 
 
 def wind_dict(wind: Wind) -> dict[str, float]:
+    """The wind for a summary: speed, meteorological from-direction [deg], and its components."""
     speed = wind.speed_m_s
     from_deg = math.degrees(math.atan2(-wind.east_m_s, -wind.north_m_s)) % 360.0 if speed > 0 else 0.0
     return {"speed_m_s": speed, "from_deg": round(from_deg, 9), "north_m_s": wind.north_m_s + 0.0,

@@ -1,6 +1,8 @@
 """Offline closed loop: mission -> sequencer -> law -> point-mass model, no MAVLink.
 
-Used by ``carrot-mav simulate`` (and later ``compare``). Simulated time only.
+Owns the scalar simulator and its start state; used by ``carrot-mav simulate``, the
+comparison (carrot_mav.lab.compare) and, as its reference, the vectorised sweep.
+Simulated time only.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ TRACE_FIELDS = (
 
 
 def model_params(config: Config) -> ModelParams:
+    """The point-mass model's parameters from the ``model`` section (bank limit from ``guidance``)."""
     m = config.model
     return ModelParams(
         bank_limit_rad=config.bank_limit_rad,
@@ -71,7 +74,10 @@ def make_pilot(mission: Mission, origin: GeoPoint, config: Config, start: PointN
     return pilot.make_pilot(mission, origin, law_choice(config), start=start, start_alt_m=start_alt_m)
 
 
-def _start_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftState:
+def start_aircraft_state(mission: Mission, legs: list[Leg], config: Config) -> AircraftState:
+    """The model's state at the start of a simulated flight: the mission's start state where it
+    gives one, else the origin at the first leg's altitude and the cruise airspeed, pointed at the
+    first leg's end."""
     start = mission.start
     north = start.north_m if start else 0.0
     east = start.east_m if start else 0.0
@@ -106,7 +112,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     wind = wind or Wind()
     origin, start_point, plan = start_plan(mission, config)
     legs = list(plan.legs)
-    state = _start_state(mission, legs, config)
+    state = start_aircraft_state(mission, legs, config)
     sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
     params = model_params(config)
     dt = config.simulation.dt_s

@@ -27,7 +27,7 @@ from carrot_mav.core.mission import Mission
 from carrot_mav.core.leg_geometry import loiter_exit_bearing, orbit_follows
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD as _EXIT_LATE_RAD
 from carrot_mav.core.shapes import Line
-from carrot_mav.lab.simulate import _start_state, model_params, start_plan
+from carrot_mav.lab.simulate import model_params, start_aircraft_state, start_plan
 from carrot_mav.core.model import Wind
 
 _PI, _TWO_PI = math.pi, 2.0 * math.pi
@@ -150,7 +150,7 @@ def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record
         raise ValueError("the mission repeats forever: set sequencer.max_jump_repeats")
     legs = list(plan.legs)
     table = _Legs(legs, settings)
-    s0 = _start_state(mission, legs, config)
+    s0 = start_aircraft_state(mission, legs, config)
     dt = config.simulation.dt_s
     limit_s = mission.duration_s or config.simulation.max_time_s
     settle_s = config.simulation.settle_time_s
@@ -234,6 +234,8 @@ class LaneState:
     @classmethod
     def start(cls, s0, n: int, lanes: Sequence[Lane], gains: dict, table: _Legs, settings, params,
               cruise: float, dt: float) -> LaneState:
+        """Every lane at the start state ``s0``, before the first step, with the per-lane
+        switches and winds and the config's fixed settings."""
         st = cls()
         full = lambda v: np.full(n, float(v))
         st.n, st.table, st.g, st.params, st.cruise, st.dt = n, table, gains, params, cruise, dt
@@ -265,12 +267,15 @@ class LaneState:
         return st
 
     def ground(self) -> None:
+        """Recompute the ground velocity, ground speed and course from heading, airspeed and wind."""
         self.vn = self.airspeed * np.cos(self.heading) + self.wn
         self.ve = self.airspeed * np.sin(self.heading) + self.we
         self.gs = np.hypot(self.vn, self.ve)
         self.course = np.where(self.gs < 1e-9, self.heading, np.arctan2(self.ve, self.vn))
 
     def summary(self) -> dict[str, np.ndarray]:
+        """The summary metrics of every lane, as arrays of shape (lanes,) (DESIGN.md keys, plus
+        ``capture_time_s`` and ``effort``)."""
         endless = self.table.exit[self.leg] == _EXITS["never"]
         with np.errstate(invalid="ignore", divide="ignore"):
             xr = np.where(self.x_count > 0, np.sqrt(self.x_sum2 / np.maximum(self.x_count, 1)), np.nan)

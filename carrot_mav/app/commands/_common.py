@@ -10,6 +10,7 @@ from carrot_mav.core.errors import CarrotMavError
 
 
 def add_wind_args(parser: argparse.ArgumentParser) -> None:
+    """Add ``--wind-speed-m-s`` and ``--wind-from-deg`` (meteorological: the direction it blows from)."""
     parser.add_argument("--wind-speed-m-s", type=float, default=0.0, metavar="S",
                         help="wind speed [m/s] (default 0)")
     parser.add_argument("--wind-from-deg", type=float, default=0.0, metavar="D",
@@ -35,6 +36,7 @@ def _fmt(value) -> str:
 
 
 def print_summary(s: dict) -> None:
+    """The human-readable summary of a simulated or flown mission, on stdout."""
     out = sys.stdout
     out.write(f"{s['mission']}: {'completed' if s['completed'] else 'NOT completed'} "
               f"({s['legs_completed']}/{s['legs_total']} legs) in {s['flight_time_s']:.1f} s simulated\n")

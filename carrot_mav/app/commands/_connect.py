@@ -7,7 +7,6 @@ import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from carrot_mav.app.cli import emit_json
 from carrot_mav.app.commands._common import UsageError
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.mavlink.endpoints import signing_key_from_file
@@ -16,6 +15,7 @@ from carrot_mav.mavlink.telemetry import VehicleInfo
 
 
 def add_link_args(parser: argparse.ArgumentParser, *, timeout_s: float) -> None:
+    """Add ``--connect``, ``--timeout-s`` (default ``timeout_s``), signing, our ids and ``--json``."""
     parser.add_argument("--connect", required=True, metavar="URL",
                         help="MAVLink connection: udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, "
                              "or a serial device such as /dev/ttyUSB0,57600")
@@ -52,6 +52,6 @@ def json_on_failure(args: argparse.Namespace, summary: dict) -> Iterator[dict]:
     try:
         yield summary
     except CarrotMavError as exc:
-        if args.json:
-            emit_json({**summary, "ok": False, "error": str(exc)})
+        if args.json and not args.json_out.emitted:
+            args.json_out.emit({**summary, "ok": False, "error": str(exc)})
         raise

@@ -6,7 +6,6 @@ import argparse
 import math
 import sys
 
-from carrot_mav.app.cli import emit_json
 from carrot_mav.files.config import load_config
 from carrot_mav.core.geo import PointNE
 from carrot_mav.files.mission_files import load_mission
@@ -15,6 +14,7 @@ from carrot_mav.lab.simulate import mission_origin
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``check`` subcommand."""
     parser = subparsers.add_parser("check", help="validate a mission file and show the legs it makes")
     parser.add_argument("mission", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
     parser.add_argument("--config", help="YAML config overriding the defaults")
@@ -23,6 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Load and plan the mission; print its items and legs (or one JSON object). Exit 0."""
     mission = load_mission(args.mission)
     config = load_config(args.config, mission.config_overrides, overrides_source=f"{args.mission} config")
     origin = mission_origin(mission)
@@ -39,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     leg_rows = [_leg_row(leg) for leg in legs]
     notes = list(plan.notes)
     if args.json:
-        emit_json({"mission": args.mission, "valid": True, "items": items, "legs": leg_rows,
+        args.json_out.emit({"mission": args.mission, "valid": True, "items": items, "legs": leg_rows,
                    "legs_total": len(legs), "legs_finite": plan.finite, "notes": notes,
                    "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg, "alt_m": origin.alt_m}})
         return 0

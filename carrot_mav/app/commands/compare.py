@@ -12,8 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
+from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.pilot import LAWS
 from carrot_mav.lab.compare import compare_mission, suite_files, suite_summary
 from carrot_mav.files.config import load_config
@@ -23,6 +23,7 @@ from carrot_mav.core.model import Wind
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``compare`` subcommand."""
     parser = subparsers.add_parser("compare", help="compare guidance laws on a mission or a suite directory")
     parser.add_argument("mission", help="mission file, or a directory of mission files (a suite)")
     parser.add_argument("--laws", default=",".join(LAWS),
@@ -35,6 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def parse_laws(text: str) -> list[str]:
+    """``--laws`` text -> the known law names it lists, in order, each once."""
     laws = [w.strip() for w in text.split(",") if w.strip()]
     unknown = [w for w in laws if w not in LAWS]
     if not laws or unknown:
@@ -43,6 +45,7 @@ def parse_laws(text: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Fly every law on the mission or on each file of the suite; 0 when all completed."""
     laws = parse_laws(args.laws)
     wind = Wind.from_meteo(*wind_from_args(args))
     target = Path(args.mission)
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             _plot_suite(out, args.plot)
             out["plot"] = args.plot
-        (emit_json if args.json else _print_suite)(out)
+        (args.json_out.emit if args.json else _print_suite)(out)
         ok = all(r["completed"] for m in missions for r in m["results"])
     else:
         mission = _load(target, args.config)
@@ -67,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             _plot_mission(out, sims, args.plot)
             out["plot"] = args.plot
-        (emit_json if args.json else _print_mission)(out)
+        (args.json_out.emit if args.json else _print_mission)(out)
         ok = all(r["completed"] for r in out["results"])
     return EXIT_OK if ok else EXIT_FAILED
 
@@ -120,9 +123,9 @@ def _print_suite(out: dict) -> None:
 
 def _plot_mission(out: dict, sims: list, path: str) -> None:
     from carrot_mav.core.metrics import planned_shapes
-    from carrot_mav.files.plots import _pyplot, draw_shapes
+    from carrot_mav.files.plots import draw_shapes, pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 8))
     draw_shapes(ax, planned_shapes(sims[0].legs, extend_endless=False))
     for row, sim in zip(out["results"], sims):
@@ -138,9 +141,9 @@ def _plot_mission(out: dict, sims: list, path: str) -> None:
 
 
 def _plot_suite(out: dict, path: str) -> None:
-    from carrot_mav.files.plots import _pyplot
+    from carrot_mav.files.plots import pyplot
 
-    plt = _pyplot()
+    plt = pyplot()
     names = [Path(m["mission"]).stem for m in out["missions"]]
     fig, ax = plt.subplots(figsize=(max(8, len(names) * 0.9), 5))
     width = 0.8 / len(out["laws"])

@@ -16,16 +16,18 @@ from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
 from carrot_mav.app.commands.fly import add_flight_args, flight_config, fly_session, report
+from carrot_mav.app.commands.missions import BUNDLED_MISSIONS_DIR
 from carrot_mav.app.companion import FlyOptions
 from carrot_mav.files.mission_files import load_mission
 
 log = logging.getLogger("carrot_mav.demo")
 
-DEFAULT_MISSION = Path(__file__).resolve().parents[1] / "missions" / "demo.plan"  # package data
+DEFAULT_MISSION = BUNDLED_MISSIONS_DIR / "demo.plan"
 _SIM_LIMIT_S = 3600.0  # the fake vehicle stops by itself after this much simulated time
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``demo`` subcommand."""
     parser = subparsers.add_parser("demo", help="fly a mission against the bundled fake vehicle, end to end")
     parser.add_argument("--mission", default=str(DEFAULT_MISSION), metavar="F",
                         help="mission file (default: the bundled demo.plan)")
@@ -39,6 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def free_udp_port() -> int:
+    """A UDP port on 127.0.0.1 that is free now (the OS picks it)."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         sock.bind(("127.0.0.1", 0))
         return int(sock.getsockname()[1])
@@ -58,6 +61,7 @@ def start_fake_vehicle(port: int, *, speedup: float, personality: str, wind_spee
 
 
 def run(args: argparse.Namespace) -> int:
+    """Start the fake vehicle, fly the mission against it, stop it, report; 0 when completed."""
     if not 0.1 <= args.speedup <= 100.0:
         raise UsageError(f"--speedup must be in [0.1, 100], got {args.speedup}")
     speed, from_rad = wind_from_args(args)
@@ -87,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
     summary["personality"] = args.personality
     summary["wind"] = {"speed_m_s": speed, "from_deg": args.wind_from_deg}
     del from_rad
-    code = report(summary, args.json, out_dir, args.mission)
+    code = report(summary, args.json_out if args.json else None, out_dir, args.mission)
     if not args.json:
         sys.stdout.write(f"  files: {out_dir / 'flight.csv'}, {out_dir / 'flight.tlog'}, {out_dir / 'track.png'}\n")
     return code

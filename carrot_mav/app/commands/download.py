@@ -12,8 +12,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.errors import LinkTimeout, MissionFileError, ProtocolError
 from carrot_mav.core.mission import Mission
 from carrot_mav.files.mission_files import save_mission
@@ -24,6 +24,7 @@ READ_ATTEMPTS = 3
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``download`` subcommand."""
     parser = subparsers.add_parser("download", help="save the vehicle's mission to a file")
     parser.add_argument("-o", "--output", required=True, metavar="FILE",
                         help="where to write (.plan, .waypoints/.txt, .yaml)")
@@ -32,6 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Download the vehicle's mission and save it (exit codes in the module docstring)."""
     out = Path(args.output)
     if out.suffix.lower() not in EXTENSIONS:
         raise MissionFileError(f"unknown mission file extension (use {', '.join(EXTENSIONS)})", path=str(out))
@@ -45,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         save_mission(Mission(items=tuple(items), source=args.connect), out)
         summary.update(ok=True)
     if args.json:
-        emit_json(summary)
+        args.json_out.emit(summary)
     else:
         sys.stdout.write(f"{out}: {len(items)} items from system {vehicle.system_id} "
                          f"({vehicle.autopilot.value}), item 0 = home\n")
@@ -56,7 +58,7 @@ def _no_mission(args: argparse.Namespace, summary: dict) -> int:
     """Nothing but (at most) home on the vehicle: nothing to save, the operation failed."""
     summary["error"] = "the vehicle holds no mission (nothing after home): no file written"
     if args.json:
-        emit_json(summary)
+        args.json_out.emit(summary)
     sys.stderr.write(f"carrot-mav download: error: {summary['error']}\n")
     return EXIT_FAILED
 

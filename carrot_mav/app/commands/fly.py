@@ -9,9 +9,9 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, print_summary
 from carrot_mav.app.companion import Companion, FlyOptions
+from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.files.config import SCHEMA, Config, load_config
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
@@ -43,6 +43,7 @@ def add_flight_args(parser: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``fly`` subcommand."""
     parser = subparsers.add_parser("fly", help="fly a mission through a live autopilot over MAVLink")
     parser.add_argument("--connect", required=True, metavar="URL",
                         help="pymavlink connection string, e.g. udpin:0.0.0.0:14550, tcp:HOST:5760, /dev/ttyACM0")
@@ -60,6 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def flight_config(args: argparse.Namespace, mission: Mission | None) -> Config:
+    """The config for a flight: defaults, ``--config``, the mission's own settings, then the
+    flags; a real flight follows DO_JUMP as the file says unless ``--max-jump-repeats``."""
     overrides: dict = {}
     if getattr(args, "law", None):
         overrides.setdefault("guidance", {})["law"] = args.law
@@ -88,6 +91,7 @@ def _terminate(signum, frame):
 
 
 def run(args: argparse.Namespace) -> int:
+    """Check the flags, fly the mission (or the vehicle's) and report; 0 when completed."""
     from carrot_mav.mavlink.endpoints import signing_key_from_file
     from carrot_mav.files.mission_files import load_mission
 
@@ -105,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
                          max_flight_s=args.max_flight_s, out_dir=out_dir,
                          status_line=sys.stderr.isatty() and not args.json)
     summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key)
-    return report(summary, args.json, out_dir, args.mission or "vehicle mission")
+    return report(summary, args.json_out if args.json else None, out_dir, args.mission or "vehicle mission")
 
 
 def fly_session(url: str, mission: Mission | None, config: Config, options: FlyOptions, *, upload: bool,
@@ -158,8 +162,9 @@ def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
     return companion.summary()
 
 
-def report(summary: dict, as_json: bool, out_dir: Path | None, mission_name: str) -> int:
-    """Plot (when there is an out dir), print the summary, and give the exit code."""
+def report(summary: dict, json_out: JsonOutput | None, out_dir: Path | None, mission_name: str) -> int:
+    """Plot (when there is an out dir), print the summary (as JSON through ``json_out`` when
+    given, else as text), and give the exit code."""
     if out_dir is not None and summary.get("log_csv"):
         try:
             from carrot_mav.app.commands.plot import plot_log
@@ -167,8 +172,8 @@ def report(summary: dict, as_json: bool, out_dir: Path | None, mission_name: str
             summary["plot"] = str(plot_log(summary["log_csv"], out_dir / "track.png"))
         except CarrotMavError as exc:  # a plot must never lose a flight's summary
             log.warning("no plot: %s", exc)
-    if as_json:
-        emit_json(summary)
+    if json_out is not None:
+        json_out.emit(summary)
     else:
         print_summary({"mission": mission_name, **summary})
         sys.stdout.write(f"  profile: {summary['profile']}  paused {summary['paused_s']:.1f} s  "

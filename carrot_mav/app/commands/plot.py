@@ -13,6 +13,7 @@ from carrot_mav.core.metrics import distance_to_path
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plot`` subcommand."""
     parser = subparsers.add_parser("plot", help="plot a flight log (from fly, demo or simulate --csv)")
     parser.add_argument("log", help="flight log CSV")
     parser.add_argument("-o", "--output", required=True, metavar="PNG", help="image to write")
@@ -50,5 +51,6 @@ def plot_log(log_path: str | Path, png_path: str | Path) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Plot the log and print the PNG's path. Exit 0."""
     sys.stdout.write(f"{plot_log(args.log, args.output)}\n")
     return 0

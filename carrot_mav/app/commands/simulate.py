@@ -6,8 +6,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
+from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.core.metrics import planned_shapes
 from carrot_mav.core.pilot import LAWS
@@ -19,6 +19,7 @@ log = logging.getLogger("carrot_mav.lab.simulate")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` subcommand."""
     parser = subparsers.add_parser("simulate", help="fly a mission offline on the point-mass model")
     parser.add_argument("mission", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
     parser.add_argument("--config", help="YAML config overriding the defaults")
@@ -34,6 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Simulate the mission with the flags' overrides; 0 when it completed."""
     wind = Wind.from_meteo(*wind_from_args(args))
     mission = load_mission(args.mission)
     overrides: dict = {}
@@ -59,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     for note in result.notes:
         log.info("%s", note)
     if args.json:
-        emit_json(summary)
+        args.json_out.emit(summary)
     else:
         print_summary(summary)
     return EXIT_OK if summary["completed"] else EXIT_FAILED

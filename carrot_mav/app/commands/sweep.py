@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from carrot_mav.app.cli import EXIT_OK, emit_json
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
+from carrot_mav.app.output import EXIT_OK
 from carrot_mav.lab.compare import suite_files
 from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.files.mission_files import load_mission
@@ -33,6 +33,7 @@ _SEQ_KEYS = ("turn_anticipation", "orbit_entry_anticipation")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``sweep`` subcommand."""
     parser = subparsers.add_parser("sweep", help="sweep carrot settings over a mission (vectorised)")
     parser.add_argument("mission", help="mission file or a directory of mission files")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=START:STOP:N",
@@ -47,6 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def parse_param(text: str) -> tuple[str, list]:
+    """``--param KEY=START:STOP:N`` or ``KEY=a,b,c`` -> (full config key, its values), checked
+    against the config schema; only guidance.* and the two anticipation switches sweep."""
     key, sep, spec = text.partition("=")
     if not sep:
         raise UsageError(f"--param {text!r}: expected KEY=START:STOP:N or KEY=a,b,c")
@@ -73,6 +76,7 @@ def parse_param(text: str) -> tuple[str, list]:
 
 
 def parse_winds(args: argparse.Namespace) -> list[Wind]:
+    """The wind cases: ``--winds S@D,...`` when given, else the one wind of the usual flags."""
     if not args.winds:
         return [Wind.from_meteo(*wind_from_args(args))]
     winds = []
@@ -100,6 +104,7 @@ def gain_overrides(settings: dict) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Fly every combination on every mission and wind; print the best settings. Exit 0."""
     params = [parse_param(p) for p in args.param]
     if not params:
         raise UsageError("give at least one --param")
@@ -135,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
         _heat_map(params, combos, mean, args.plot)
         out["plot"] = args.plot
     if args.json:
-        emit_json(out)
+        args.json_out.emit(out)
     else:
         _print(out, args.top)
     return EXIT_OK
@@ -165,14 +170,14 @@ def _print(out: dict, top: int) -> None:
 
 
 def _heat_map(params, combos, mean, path: str) -> None:
-    from carrot_mav.files.plots import _pyplot
+    from carrot_mav.files.plots import pyplot
 
     (kx, vx), (ky, vy) = params[0], params[1]
     grid = np.full((len(vy), len(vx)), np.inf)
     for combo, score in zip(combos, mean):
         i, j = vy.index(combo[ky]), vx.index(combo[kx])
         grid[i, j] = min(grid[i, j], score)  # best over the other parameters
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5.5))
     image = ax.imshow(np.where(np.isfinite(grid), grid, np.nan), origin="lower", aspect="auto", cmap="viridis")
     ax.set_xticks(range(len(vx)), [f"{v:g}" if isinstance(v, float) else str(v) for v in vx], rotation=45)

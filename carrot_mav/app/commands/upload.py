@@ -12,13 +12,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from carrot_mav.app.cli import EXIT_FAILED, EXIT_OK, emit_json
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.mavlink.mission_transfer import upload_and_verify
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``upload`` subcommand."""
     parser = subparsers.add_parser("upload", help="upload a mission file to the vehicle and verify it")
     parser.add_argument("file", help="mission file (.plan, QGC WPL .waypoints/.txt, .yaml)")
     add_link_args(parser, timeout_s=60.0)
@@ -26,6 +27,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Upload and verify the mission (exit codes in the module docstring)."""
     mission = load_mission(args.file)
     summary = {"ok": False, "file": args.file, "connect": args.connect, "items": len(mission.items),
                "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None}
@@ -37,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
                        mismatches=list(report.mismatches), read_attempts=report.read_attempts,
                        error=report.error, link=link.stats.as_dict())
     if args.json:
-        emit_json(summary)
+        args.json_out.emit(summary)
     else:
         _print_human(summary, vehicle.autopilot.value)
     return EXIT_OK if report.ok else EXIT_FAILED

@@ -19,38 +19,47 @@ warns if that changed; "none"), takes GUIDED again if ``take_control``, and foll
 restarted vehicle's first heartbeat, in its boot mode, may come before the telemetry that
 shows the restart, so a lost GUIDED ends the flight only after ``MODE_LOSS_GRACE_S`` with no
 restart seen (setpoints stop at once either way).
+
+This module owns the loop and its states; the set-up steps, the sample read from the link and
+the hand-over are carrot_mav.app.session; the record, log rows and summary are
+carrot_mav.app.flight_record.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import resource
 import sys
-from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import numpy as np
-
-from carrot_mav.mavlink import telemetry
-from carrot_mav.files.config import Config, law_choice
-from carrot_mav.core.errors import CarrotMavError, LinkTimeout
-from carrot_mav.files.flightlog import FlightLogWriter, leg_columns
-from carrot_mav.core.follower import Follower, Sample
+from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
+from carrot_mav.app.profiles import ProfileSender, resolve_profile
+from carrot_mav.app.session import (
+    GUIDED,
+    RESYNC_TIMEOUT_S,
+    FlyOptions,
+    current_mode,
+    find_origin,
+    hand_back,
+    planning_choice,
+    read_sample,
+    request_streams,
+    wait_until,
+)
+from carrot_mav.core.errors import CarrotMavError
+from carrot_mav.core.follower import Follower
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
+from carrot_mav.core.legs import plan_legs
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.modes import arduplane_mode_name
+from carrot_mav.files.config import Config, law_choice
+from carrot_mav.files.flightlog import FlightLogWriter
+from carrot_mav.mavlink import telemetry
 from carrot_mav.mavlink.mission_transfer import resync_mission
-from carrot_mav.app.profiles import ProfileSender, resolve_profile
-from carrot_mav.core.legs import plan_legs
 
 log = logging.getLogger(__name__)
 
-GUIDED = 15
-HAND_BACK_MODES = {"loiter": 12, "rtl": 11}
 _DRAIN_MAX = 500  # messages read in one go before the loop checks its clock again
-_AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
 BEHIND_WARN_S = 0.5
 """Vehicle seconds of queued position samples that one catch-up may pass over before it is
 logged as a fault (WARNING). The rule: the companion acts on the newest sample and skips the
@@ -59,66 +68,6 @@ a scheduling hiccup) that is normal and logged at DEBUG; longer means the compan
 really behind the vehicle (a starved CPU, a radio that buffered its telemetry)."""
 MODE_LOSS_GRACE_S = 2.0
 """Wall seconds a lost GUIDED waits for a vehicle restart to explain it before the flight ends."""
-RESYNC_TIMEOUT_S = 30.0
-RESYNC_MODES = ("none", "upload", "check")  # see carrot_mav.mavlink.mission_transfer.resync_mission
-
-
-@dataclass(frozen=True, kw_only=True)
-class FlyOptions:
-    """How to fly: see ``carrot-mav fly --help`` for each."""
-
-    output: str = "auto"
-    take_control: bool = False
-    exit_on_complete: bool = False
-    on_exit: str = "none"
-    resume_after_pilot: bool = False
-    max_flight_s: float | None = None
-    wait_guided_s: float = 600.0
-    out_dir: Path | None = None
-    status_line: bool = False
-    resync: str = "none"
-
-    def __post_init__(self) -> None:
-        if self.resync not in RESYNC_MODES:
-            raise ValueError(f"resync must be one of {RESYNC_MODES}, got {self.resync!r}")
-
-
-@dataclass
-class FlightRecord:
-    """What the loop measured, for the summary."""
-
-    xtrack_m: list[float] = field(default_factory=list)
-    north_m: list[float] = field(default_factory=list)
-    east_m: list[float] = field(default_factory=list)
-    first_time_s: float | None = None
-    last_time_s: float | None = None
-    first_wall_s: float | None = None
-    last_wall_s: float | None = None
-    paused_s: float = 0.0
-    skipped_samples: int = 0
-    stop_reason: str = ""
-
-
-ARDUPILOT_TURN_EFFICIENCY = 0.74
-"""Achieved / ideal turn rate of a real ArduPlane at a held bank (AUTOPILOTS.md)."""
-
-
-def planning_choice(config: Config, vehicle: telemetry.VehicleInfo):
-    """The law as configured, planning its turns with the acceleration the airframe can
-    really give: g tan(bank limit) x the turn efficiency (the bank command itself still
-    goes up to the bank limit; the turn-rate loop trims it to the rate asked for)."""
-    choice = law_choice(config)
-    efficiency = config.companion.planning_turn_efficiency
-    if efficiency is None:
-        efficiency = ARDUPILOT_TURN_EFFICIENCY if vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT else 1.0
-    if efficiency >= 1.0:
-        return choice
-    bank = math.atan(efficiency * math.tan(choice.gains.bank_limit_rad))
-    log.info("planning turns at %.0f %% turn efficiency: %.1f deg of ideal bank", efficiency * 100,
-             math.degrees(bank))
-    return replace(choice, gains=replace(choice.gains, bank_limit_rad=bank),
-                   settings=replace(choice.settings, bank_limit_rad=bank),
-                   l1=replace(choice.l1, bank_limit_rad=bank))
 
 
 class Companion:
@@ -159,49 +108,23 @@ class Companion:
                                     accel_limit_m_s2=gains.accel_limit_m_s2,
                                     turn_rate_gain=self.config.companion.turn_rate_gain,
                                     trim_limit=self.config.companion.turn_trim_limit)
-        self._request_streams()
+        request_streams(self.link, self.config.companion.rate_hz)
         self.state = "waiting for position"
-        self._wait(lambda: self.link.position is not None, self.config.companion.heartbeat_timeout_s,
-                   "no GLOBAL_POSITION_INT from the vehicle")
-        home = self.link.read_home(timeout_s=3.0)
-        if home is None:
-            item0 = self.mission.home
-            if item0 is not None and item0.has_position:
-                home = GeoPoint(lat_deg=item0.lat_deg, lon_deg=item0.lon_deg, alt_m=item0.alt_m)
-                log.info("origin: the mission's home (the vehicle reported none)")
-            else:
-                pos = self.link.position
-                home = GeoPoint(lat_deg=pos.lat_deg, lon_deg=pos.lon_deg, alt_m=pos.alt_amsl_m - pos.rel_alt_m)
-                log.info("origin: where the vehicle is now (no home known)")
-        else:
-            log.info("origin: the vehicle's home")
-        self.origin = home
-        log.info("origin %.7f, %.7f, %.1f m AMSL", home.lat_deg, home.lon_deg, home.alt_m)
-
-    def _request_streams(self) -> None:
-        rate = self.config.companion.rate_hz
-        report = self.link.request_streams(rate)
-        log.info("streams: %s", report.as_dict() if hasattr(report, "as_dict") else report)
-        self.link.request_streams(rate, ("HEARTBEAT",), measure_s=0.0)
-
-    def _wait(self, ready, timeout_s: float, what: str) -> None:
-        deadline = self.link.now() + timeout_s
-        while not ready():
-            if self.link.now() >= deadline:
-                raise LinkTimeout(f"{what} within {timeout_s:g} s")
-            self.link.recv(min(0.2, max(0.0, deadline - self.link.now())))
+        wait_until(self.link, lambda: self.link.position is not None,
+                   self.config.companion.heartbeat_timeout_s, "no GLOBAL_POSITION_INT from the vehicle")
+        self.origin = find_origin(self.link, self.mission)
 
     def _mode(self) -> int | None:
-        beat = self.link.heartbeat
-        return None if beat is None else beat.custom_mode
+        return current_mode(self.link)
 
     def wait_guided(self) -> None:
         """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it."""
         self.state = "waiting for guided"
         if self.options.take_control and self._mode() != GUIDED:
             self.link.set_mode(GUIDED)
-        log.info("waiting for GUIDED (now %s)", arduplane_mode_name(self._mode() or 0))
-        self._wait(lambda: self._mode() == GUIDED, self.options.wait_guided_s, "the vehicle did not enter GUIDED")
+        log.info("waiting for GUIDED (now %s)", self._mode_name())
+        wait_until(self.link, lambda: self._mode() == GUIDED, self.options.wait_guided_s,
+                   "the vehicle did not enter GUIDED")
 
     # -- the loop -----------------------------------------------------------------------
 
@@ -304,12 +227,12 @@ class Companion:
         log.warning("the vehicle restarted: asking for the streams again")
         if self.sender is not None:
             self.sender.forget()
-        self._request_streams()
+        request_streams(self.link, self.config.companion.rate_hz)
         self._resync_mission()
         if self.options.take_control and self._mode() != GUIDED:
             try:
                 self.link.set_mode(GUIDED)
-                self._wait(lambda: self._mode() == GUIDED, 3.0, "the vehicle did not report GUIDED")
+                wait_until(self.link, lambda: self._mode() == GUIDED, 3.0, "the vehicle did not report GUIDED")
             except CarrotMavError as exc:
                 log.warning("could not take control again after the restart: %s", exc)
 
@@ -320,22 +243,9 @@ class Companion:
                           timeout_s=RESYNC_TIMEOUT_S):
             self.resyncs += 1
 
-    def _sample(self) -> Sample:
-        pos = self.link.position
-        north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self.origin)
-        att = self.link.attitude
-        fresh_att = att is not None and self.link.age_s("ATTITUDE") <= self.config.companion.stale_timeout_s
-        heading = att.yaw_rad if fresh_att else (pos.heading_rad if pos.heading_rad is not None else pos.course_rad)
-        hud = self.link.latest.get("VFR_HUD")
-        fresh_hud = hud is not None and hud.airspeed_m_s > 1.0 and self.link.age_s("VFR_HUD") <= _AIRSPEED_STALE_S
-        airspeed = hud.airspeed_m_s if fresh_hud else None
-        return Sample(time_s=pos.time_boot_s + self._time_offset_s,
-                      position=PointNE(north_m=float(north), east_m=float(east)), alt_m=pos.rel_alt_m, course_rad=pos.course_rad, ground_speed_m_s=pos.ground_speed_m_s,
-                      heading_rad=heading, airspeed_m_s=airspeed,
-                      roll_rad=att.roll_rad if fresh_att else None)
-
     def _step(self, writer: FlightLogWriter | None) -> bool:
-        sample = self._sample()
+        sample = read_sample(self.link, self.origin, time_offset_s=self._time_offset_s,
+                             stale_s=self.config.companion.stale_timeout_s)
         if sample.time_s <= self._last_sample_boot_s:
             return False  # a duplicate or reordered packet: nothing new to act on
         self._last_sample_boot_s = sample.time_s
@@ -350,45 +260,27 @@ class Companion:
         self._record(sample, out, sent, writer)
         return out.complete
 
-    def _record(self, sample: Sample, out, sent, writer: FlightLogWriter | None) -> None:
-        rec = self.record
-        if rec.first_time_s is None:
-            rec.first_time_s = sample.time_s
-            rec.first_wall_s = self.link.now()
-        rec.last_time_s = sample.time_s
-        rec.last_wall_s = self.link.now()
-        rec.xtrack_m.append(out.guidance.xtrack_m)
-        rec.north_m.append(sample.position.north_m)
-        rec.east_m.append(sample.position.east_m)
+    def _record(self, sample, out, sent, writer: FlightLogWriter | None) -> None:
+        self.record.add(sample, out.guidance.xtrack_m, self.link.now())
         if writer is not None:
-            pos = self.link.position
-            g = out.guidance
-            writer.write({
-                "time_s": sample.time_s, "lat_deg": pos.lat_deg, "lon_deg": pos.lon_deg, "alt_m": sample.alt_m,
-                "north_m": sample.position.north_m, "east_m": sample.position.east_m,
-                "course_deg": math.degrees(sample.course_rad) % 360.0, "ground_speed_m_s": sample.ground_speed_m_s,
-                "yaw_rate_cmd_rad_s": sent.yaw_rate_rad_s,
-                "bank_cmd_deg": None if sent.bank_rad is None else math.degrees(sent.bank_rad),
-                "lateral_accel_m_s2": g.lateral_accel_m_s2, "xtrack_m": g.xtrack_m, "along_track_m": g.along_track_m,
-                "leg": out.leg.index, "item_seq": out.leg.item_seq, "vtp_north_m": g.vtp.north_m,
-                "vtp_east_m": g.vtp.east_m, "mode": arduplane_mode_name(self._mode() or 0),
-                "profile": self.profile, **leg_columns(out.leg),
-            })
+            writer.write(log_row(sample, out, sent, self.link.position, mode=self._mode_name(),
+                                 profile=self.profile))
         self._status(out)
+
+    def _mode_name(self) -> str:
+        return arduplane_mode_name(self._mode() or 0)
 
     def _status(self, out) -> None:
         now = self.link.now()
         if now - self._last_status < (0.5 if self.options.status_line else 10.0):
             return
         self._last_status = now
-        seq = self.follower.sequencer
         end = out.leg.end_point
         pos = self.link.position
         north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self.origin)
-        to_go = math.hypot(end.north_m - north, end.east_m - east)
-        text = (f"leg {out.leg.index + 1} ({out.leg.kind}, item {out.leg.item_seq}) "
-                f"done {seq.legs_completed}  to go {to_go:6.0f} m  xtrack {out.guidance.xtrack_m:+7.1f} m  "
-                f"{arduplane_mode_name(self._mode() or 0)}  {self.profile}")
+        text = status_text(out, self.follower.sequencer.legs_completed,
+                           math.hypot(end.north_m - north, end.east_m - east),
+                           mode=self._mode_name(), profile=self.profile)
         if self.options.status_line:
             sys.stderr.write("\r" + text[:110].ljust(110))
             sys.stderr.flush()
@@ -399,45 +291,15 @@ class Companion:
 
     def hand_back(self) -> None:
         """Switch the vehicle to the ``on_exit`` mode (none: leave it as it is); a refusal is logged."""
-        mode = HAND_BACK_MODES.get(self.options.on_exit)
-        if mode is None:
-            return
-        try:
-            self.link.set_mode(mode)
-        except CarrotMavError as exc:
-            log.warning("could not hand back %s: %s", self.options.on_exit, exc)
+        hand_back(self.link, self.options.on_exit)
 
     def summary(self) -> dict:
         """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""
-        seq = self.follower.sequencer if self.follower is not None else None
-        rec = self.record
         legs = []
         if self.origin is not None and self._start is not None:
             legs = list(plan_legs(self.mission, self.origin, self.choice.settings, self._start,
                                   self._start_alt).legs)
-        xtrack = np.asarray(rec.xtrack_m, dtype=float)
-        path = distance_to_path(np.asarray(rec.north_m), np.asarray(rec.east_m), planned_shapes(legs))
-        metrics = tracking_summary(xtrack, path) if xtrack.size else {
-            "final_xtrack_m": None, "xtrack_rms_m": None, "xtrack_max_m": None, "path_rms_m": None,
-            "path_max_m": None}
-        metrics.pop("capture_step", None)
-        return {
-            "completed": bool(seq.complete) if seq else False,
-            "legs_total": len(legs),
-            "legs_completed": seq.legs_completed if seq else 0,
-            "flight_time_s": (rec.last_time_s - rec.first_time_s) if rec.first_time_s is not None else 0.0,
-            **metrics,
-            "waypoints_reached": list(seq.reached) if seq else [],
-            "jump_capped": bool(seq.capped) if seq else False,
-            "profile": self.profile,
-            "log_csv": str(self.log_csv) if self.log_csv else None,
-            "paused_s": round(rec.paused_s, 3),
-            "skipped_samples": rec.skipped_samples,
-            "wall_time_s": (rec.last_wall_s - rec.first_wall_s) if rec.first_wall_s is not None else 0.0,
-            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
-            "stop_reason": rec.stop_reason,
-            "setpoints_sent": self.sender.sent if self.sender else 0,
-            "mission_resyncs": self.resyncs,
-            "link": self.link.stats.as_dict(),
-            "notes": list(seq.notes) if seq else [],
-        }
+        return flight_summary(self.record, legs, self.follower.sequencer if self.follower is not None else None,
+                              profile=self.profile, log_csv=str(self.log_csv) if self.log_csv else None,
+                              setpoints_sent=self.sender.sent if self.sender else 0,
+                              mission_resyncs=self.resyncs, link_stats=self.link.stats.as_dict())

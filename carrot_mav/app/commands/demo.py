@@ -17,7 +17,7 @@ from pathlib import Path
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
 from carrot_mav.app.commands.fly import add_flight_args, flight_config, fly_session, report
 from carrot_mav.app.commands.missions import BUNDLED_MISSIONS_DIR
-from carrot_mav.app.companion import FlyOptions
+from carrot_mav.app.session import FlyOptions
 from carrot_mav.files.mission_files import load_mission
 
 log = logging.getLogger("carrot_mav.demo")

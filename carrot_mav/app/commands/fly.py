@@ -10,8 +10,9 @@ from dataclasses import replace
 from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, print_summary
-from carrot_mav.app.companion import Companion, FlyOptions
+from carrot_mav.app.companion import Companion
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
+from carrot_mav.app.session import FlyOptions
 from carrot_mav.files.config import SCHEMA, Config, load_config
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission

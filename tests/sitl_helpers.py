@@ -30,7 +30,6 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 from carrot_mav.core.mission import MissionItem
 
 ROOT = Path(__file__).resolve().parents[1]
-PUBLIC_MISSIONS = ROOT.parent / "shared" / "missions-public"
 GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}
 GUIDED, LOITER, AUTO, RTL, FBWA = 15, 12, 10, 11, 5
 

@@ -1,5 +1,6 @@
-"""The offline commands end to end (in-process): check, simulate, plot; the public
-missions simulate to completion; exit codes and --json follow DESIGN.md."""
+"""The offline commands end to end (in-process): check, simulate, plot; the conformance-like
+missions (and the public corpus, when CARROT_MAV_CONFORMANCE_DIR names it) simulate to
+completion; exit codes and --json follow DESIGN.md."""
 
 from __future__ import annotations
 
@@ -13,10 +14,10 @@ from carrot_mav.files.config import load_config
 from carrot_mav.files.flightlog import read_flight_log
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate
+from tests.corpus import CONFORMANCE_LIKE, own_files, own_name
 
 ROOT = Path(__file__).resolve().parents[1]
-PUBLIC = ROOT.parent / "shared" / "missions-public"
-PUBLIC_FILES = sorted(p for p in PUBLIC.rglob("*") if p.suffix in (".txt", ".plan"))
+JUMPS_FOREVER = {"turns_then_jump_forever.txt", "CMAC-turns.txt"}  # DO_JUMP repeat -1
 
 
 def _json(capsys) -> dict:
@@ -25,21 +26,29 @@ def _json(capsys) -> dict:
     return json.loads(out[0])
 
 
-@pytest.mark.parametrize("path", PUBLIC_FILES, ids=lambda p: p.name)
-def test_every_public_mission_simulates_to_completion(path):
+def _assert_simulates_to_completion(path: Path) -> None:
     mission = load_mission(path)
     result = simulate(mission, load_config())
     s = result.summary
     assert s["completed"] and s["legs_completed"] == s["legs_total"]
     assert s["path_rms_m"] is not None and s["path_rms_m"] < 40.0
-    if path.name == "CMAC-turns.txt":  # DO_JUMP repeat -1: stopped by the cap, and said so
+    if path.name in JUMPS_FOREVER:  # DO_JUMP repeat -1: stopped by the cap, and said so
         assert s["jump_capped"] is True and any("capped" in n for n in s["notes"])
     else:
         assert s["jump_capped"] is False
 
 
+@pytest.mark.parametrize("path", own_files(), ids=own_name)
+def test_every_conformance_like_mission_simulates_to_completion(path):
+    _assert_simulates_to_completion(path)
+
+
+def test_every_public_mission_simulates_to_completion(public_mission):
+    _assert_simulates_to_completion(public_mission)
+
+
 def test_check_lists_items_legs_and_notes(capsys):
-    path = PUBLIC / "ardupilot/Tools/autotest/ArduPlane-Missions/CMAC-turns.txt"
+    path = CONFORMANCE_LIKE / "ardupilot/turns_then_jump_forever.txt"
     assert main(["check", str(path), "--json"]) == 0
     report = _json(capsys)
     assert report["valid"] and len(report["items"]) == len(load_mission(path).items)

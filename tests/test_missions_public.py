@@ -1,50 +1,44 @@
-"""Mission files written by others (../shared/missions-public, kept byte for byte) load,
-say what their authors wrote, and survive every writer.
+"""The public corpus: mission files written by others (kept byte for byte), in the folder
+named by CARROT_MAV_CONFORMANCE_DIR (.ci/run points it at ../shared/missions-public when that
+exists). They load, say what their authors wrote, and survive every writer.
 
-Each file's facts below were read off the file itself (see that directory's README).
+Each file's facts below were read off the file itself (see that folder's README). Without
+the variable these tests skip; the project's own files with the same quirks are tested in
+test_missions_conformance_like.py.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from carrot_mav.core.mission import Cmd, Mission
-from carrot_mav.files.mission_files import (
-    dumps_plan,
-    dumps_wpl,
-    dumps_yaml,
-    load_mission,
-    loads_plan,
-    loads_wpl,
-    loads_yaml,
-    save_mission,
+from carrot_mav.files.mission_files import load_mission
+from tests.corpus import (
+    assert_numbered_from_zero,
+    assert_round_trips_through_every_writer,
+    assert_saved_by_extension_reads_back,
+    corpus_dir,
+    corpus_names,
 )
 
-PUBLIC = Path(__file__).parents[1].parent / "shared" / "missions-public"
 AP = "ardupilot/Tools/autotest"
 
 
-def _files() -> list[str]:
-    assert PUBLIC.is_dir(), f"conformance missions not found at {PUBLIC}"
-    return sorted(
-        str(path.relative_to(PUBLIC)) for path in PUBLIC.rglob("*") if path.is_file() and path.name != "README.md"
-    )
+def _path(name: str) -> Path:
+    root = corpus_dir()
+    assert root is not None  # the public_corpus fixture skipped otherwise
+    return root / name
 
 
 def _load(name: str) -> Mission:
-    return load_mission(PUBLIC / name)
+    return load_mission(_path(name))
 
 
 def _raw(name: str) -> bytes:
-    return (PUBLIC / name).read_bytes()
-
-
-def _no_current(mission: Mission) -> list:
-    return [replace(item, current=False) for item in mission.items]
+    return _path(name).read_bytes()
 
 
 # -- per-file facts -------------------------------------------------------------------------
@@ -193,43 +187,29 @@ FACTS = {
 }
 
 
-def test_every_public_file_has_its_facts_checked() -> None:
+def test_every_public_file_has_its_facts_checked(public_corpus: Path) -> None:
     """Given the conformance directory, then no file in it goes unchecked."""
-    assert _files() == sorted(FACTS)
+    assert corpus_names() == sorted(FACTS)
 
 
-@pytest.mark.parametrize("name", _files())
-def test_public_file_loads_with_numbering_intact(name: str) -> None:
-    mission = _load(name)
-    assert mission.source == str(PUBLIC / name)
-    assert [item.seq for item in mission.items] == list(range(len(mission)))
+def test_public_file_loads_with_numbering_intact(public_mission: Path) -> None:
+    mission = load_mission(public_mission)
+    assert mission.source == str(public_mission)
+    assert_numbered_from_zero(mission)
 
 
 @pytest.mark.parametrize("name", sorted(FACTS))
-def test_public_file_says_what_its_author_wrote(name: str) -> None:
+def test_public_file_says_what_its_author_wrote(public_corpus: Path, name: str) -> None:
     FACTS[name](_load(name))
 
 
-@pytest.mark.parametrize("name", _files())
-def test_public_file_round_trips_through_every_writer(name: str) -> None:
+def test_public_file_round_trips_through_every_writer(public_mission: Path) -> None:
     """Given a public file, when written as WPL / YAML / .plan and read back, then the items are equal.
 
     A .plan has no ``current`` flag, so that comparison leaves it out.
     """
-    mission = _load(name)
-    assert loads_wpl(dumps_wpl(mission)).items == mission.items
-    assert loads_yaml(dumps_yaml(mission)).items == mission.items
-    assert _no_current(loads_plan(dumps_plan(mission))) == _no_current(mission)
+    assert_round_trips_through_every_writer(load_mission(public_mission))
 
 
-@pytest.mark.parametrize("name", _files())
-def test_public_file_saved_by_extension_reads_back(name: str, tmp_path: Path) -> None:
-    mission = _load(name)
-    for suffix in (".waypoints", ".txt", ".yaml", ".plan"):
-        path = tmp_path / f"copy{suffix}"
-        save_mission(mission, path)
-        again = load_mission(path)
-        if suffix == ".plan":
-            assert _no_current(again) == _no_current(mission)
-        else:
-            assert again.items == mission.items
+def test_public_file_saved_by_extension_reads_back(public_mission: Path, tmp_path: Path) -> None:
+    assert_saved_by_extension_reads_back(load_mission(public_mission), tmp_path)

@@ -11,10 +11,11 @@ import time
 import pytest
 
 from carrot_mav.files.mission_files import load_mission
-from tests.sitl_helpers import GUIDED, PUBLIC_MISSIONS, running_sitl, stop_process
+from tests.corpus import CONFORMANCE_LIKE
+from tests.sitl_helpers import GUIDED, running_sitl, stop_process
 
-WPL_FILE = PUBLIC_MISSIONS / "ardupilot/Tools/autotest/ArduPlane_Tests/MainFlight/ap1.txt"
-PLAN_FILE = PUBLIC_MISSIONS / "qgroundcontrol/test/plans/ArduPilotSITL-ArduPlane.plan"
+WPL_FILE = CONFORMANCE_LIKE / "ardupilot/home_integer_zeros.txt"
+PLAN_FILE = CONFORMANCE_LIKE / "qgroundcontrol/arduplane_altitude_modes.plan"
 GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}
 
 

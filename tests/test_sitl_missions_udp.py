@@ -1,6 +1,7 @@
-"""Mission upload and download over loopback UDP for every public mission file
-(../shared/missions-public, read with carrot_mav.files.mission_files), with both item encodings
-and both personalities; and an upload abandoned half way keeps the old mission."""
+"""Mission upload and download over loopback UDP for every conformance-like mission file
+(tests/data/conformance-like, read with carrot_mav.files.mission_files) and, when
+CARROT_MAV_CONFORMANCE_DIR names it, every file of the public corpus, with both item
+encodings and both personalities; and an upload abandoned half way keeps the old mission."""
 
 import math
 from pathlib import Path
@@ -10,9 +11,10 @@ import pytest
 
 from carrot_mav.core.mission import FRAME_CANONICAL
 from carrot_mav.files.mission_files import load_mission
-from tests.sitl_helpers import PUBLIC_MISSIONS, M, running_sitl
+from tests.corpus import own_files, own_name
+from tests.sitl_helpers import M, running_sitl
 
-FILES = sorted(p for p in PUBLIC_MISSIONS.rglob("*") if p.is_file() and p.name != "README.md")
+FILES = own_files()
 HOME = (-35.363261, 149.165230, 584.0)
 
 
@@ -57,17 +59,14 @@ def arduplane():
         yield gcs
 
 
-@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PUBLIC_MISSIONS)))
-def test_given_a_public_mission_then_generic_round_trips_it_with_int_items(path: Path, generic):
+def _round_trip_with_int_items(path: Path, generic) -> None:
     generic.flush()
     items = list(load_mission(path).items)
     assert generic.upload(items) == M.MAV_MISSION_ACCEPTED
     assert_carried(items, generic.download(), legacy_up=False, legacy_down=False, canonical_frames=False)
 
 
-@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PUBLIC_MISSIONS)))
-def test_given_a_public_mission_then_arduplane_round_trips_it_with_legacy_items_and_keeps_its_home(
-        path: Path, arduplane):
+def _round_trip_with_legacy_items_keeping_home(path: Path, arduplane) -> None:
     arduplane.flush()
     items = list(load_mission(path).items)
     assert arduplane.upload(items, use_int=False) == M.MAV_MISSION_ACCEPTED
@@ -77,6 +76,26 @@ def test_given_a_public_mission_then_arduplane_round_trips_it_with_legacy_items_
         assert (back[0].frame, back[0].command) == (0, 16)
         assert back[0].lat_deg == pytest.approx(HOME[0], abs=2e-5) and back[0].alt_m == HOME[2]
         assert_carried(items[1:], back[1:], legacy_up=True, legacy_down=legacy_down, canonical_frames=True)
+
+
+@pytest.mark.parametrize("path", FILES, ids=own_name)
+def test_given_a_mission_then_generic_round_trips_it_with_int_items(path: Path, generic):
+    _round_trip_with_int_items(path, generic)
+
+
+@pytest.mark.parametrize("path", FILES, ids=own_name)
+def test_given_a_mission_then_arduplane_round_trips_it_with_legacy_items_and_keeps_its_home(
+        path: Path, arduplane):
+    _round_trip_with_legacy_items_keeping_home(path, arduplane)
+
+
+def test_given_a_public_mission_then_generic_round_trips_it_with_int_items(public_mission: Path, generic):
+    _round_trip_with_int_items(public_mission, generic)
+
+
+def test_given_a_public_mission_then_arduplane_round_trips_it_with_legacy_items_and_keeps_its_home(
+        public_mission: Path, arduplane):
+    _round_trip_with_legacy_items_keeping_home(public_mission, arduplane)
 
 
 def test_given_an_upload_abandoned_half_way_then_the_vehicle_cancels_it_and_keeps_the_old_mission(generic):

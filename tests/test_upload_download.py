@@ -25,10 +25,10 @@ from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.files.mission_files import load_mission, save_mission
 from carrot_mav.mavlink.mission_transfer import compare_missions
 from tests.test_link import Peer
+from tests.corpus import CONFORMANCE_LIKE
 from tests.test_mission_client_pair import demo_items
 
 ROOT = Path(__file__).resolve().parents[1]
-PUBLIC = ROOT.parent / "shared" / "missions-public"
 server_mod = pytest.importorskip("sitl.mission_server")
 personality_mod = pytest.importorskip("sitl.personality")
 
@@ -102,12 +102,12 @@ def test_upload_then_download_returns_the_same_items(vehicle, ext, tmp_path, cap
 
 
 @pytest.mark.parametrize("rel", [
-    "ardupilot/Tools/autotest/ArduPlane-Missions/CMAC-turns.txt",
-    "qgroundcontrol/test/plans/ArduPilotSITL-ArduPlane.plan",
+    "ardupilot/turns_then_jump_forever.txt",
+    "qgroundcontrol/arduplane_altitude_modes.plan",
 ])
-def test_public_mission_files_upload_and_verify(vehicle, rel, capsys):
-    path = PUBLIC / rel
-    assert path.exists(), f"{path}: the shared conformance missions must be present (they are in CI)"
+def test_conformance_like_mission_files_upload_and_verify(vehicle, rel, capsys):
+    path = CONFORMANCE_LIKE / rel
+    assert path.exists(), f"{path}: a conformance-like mission of tests/data is missing"
     code, summary, err = run_cli(capsys, "upload", "--connect", vehicle[1], str(path), "--json")
     assert code == 0, err
     assert summary["verified"]

@@ -21,7 +21,8 @@ def test_the_tree_keeps_every_layer_rule():
 
 def test_no_module_of_carrot_mav_imports_the_fake_vehicle():
     edges = graph(ROOT)
-    offenders = {m: sorted(t for t in ts if t.startswith("sitl")) for m, ts in edges.items() if m.startswith("carrot_mav")}
+    offenders = {m: sorted(t for t in ts if t.startswith("sitl"))
+                 for m, ts in edges.items() if m.startswith("carrot_mav")}
     assert {m: ts for m, ts in offenders.items() if ts} == {}
 
 
@@ -38,7 +39,8 @@ def test_the_graph_sees_imports_inside_functions_and_under_type_checking(tmp_pat
     pkg.mkdir(parents=True)
     (tmp_path / "carrot_mav" / "__init__.py").write_text("")
     (pkg / "__init__.py").write_text("")
-    (pkg / "a.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from carrot_mav.core import b\n")
+    (pkg / "a.py").write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from carrot_mav.core import b\n")
     (pkg / "b.py").write_text("def f():\n    from carrot_mav.core.a import x\n    return x\n")
     (tmp_path / "sitl").mkdir()
     assert cycles(graph(tmp_path)) == [["carrot_mav.core.a", "carrot_mav.core.b"]]
@@ -46,9 +48,12 @@ def test_the_graph_sees_imports_inside_functions_and_under_type_checking(tmp_pat
 
 @pytest.mark.parametrize("module, line, expected", [
     ("carrot_mav/core/geo.py", "import socket", "carrot_mav.core.geo (core) imports socket"),
-    ("carrot_mav/core/guidance.py", "from carrot_mav.mavlink import link", "carrot_mav.core.guidance (carrot_mav.core) imports carrot_mav.mavlink.link"),
-    ("carrot_mav/files/config.py", "from carrot_mav.app import cli", "carrot_mav.files.config (carrot_mav.files) imports carrot_mav.app.cli"),
-    ("carrot_mav/lab/simulate.py", "import sitl.vehicle", "carrot_mav.lab.simulate (carrot_mav.lab) imports sitl.vehicle"),
+    ("carrot_mav/core/guidance.py", "from carrot_mav.mavlink import link",
+     "carrot_mav.core.guidance (carrot_mav.core) imports carrot_mav.mavlink.link"),
+    ("carrot_mav/files/config.py", "from carrot_mav.app import cli",
+     "carrot_mav.files.config (carrot_mav.files) imports carrot_mav.app.cli"),
+    ("carrot_mav/lab/simulate.py", "import sitl.vehicle",
+     "carrot_mav.lab.simulate (carrot_mav.lab) imports sitl.vehicle"),
     ("sitl/vehicle.py", "from carrot_mav.app import companion", "sitl.vehicle (sitl) imports carrot_mav.app.companion"),
 ])
 def test_an_added_import_that_breaks_a_rule_is_caught(tmp_path, module, line, expected):

@@ -24,8 +24,8 @@ from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.files.mission_files import load_mission, save_mission
 from carrot_mav.mavlink.mission_transfer import compare_missions
-from tests.test_link import Peer
 from tests.corpus import CONFORMANCE_LIKE
+from tests.test_link import Peer
 from tests.test_mission_client_pair import demo_items
 
 ROOT = Path(__file__).resolve().parents[1]

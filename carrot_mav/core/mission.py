@@ -1,11 +1,14 @@
 """Mission items: the unit of every mission file and of the MAVLink mission protocol.
 
 A ``MissionItem`` holds a mission row as the files and the wire carry it: positions
-in degrees and metres, parameters as given (NaN where a `.plan` file has ``null``).
+in degrees and metres, parameters as given (NaN only where MAVLink lets a parameter be
+"not given", e.g. a waypoint's yaw; the file loaders settle every other ``null``).
 Numbering follows DESIGN.md: item 0 is home, items 1..N are the mission.
 This module owns ``MissionItem``, ``Mission`` (items plus what a file adds: start state,
-duration, config overrides), the ``Cmd`` and ``Frame`` numbers the core interprets, and
-command names. Pure data: no I/O.
+duration, config overrides, and what a ground station plans beside the items: a
+geofence of inclusion and exclusion polygons and circles, rally points), the ``Cmd``
+and ``Frame`` numbers the core interprets, altitude references, and command names.
+Pure data: no I/O.
 """
 
 from __future__ import annotations
@@ -59,6 +62,15 @@ MISSION_FRAMES = frozenset({0, 2, 3, 5, 6, 10, 11})
 
 FRAME_CANONICAL = {5: 0, 6: 3, 11: 10}
 """The _INT frames mean the same as their plain twins (ArduPilot stores 6 as 3)."""
+
+ALTITUDE_REFERENCES = {0: "amsl", 5: "amsl", 3: "home", 6: "home", 10: "terrain", 11: "terrain"}
+"""What a global frame's altitude is measured from: mean sea level, home, or the terrain below."""
+TERRAIN_FRAMES = frozenset({Frame.GLOBAL_TERRAIN_ALT, Frame.GLOBAL_TERRAIN_ALT_INT})
+
+
+def altitude_reference(frame: int) -> str | None:
+    """``"amsl"``, ``"home"`` or ``"terrain"`` for a global frame; None for a frame without one."""
+    return ALTITUDE_REFERENCES.get(int(frame))
 
 LOITER_COMMANDS = frozenset(
     {Cmd.NAV_LOITER_UNLIM, Cmd.NAV_LOITER_TURNS, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_TO_ALT}
@@ -178,6 +190,9 @@ class Mission:
     ``first_item_is_leg_start`` (the first leg starts at item 1 instead of the start
     position: the paper's line from W_i to W_i+1),
     a fixed simulated ``duration_s`` and config overrides (nested mapping).
+    ``fence`` and ``rally_points`` come from a `.plan` (QGroundControl's geoFence and
+    rallyPoints); ``notes`` says what the loader read in a way the file did not spell out
+    (a ``null`` given its default, rows renumbered), for ``check`` to show.
     """
 
     items: tuple[MissionItem, ...]
@@ -187,6 +202,9 @@ class Mission:
     first_item_is_leg_start: bool = False
     duration_s: float | None = None
     config_overrides: dict[str, Any] | None = None
+    fence: GeoFence | None = None
+    rally_points: tuple[RallyPoint, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for index, item in enumerate(self.items):
@@ -215,3 +233,71 @@ class StartState:
     course_rad: float | None = None
     alt_m: float | None = None
     airspeed_m_s: float | None = None
+
+
+def _check_lat_lon(lat_deg: float, lon_deg: float) -> None:
+    if not (math.isfinite(lat_deg) and -90.0 <= lat_deg <= 90.0):
+        raise ValueError(f"latitude must be within [-90, 90] deg, got {lat_deg!r}")
+    if not (math.isfinite(lon_deg) and -180.0 <= lon_deg <= 180.0):
+        raise ValueError(f"longitude must be within [-180, 180] deg, got {lon_deg!r}")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class FencePolygon:
+    """A geofence polygon: ``vertices`` as (lat_deg, lon_deg) in order, at least three, the
+    last not repeating the first. ``inclusion`` True = the aircraft must stay inside it,
+    False = it must keep out."""
+
+    inclusion: bool
+    vertices: tuple[tuple[float, float], ...]
+
+    def __post_init__(self) -> None:
+        if len(self.vertices) < 3:
+            raise ValueError(f"a fence polygon needs at least 3 vertices, got {len(self.vertices)}")
+        for lat_deg, lon_deg in self.vertices:
+            _check_lat_lon(lat_deg, lon_deg)
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class FenceCircle:
+    """A geofence circle: centre [deg], ``radius_m`` [m] > 0; ``inclusion`` as for polygons."""
+
+    inclusion: bool
+    lat_deg: float
+    lon_deg: float
+    radius_m: float
+
+    def __post_init__(self) -> None:
+        _check_lat_lon(self.lat_deg, self.lon_deg)
+        if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
+            raise ValueError(f"a fence circle radius must be a finite number > 0 m, got {self.radius_m!r}")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class RallyPoint:
+    """A rally point: where to go instead of home. ``alt_m`` is above home (QGroundControl
+    sends rally points in MAV_FRAME_GLOBAL_RELATIVE_ALT)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+
+    def __post_init__(self) -> None:
+        _check_lat_lon(self.lat_deg, self.lon_deg)
+        if not math.isfinite(self.alt_m):
+            raise ValueError(f"altitude must be finite, got {self.alt_m!r}")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class GeoFence:
+    """A mission's geofence: inclusion/exclusion polygons and circles, and the point to fly
+    to on a breach (``breach_return``, altitude above home) when one is set."""
+
+    polygons: tuple[FencePolygon, ...] = ()
+    circles: tuple[FenceCircle, ...] = ()
+    breach_return: RallyPoint | None = None
+
+    @property
+    def empty(self) -> bool:
+        """True when the fence holds no polygon, circle or return point."""
+        return not (self.polygons or self.circles or self.breach_return)

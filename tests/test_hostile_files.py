@@ -35,10 +35,11 @@ KINDS = (
     # WPL text: structure, numbers, ranges, meaning, encoding
     "no_header.txt", "truncated_row.txt", "extra_field.txt", "non_numeric.txt", "nan_position.txt",
     "inf_param.txt", "lat_range.txt", "unknown_command.txt", "unknown_frame.txt", "jump_missing.txt",
-    "numbering_gap.txt", "binary.txt", "latin1.txt", "utf16.txt",
+    "float32_alt.txt", "binary.txt", "latin1.txt", "utf16.txt",
     # .plan JSON: syntax, types, missing keys, references, unsupported items
     "not_json.plan", "syntax_line5.plan", "top_array.plan", "missing_items.plan", "command_string.plan",
-    "params_short.plan", "nan_literal.plan", "jump_unknown_id.plan", "structure_scan.plan",
+    "params_short.plan", "nan_literal.plan", "jump_unknown_id.plan", "structure_scan.plan", "null_turns.plan",
+    "speed_range.plan",
     # YAML: syntax, unknown keys, types, aliases, duplicates
     "syntax.yaml", "unknown_item_key.yaml", "unknown_top_key.yaml", "string_number.yaml", "inf_alt.yaml",
     "billion_laughs.yaml", "duplicate_key.yaml", "empty.yaml",

@@ -114,8 +114,13 @@ def test_wpl_mission_planner_home_with_command_zero_reads_as_a_waypoint() -> Non
     assert loads_wpl(text).items[0].command == Cmd.NAV_WAYPOINT
 
 
-finite = st.floats(allow_nan=False, allow_infinity=False)
-param = st.one_of(finite, st.just(math.nan))
+# Random exact floats, within what a mission may hold (item_values): altitudes within
+# [-1000, 100000] m, radii within 100 km, params within float32; NaN only where MAVLink
+# lets a waypoint's param stay not given (param4, yaw).
+altitude = st.floats(-1000.0, 100_000.0)
+radius = st.floats(0.0, 100_000.0)
+finite = st.floats(-3e38, 3e38)
+yaw = st.one_of(finite, st.just(math.nan))
 
 
 @st.composite
@@ -123,13 +128,13 @@ def missions(draw: st.DrawFn) -> Mission:
     """Random valid missions: waypoints with random exact floats and a DO_JUMP."""
     count = draw(st.integers(1, 6))
     home = MissionItem(seq=0, frame=0, command=16, lat_deg=draw(st.floats(-90, 90)),
-                       lon_deg=draw(st.floats(-180, 180)), alt_m=draw(finite))
+                       lon_deg=draw(st.floats(-180, 180)), alt_m=draw(altitude))
     items = [home]
     for seq in range(1, count + 1):
         items.append(MissionItem(
             seq=seq, frame=draw(st.sampled_from([0, 3, 6, 10])), command=16,
-            param1=draw(param), param2=draw(param), param3=draw(param), param4=draw(param),
-            lat_deg=draw(st.floats(-90, 90)), lon_deg=draw(st.floats(-180, 180)), alt_m=draw(finite),
+            param1=draw(finite), param2=draw(radius), param3=draw(radius), param4=draw(yaw),
+            lat_deg=draw(st.floats(-90, 90)), lon_deg=draw(st.floats(-180, 180)), alt_m=draw(altitude),
             autocontinue=draw(st.booleans())))
     items.append(MissionItem(seq=count + 1, frame=2, command=177, param1=float(draw(st.integers(1, count))),
                              param2=float(draw(st.integers(-1, 5)))))
@@ -332,7 +337,13 @@ MALFORMED = [
         "DO_JUMP to item 7, which does not exist", 4, 2),
     Bad("jump_fraction.txt", wpl(row(1), row(2, command=177, params=(1.5, 1, 0, 0), lat=0, lon=0, alt=0)),
         "DO_JUMP target 1.5 is not a whole item number", 4, 2),
-    Bad("numbering_gap.txt", wpl(row(1), row(3)), "numbered consecutively from 0: expected index 2, got 3", 4, 2),
+    Bad("float32_alt.txt", wpl(row(1, alt="1e300")), "altitude 1e+300 m is outside [-1000, 100000] m", 3, 1),
+    Bad("float32_param.txt", wpl(row(1, command=183, frame=2, params=(9, "3.5e38", 0, 0), lat=0, lon=0, alt=0)),
+        "param2 3.5e+38 is beyond the float32 range", 3, 1),
+    Bad("loiter_radius_huge.txt", wpl(row(1, command=17, params=(0, 0, "2e5", 0))),
+        "loiter radius 200000.0 m is beyond 100000 m", 3, 1),
+    Bad("turns_nan.txt", wpl(row(1, command=18, params=("nan", 0, 60, 0))), "param1 (the number of turns) is not given",
+        3, 1),
     Bad("numbering_from_one.txt", "QGC WPL 110\n" + row(1) + "\n", "expected index 0, got 1", 2, 0),
     Bad("bad_current.txt", wpl(row(1, current=2)), "field 2 (current) must be within [0, 1]", 3, 1),
     Bad("wpl120_bad_row.waypoints", "QGC WPL 120\n" + row(0) + "\n" + row(1, lat="x") + "\n",
@@ -373,6 +384,10 @@ MALFORMED = [
     Bad("type_missing.plan", plan([{k: v for k, v in simple().items() if k != "type"}]),
         "mission.items[0]: missing key 'type'", None, 1),
     Bad("item_not_object.plan", plan([simple(), 42]), "mission.items[1]: must be an object, got a number", None, 2),
+    Bad("null_turns.plan", plan([simple(command=18, params=[None, 0, 60, 0, -35.361, 149.161, 100])]),
+        "param1 (the number of turns) is not given", None, 1),
+    Bad("speed_range.plan", plan([simple(command=178, frame=2, params=[0, 1e30, -1, 0, 0, 0, 0])]),
+        "speed 1e+30 m/s is outside (0, 300] m/s", None, 1),
     Bad("plan_lat_range.plan", plan([simple(params=[0, 0, 0, 0, 91.5, 2, 3])]),
         "latitude 91.5 is outside [-90, 90]", None, 1),
     Bad("plan_unknown_frame.plan", plan([simple(frame=4)]), "frame 4 (LOCAL_ENU) is a local frame", None, 1),

@@ -2,8 +2,9 @@
 the item checks run on every loaded mission.
 
 Each loader turns its file into ``MissionItem``s (index == seq, item 0 = home) and
-then calls ``check_items``, so that a mission is judged by the same rules whatever
-file it came from. Errors are ``MissionFileError`` naming the file and, where known,
+then calls ``settle_items`` (values not given read as their defaults, see
+``item_values``; then ``check_items``), so that a mission is judged by the same rules
+whatever file it came from. Errors are ``MissionFileError`` naming the file and, where known,
 the 1-based text line and the item's seq.
 """
 
@@ -15,6 +16,7 @@ from typing import NoReturn
 
 from carrot_mav.core.errors import MissionFileError
 from carrot_mav.core.mission import MISSION_FRAMES, Cmd, Frame, MissionItem, command_name, is_known_command
+from carrot_mav.files.item_values import settle, value_problem
 
 MAX_FILE_BYTES = 20 * 1024 * 1024
 """Largest mission file read [bytes]; a real mission is a few kilobytes."""
@@ -139,6 +141,9 @@ def _item_problem(item: MissionItem, count: int) -> str | None:
             return f"{name}: latitude {item.lat_deg!r} is outside [-90, 90] degrees"
         if not -180.0 <= item.lon_deg <= 180.0:
             return f"{name}: longitude {item.lon_deg!r} is outside [-180, 180] degrees"
+    problem = value_problem(item, has_location(item), 1e7 if item.frame in GLOBAL_FRAMES else 1.0)
+    if problem:
+        return problem
     if item.command == Cmd.DO_JUMP:
         target, repeat = item.param1, item.param2
         if not whole(target):
@@ -148,6 +153,35 @@ def _item_problem(item: MissionItem, count: int) -> str | None:
         if not whole(repeat) or repeat < -1:
             return f"DO_JUMP repeat count {repeat!r} must be a whole number >= -1 (-1 = forever)"
     return None
+
+
+def has_location(item: MissionItem) -> bool:
+    """True when the item's x/y/z is a position (a location command in a global frame)."""
+    return item.command in LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES
+
+
+def settle_items(
+    items: Sequence[MissionItem],
+    source: str,
+    lines: Sequence[int | None] | None = None,
+) -> tuple[list[MissionItem], list[str]]:
+    """Values not given read as their defaults (``item_values.settle``), then ``check_items``.
+
+    Returns the settled items and a note for each item changed; raises on a value not
+    given that has no default, and on the first problem ``check_items`` finds.
+    """
+    settled: list[MissionItem] = []
+    notes: list[str] = []
+    for item in items:
+        item, note, refusal = settle(item, has_location(item))
+        if refusal:
+            line = lines[item.seq] if lines is not None and item.seq < len(lines) else None
+            fail(refusal, source, line=line, item=item.seq)
+        settled.append(item)
+        if note:
+            notes.append(note)
+    check_items(settled, source, lines)
+    return settled, notes
 
 
 def check_items(

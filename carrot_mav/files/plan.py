@@ -4,44 +4,49 @@ Read: ``mission.plannedHomePosition`` [lat, lon, alt] becomes item 0 (frame 0,
 NAV_WAYPOINT); ``mission.items`` become items 1..N in file order, with survey and
 corridor-scan ComplexItems replaced by the SimpleItems QGroundControl stored for them
 under ``TransectStyleComplexItem.Items``. Structure scans and landing patterns store no
-items and are refused. ``null`` params read as NaN. A DO_JUMP's param1 in a .plan is
+items and are refused. ``null`` = not given: kept as NaN where MAVLink allows it, else
+read as its default with a note (``item_values``). Items in QGroundControl's older
+formats (``coordinate`` [lat, lon, alt] beside 4 ``params``, or ``param1``..``param4``
+keys) are converted as QGroundControl converts them. A DO_JUMP's param1 in a .plan is
 the target's ``doJumpId``; it is turned into the target's seq. ``//`` comments (PX4's
-own test plans have them) are removed before parsing.
+own test plans have them) are removed before parsing. ``geoFence`` and ``rallyPoints``
+are kept in the Mission (``plan_fence``).
 
 One .plan detail is interpreted: an item in QGroundControl's "calculated above terrain"
 altitude mode (AltitudeMode 3) whose AMSL altitude was never computed (params[6] null)
 is read as a terrain-frame item (frame 10) at its planned ``Altitude`` above terrain,
-which is what it asks for; any other NaN position is refused.
+which is what it asks for; any other NaN position is refused. Either way a note says
+the item was planned above terrain.
 
-Write: a Plan that QGroundControl opens (fileType Plan, mission version 2, empty
-geoFence and rallyPoints), doJumpId = seq, DO_JUMP param1 = target seq, NaN -> null.
+Write: a Plan that QGroundControl opens (fileType Plan, mission version 2, the
+mission's geoFence and rallyPoints), doJumpId = seq, DO_JUMP param1 = target seq,
+NaN -> null (only where a param may be not given; x/y/z of an item without a location
+not given -> 0, as the wire carries them).
 The WPL ``current`` flag has no place in a .plan and is not written.
 """
 
 from __future__ import annotations
 
 import json
-import logging
 import math
 from dataclasses import replace
 from typing import NoReturn
 
-from carrot_mav.core.mission import Cmd, Frame, Mission, MissionItem
+from carrot_mav.core.mission import Cmd, Frame, Mission, MissionItem, command_name
+from carrot_mav.files.jsontext import parse_json
 from carrot_mav.files.mission_common import (
-    GLOBAL_FRAMES,
     LOCATION_COMMANDS,
     MAX_ITEMS,
     as_float,
-    check_items,
     decode_text,
     fail,
+    has_location,
     make_item,
+    settle_items,
     unknown_home,
     whole,
 )
-from carrot_mav.files.jsontext import parse_json
-
-_log = logging.getLogger(__name__)
+from carrot_mav.files.plan_fence import fence_json, load_fence, load_rally, rally_json
 
 _TRANSECT_TYPES = ("survey", "CorridorScan")
 _REFUSED_TYPES = {
@@ -61,6 +66,8 @@ class _Reader:
 
     def __init__(self, source: str) -> None:
         self.source = source
+        self.notes: list[str] = []
+        self.older_format = False
 
     def fail(self, path: str, message: str, item: int | None = None) -> NoReturn:
         fail(f"{path}: {message}", self.source, item=item)
@@ -102,10 +109,32 @@ def _json_type(value: object) -> str:
     return {dict: "an object", list: "an array", str: "a string"}.get(type(value), "a number")
 
 
+def _older_params(reader: _Reader, obj: dict, path: str, seq: int) -> list | None:
+    """QGroundControl's older item formats as it converts them, or None for the current one:
+    ``param1``..``param4`` keys (the first format) become ``params``; a ``coordinate``
+    [lat, lon, alt] (the second) is appended to the 4 ``params`` as params 5-7."""
+    if "params" not in obj and all(f"param{n}" in obj for n in (1, 2, 3, 4)):
+        params: list | None = [obj[f"param{n}"] for n in (1, 2, 3, 4)]
+    elif "coordinate" in obj:
+        params = reader.get(obj, "params", path, list, seq)  # type: ignore[assignment]
+    else:
+        return None
+    if "coordinate" not in obj:
+        reader.fail(path, "missing key 'coordinate' (an item with param1..param4 keys also needs it)", seq)
+    coordinate = reader.get(obj, "coordinate", path, list, seq)
+    if len(params) != 4 or len(coordinate) != 3:  # type: ignore[arg-type]
+        reader.fail(path, f"an item with a 'coordinate' must have 4 params and a [lat, lon, alt] coordinate, "
+                    f"got {len(params)} and {len(coordinate)} values", seq)  # type: ignore[arg-type]
+    reader.older_format = True
+    return [*params, *coordinate]  # type: ignore[misc]
+
+
 def _params(reader: _Reader, obj: dict, path: str, seq: int) -> list[float]:
-    params = reader.get(obj, "params", path, list, seq)
-    if len(params) != 7:  # type: ignore[arg-type]
-        reader.fail(f"{path}.params", f"must hold 7 values, got {len(params)}", seq)  # type: ignore[arg-type]
+    params = _older_params(reader, obj, path, seq)
+    if params is None:
+        params = reader.get(obj, "params", path, list, seq)  # type: ignore[assignment]
+        if len(params) != 7:  # type: ignore[arg-type]
+            reader.fail(f"{path}.params", f"must hold 7 values, got {len(params)}", seq)  # type: ignore[arg-type]
     values = []
     for index, value in enumerate(params):  # type: ignore[arg-type]
         number = math.nan if value is None else as_float(value)
@@ -120,20 +149,25 @@ def _simple(reader: _Reader, obj: object, path: str, seq: int) -> tuple[MissionI
     if not isinstance(obj, dict):
         reader.fail(path, f"must be an object, got {_json_type(obj)}", seq)
     kind = reader.get(obj, "type", path, str, seq, required=False)
-    if kind not in (None, "SimpleItem"):
+    if kind not in (None, "SimpleItem", "missionItem"):  # "missionItem": QGroundControl's first format
         reader.fail(f"{path}.type", f"expected 'SimpleItem', got {kind!r}"[:120], seq)
     command = reader.integer(obj, "command", path, seq, 0, 65535)
     frame = reader.integer(obj, "frame", path, seq, 0, 255)
     p1, p2, p3, p4, lat, lon, alt = _params(reader, obj, path, seq)
     autocontinue = reader.get(obj, "autoContinue", path, bool, seq)
     jump_id = reader.integer(obj, "doJumpId", path, seq, -(2**31), 2**31 - 1, required=False)
-    calculated = obj.get("AltitudeMode") == _ALT_MODE_CALC_ABOVE_TERRAIN
-    if math.isnan(alt) and command in LOCATION_COMMANDS and calculated:
-        planned = as_float(obj.get("Altitude"))
-        if planned is not None and math.isfinite(planned):
-            _log.info("%s %s: AMSL altitude not calculated; read as %r m above terrain (frame 10)",
-                      reader.source, path, planned)
+    calculated = obj.get("AltitudeMode") == _ALT_MODE_CALC_ABOVE_TERRAIN and command in LOCATION_COMMANDS
+    planned = as_float(obj.get("Altitude")) if calculated else None
+    if planned is not None and math.isfinite(planned):
+        if math.isnan(alt):
+            reader.notes.append(f"item {seq} {command_name(command)}: planned {planned:g} m above terrain "
+                                "(QGroundControl AltitudeMode 3) with no AMSL altitude computed: read as "
+                                "a terrain-frame item (frame 10)")
             frame, alt = Frame.GLOBAL_TERRAIN_ALT, planned
+        else:
+            reader.notes.append(f"item {seq} {command_name(command)}: planned {planned:g} m above terrain "
+                                f"(QGroundControl AltitudeMode 3); the file gives the AMSL altitude {alt:g} m "
+                                "QGroundControl computed from its terrain data, and that is what is flown")
     item = make_item(reader.source, seq=seq, frame=frame, command=command, param1=p1, param2=p2,
                      param3=p3, param4=p4, lat_deg=lat, lon_deg=lon, alt_m=alt, autocontinue=autocontinue)
     return item, jump_id
@@ -229,8 +263,12 @@ def loads_plan(data: str | bytes, source: str = "<string>") -> Mission:
     items, jump_ids, paths = _expand(reader, entries)  # type: ignore[arg-type]
     home = _home(reader, mission)  # type: ignore[arg-type]
     items = [home, *_resolve_jumps(reader, items, jump_ids, paths)]
-    check_items(items, source)
-    return Mission(items=tuple(items), source=source)
+    items, notes = settle_items(items, source)
+    if reader.older_format:
+        notes.insert(0, "items in QGroundControl's older format ('coordinate' and 4 params) were converted "
+                     "as QGroundControl converts them")
+    return Mission(items=tuple(items), source=source, fence=load_fence(document, source),
+                   rally_points=load_rally(document, source), notes=tuple(reader.notes + notes))
 
 
 def _json_number(value: float) -> float | None:
@@ -238,7 +276,10 @@ def _json_number(value: float) -> float | None:
 
 
 def _item_json(item: MissionItem) -> dict:
-    values = (item.param1, item.param2, item.param3, item.param4, item.lat_deg, item.lon_deg, item.alt_m)
+    xyz = (item.lat_deg, item.lon_deg, item.alt_m)
+    if not has_location(item):  # no location: 0 where nothing is given, as the wire carries it
+        xyz = tuple(0.0 if math.isnan(value) else value for value in xyz)
+    values = (item.param1, item.param2, item.param3, item.param4, *xyz)
     entry = {
         "autoContinue": bool(item.autocontinue),
         "command": int(item.command),
@@ -247,7 +288,7 @@ def _item_json(item: MissionItem) -> dict:
         "params": [_json_number(float(v)) for v in values],
         "type": "SimpleItem",
     }
-    if item.command in LOCATION_COMMANDS and item.frame in GLOBAL_FRAMES:
+    if has_location(item):
         entry.update(AMSLAltAboveTerrain=None, Altitude=_json_number(float(item.alt_m)),
                      AltitudeMode=_ALT_MODE_FOR_FRAME[item.frame])
     return entry
@@ -259,7 +300,7 @@ def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 
     home = mission.items[0] if mission.items else unknown_home()
     document = {
         "fileType": "Plan",
-        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "geoFence": fence_json(mission.fence),
         "groundStation": "QGroundControl",
         "mission": {
             "cruiseSpeed": cruise_speed_m_s,
@@ -271,7 +312,7 @@ def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 
             "vehicleType": vehicle_type,
             "version": 2,
         },
-        "rallyPoints": {"points": [], "version": 2},
+        "rallyPoints": rally_json(mission.rally_points),
         "version": 1,
     }
     return json.dumps(document, indent=4, sort_keys=True, allow_nan=False) + "\n"

@@ -4,7 +4,11 @@ Layout of ``QGC WPL 110``: a header line, then one row per item with 12 fields:
 index, current, frame, command, param1-4, latitude, longitude, altitude, autocontinue.
 Row 0 is home. Fields may be separated by tabs or any white space (pymavlink's reading;
 QGroundControl insists on tabs), lines may end in CRLF, blank lines and ``#`` comment
-lines (which MAVProxy writes) are skipped. Rows must be numbered 0, 1, 2, ...
+lines (which MAVProxy writes) are skipped. The first row must be numbered 0 (home);
+rows after it that are not numbered 1, 2, 3, ... are renumbered in file order, as
+pymavlink's ``mavwp`` does (with a note; a DO_JUMP's target then counts items in file
+order, as the autopilot counts them once the file is uploaded). Values not given
+(``nan``) are settled as in every format (``item_values``).
 
 Also read: ``QGC WPL 120`` (same columns, but no home row: an all-zero home is put in
 front, so row r becomes item r + 1 and DO_JUMP targets move with it) and the old
@@ -12,6 +16,8 @@ front, so row r becomes item r + 1 and DO_JUMP targets move with it) and the old
 
 The writer always writes ``QGC WPL 110`` with tabs and ``\\n`` line ends (as pymavlink
 and MAVProxy do) and shortest round-trip floats, so that reading back gives equal items.
+An item without a location gets 0 where its x/y/z is not given, as the wire carries it
+(``nan`` there makes MAVProxy's upload fail).
 """
 
 from __future__ import annotations
@@ -22,7 +28,15 @@ from dataclasses import dataclass, replace
 from typing import NoReturn
 
 from carrot_mav.core.mission import Cmd, Mission, MissionItem
-from carrot_mav.files.mission_common import MAX_ITEMS, check_items, decode_text, fail, make_item, unknown_home
+from carrot_mav.files.mission_common import (
+    MAX_ITEMS,
+    decode_text,
+    fail,
+    has_location,
+    make_item,
+    settle_items,
+    unknown_home,
+)
 
 _INT = re.compile(r"[+-]?\d+(?:\.0*)?\Z")
 _FLOAT = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z|[+-]?(?:nan|inf|infinity)\Z", re.IGNORECASE)
@@ -83,14 +97,18 @@ class _Row:
 
 
 def _parse_row(fields: list[str], line: int, layout: _Layout, expected: int, source: str,
-               seq_offset: int) -> MissionItem:
-    """One row -> item ``expected``; errors name item ``expected + seq_offset`` (its final seq)."""
+               seq_offset: int) -> tuple[MissionItem, int]:
+    """One row -> (item ``expected``, the index the row gives); errors name item
+    ``expected + seq_offset`` (its final seq)."""
     row = _Row(fields, line, expected + seq_offset, source)
     if len(fields) != layout.columns:
         row.fail(f"expected {layout.columns} fields, got {len(fields)}")
-    seq = row.integer(layout.seq, "index", 0, MAX_ITEMS + 1)
-    if seq != expected:
-        row.fail(f"rows must be numbered consecutively from 0: expected index {expected}, got {seq}")
+    label = row.integer(layout.seq, "index", 0, 2**16 - 1)
+    if expected == 0 and label != 0:
+        what = "home, numbered 0" if seq_offset == 0 else "numbered 0"
+        row.fail(f"the first row must be {what}: expected index 0, got {label} (a file without a home row "
+                 "is 'QGC WPL 120')")
+    seq = expected
     command = row.integer(layout.command, "command", 0, 65535)
     if seq == 0 and seq_offset == 0 and command == 0:
         command = int(Cmd.NAV_WAYPOINT)  # Mission Planner writes its home row with command 0
@@ -104,7 +122,7 @@ def _parse_row(fields: list[str], line: int, layout: _Layout, expected: int, sou
         lon_deg=row.real(layout.lon, "longitude"),
         alt_m=row.real(layout.alt, "altitude"),
         autocontinue=bool(row.integer(layout.autocontinue, "autocontinue", 0, 1)),
-    )
+    ), label
 
 
 def _version(first_line: str, source: str) -> str:
@@ -137,23 +155,32 @@ def loads_wpl(data: str | bytes, source: str = "<string>") -> Mission:
     offset = 1 if version == "120" else 0
     items: list[MissionItem] = []
     line_of: list[int | None] = []
+    notes: list[str] = []
     for number, raw in enumerate(lines[1:], start=2):
         stripped = raw.strip()
         if not stripped or stripped.startswith("#"):
             continue
         if len(items) > MAX_ITEMS:
             fail(f"too many rows (the limit is {MAX_ITEMS} items)", source, line=number)
-        items.append(_parse_row(stripped.split(), number, layout, len(items), source, offset))
+        item, label = _parse_row(stripped.split(), number, layout, len(items), source, offset)
+        if label != item.seq and not notes:
+            notes.append(f"rows are not numbered consecutively (line {number} has index {label} where "
+                         f"{item.seq} was due): renumbered in file order, as pymavlink's mavwp does; "
+                         "DO_JUMP targets count items in file order")
+        items.append(item)
         line_of.append(number)
     if version == "120":
         items = _shift_for_home(items)
         line_of = [None, *line_of]
-    check_items(items, source, line_of)
-    return Mission(items=tuple(items), source=source)
+    items, settled = settle_items(items, source, line_of)
+    return Mission(items=tuple(items), source=source, notes=tuple(notes + settled))
 
 
 def _row(item: MissionItem) -> str:
-    numbers = (item.param1, item.param2, item.param3, item.param4, item.lat_deg, item.lon_deg, item.alt_m)
+    xyz = (item.lat_deg, item.lon_deg, item.alt_m)
+    if not has_location(item):  # not given -> 0, as the wire carries it
+        xyz = tuple(0.0 if math.isnan(value) else value for value in xyz)
+    numbers = (item.param1, item.param2, item.param3, item.param4, *xyz)
     fields = [str(int(item.seq)), str(int(item.current)), str(int(item.frame)), str(int(item.command))]
     fields += [repr(float(x)) for x in numbers]
     fields.append(str(int(item.autocontinue)))

@@ -34,16 +34,17 @@ from carrot_mav.core.mission import (
     command_name,
     is_known_command,
 )
+from carrot_mav.files.item_values import ALT_MAX_M, ALT_MIN_M, MAX_SPEED_M_S
 from carrot_mav.files.mission_common import (
     MAX_ITEMS,
     as_float,
-    check_items,
     decode_text,
     fail,
     make_item,
+    settle_items,
     unknown_home,
 )
-from carrot_mav.files.yaml_items import ItemContext, decode_item
+from carrot_mav.files.yaml_items import MAX_LOCAL_M, ItemContext, decode_item
 
 _TOP_KEYS = ("origin", "start", "hold_last_leg", "first_item_is_leg_start", "duration_s", "config",
              "items")
@@ -164,6 +165,11 @@ def _start(document: Mapping, source: str) -> StartState | None:
         return None
     start = _mapping(document, "start", source, _START_KEYS)
     values = {key: _number(start, key, "start.", source, positive=key == "airspeed_m_s") for key in start}
+    limits = {"airspeed_m_s": (0.0, MAX_SPEED_M_S), "alt_m": (ALT_MIN_M, ALT_MAX_M),
+              "north_m": (-MAX_LOCAL_M, MAX_LOCAL_M), "east_m": (-MAX_LOCAL_M, MAX_LOCAL_M)}
+    for key, (low, high) in limits.items():
+        if key in values and not low <= values[key] <= high:
+            fail(f"start.{key}: {values[key]!r} is outside [{low:g}, {high:g}]", source, line=line_of(start, key))
     course = values.pop("course_deg", None)
     return StartState(course_rad=None if course is None else math.radians(course), **values)
 
@@ -191,7 +197,8 @@ def _options(document: Mapping, source: str) -> dict:
     return options
 
 
-def _items(document: Mapping, source: str, origin: GeoPoint | None, home: MissionItem) -> list[MissionItem]:
+def _items(document: Mapping, source: str, origin: GeoPoint | None,
+           home: MissionItem) -> tuple[list[MissionItem], list[str]]:
     if "items" not in document:
         fail("missing key 'items'", source, line=line_of(document))
     entries = document["items"]
@@ -205,8 +212,7 @@ def _items(document: Mapping, source: str, origin: GeoPoint | None, home: Missio
                               key_lines=getattr(entry, "key_lines", {}))
         items.append(decode_item(entry, context))
         lines.append(context.line)
-    check_items(items, source, lines)
-    return items
+    return settle_items(items, source, lines)
 
 
 def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
@@ -219,8 +225,8 @@ def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
     _known_keys(document, "<top>", source, _TOP_KEYS)
     origin, home = _origin(document, source)
     start, options = _start(document, source), _options(document, source)
-    items = _items(document, source, origin, home)
-    return Mission(items=tuple(items), source=source, start=start, **options)
+    items, notes = _items(document, source, origin, home)
+    return Mission(items=tuple(items), source=source, start=start, notes=tuple(notes), **options)
 
 
 def _degrees_for(radians: float) -> float:

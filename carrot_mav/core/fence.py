@@ -22,7 +22,7 @@ from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.mission import GeoFence
 
 if TYPE_CHECKING:
-    from carrot_mav.core.sequencer import Leg
+    from carrot_mav.core.legs import Leg
 
 _EPS_M = 1e-6
 
@@ -160,20 +160,24 @@ def breaches(zone: Zone, *, line: tuple[PointNE, PointNE] | None = None,
 
 def leg_breaches(zones: Sequence[Zone], legs: Iterable[Leg]) -> list[tuple[Leg, Zone]]:
     """(leg, zone) for every leg that leaves an inclusion zone or enters an exclusion one;
-    a leg flown again (a DO_JUMP loop) is reported once per item and zone."""
+    a leg flown again (a DO_JUMP loop) is tested and reported once per item and zone."""
     found: list[tuple[Leg, Zone]] = []
-    seen: set[tuple[int, str, str]] = set()
+    tested: set[tuple] = set()
     for leg in legs:
+        if leg.line is not None:
+            shape: tuple = (leg.item_seq, "line", leg.line.start, leg.line.end)
+        else:
+            assert leg.orbit is not None
+            shape = (leg.item_seq, "orbit", leg.orbit.centre, leg.orbit.radius_m)
+        if shape in tested:
+            continue
+        tested.add(shape)
         for zone in zones:
-            key = (leg.item_seq, leg.kind, zone.label)
-            if key in seen:
-                continue
             if leg.line is not None:
                 hit = breaches(zone, line=(leg.line.start, leg.line.end))
             else:
-                assert leg.orbit is not None
-                hit = breaches(zone, circle=(leg.orbit.centre, leg.orbit.radius_m))
-            if hit:
-                seen.add(key)
+                hit = breaches(zone, circle=(leg.orbit.centre, leg.orbit.radius_m))  # type: ignore[union-attr]
+            if hit and not any(seen.item_seq == leg.item_seq and seen.kind == leg.kind and z is zone
+                               for seen, z in found):
                 found.append((leg, zone))
     return found

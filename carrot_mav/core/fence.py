@@ -162,10 +162,10 @@ def leg_breaches(zones: Sequence[Zone], legs: Iterable[Leg]) -> list[tuple[Leg, 
     """(leg, zone) for every leg that leaves an inclusion zone or enters an exclusion one;
     a leg flown again (a DO_JUMP loop) is tested and reported once per item and zone."""
     found: list[tuple[Leg, Zone]] = []
-    tested: set[tuple] = set()
+    tested: set[tuple[object, ...]] = set()
     for leg in legs:
         if leg.line is not None:
-            shape: tuple = (leg.item_seq, "line", leg.line.start, leg.line.end)
+            shape: tuple[object, ...] = (leg.item_seq, "line", leg.line.start, leg.line.end)
         else:
             assert leg.orbit is not None
             shape = (leg.item_seq, "orbit", leg.orbit.centre, leg.orbit.radius_m)

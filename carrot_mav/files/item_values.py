@@ -45,7 +45,7 @@ MAX_LOITER_TIME_S = 65535.0
 """Longest NAV_LOITER_TIME [s] (ArduPilot stores whole seconds in 16 bits)."""
 _INT32 = 2**31
 
-NAN_KEPT = {Cmd.NAV_WAYPOINT: {4}, Cmd.NAV_LAND: {4}, Cmd.NAV_TAKEOFF: {4}, Cmd.NAV_VTOL_TAKEOFF: {4},
+NAN_KEPT: dict[int, set[int]] = {Cmd.NAV_WAYPOINT: {4}, Cmd.NAV_LAND: {4}, Cmd.NAV_TAKEOFF: {4}, Cmd.NAV_VTOL_TAKEOFF: {4},
             Cmd.NAV_VTOL_LAND: {3, 4}}
 """Params (1-4) that may stay NaN ("not given"): the ones ArduPilot accepts as NaN."""
 
@@ -78,7 +78,7 @@ def settle(item: MissionItem, has_location: bool) -> tuple[MissionItem, str | No
     said: list[str] = []
     for number in (1, 2, 3, 4):
         value = getattr(item, f"param{number}")
-        if not math.isnan(value) or number in NAN_KEPT.get(item.command, ()):
+        if not math.isnan(value) or number in NAN_KEPT.get(item.command, set()):
             continue
         key = (item.command, number)
         if key in _REQUIRED:
@@ -98,7 +98,7 @@ def settle(item: MissionItem, has_location: bool) -> tuple[MissionItem, str | No
     if not changes:
         return item, None, None
     note = f"item {item.seq} {command_name(item.command)}: not given (null) in the file, read {'; '.join(said)}"
-    return replace(item, **changes), note, None
+    return replace(item, **changes), note, None  # type: ignore[arg-type]
 
 
 _XYZ = {"lat_deg": "x", "lon_deg": "y", "alt_m": "z"}
@@ -121,7 +121,7 @@ def _int32_problem(item: MissionItem, scale: float) -> str | None:
 
 def _nan_problem(item: MissionItem) -> str | None:
     for number, value in enumerate(item.params, start=1):
-        if math.isnan(value) and number not in NAN_KEPT.get(item.command, ()):
+        if math.isnan(value) and number not in NAN_KEPT.get(item.command, set()):
             return f"param{number} is NaN (not given) where MAVLink needs a number"
     return None
 

@@ -159,13 +159,14 @@ def _simple(reader: _Reader, obj: object, path: str, seq: int) -> tuple[MissionI
     calculated = obj.get("AltitudeMode") == _ALT_MODE_CALC_ABOVE_TERRAIN and command in LOCATION_COMMANDS
     planned = as_float(obj.get("Altitude")) if calculated else None
     if planned is not None and math.isfinite(planned):
+        name = command_name(command)  # type: ignore[arg-type]
         if math.isnan(alt):
-            reader.notes.append(f"item {seq} {command_name(command)}: planned {planned:g} m above terrain "
+            reader.notes.append(f"item {seq} {name}: planned {planned:g} m above terrain "
                                 "(QGroundControl AltitudeMode 3) with no AMSL altitude computed: read as "
                                 "a terrain-frame item (frame 10)")
             frame, alt = Frame.GLOBAL_TERRAIN_ALT, planned
         else:
-            reader.notes.append(f"item {seq} {command_name(command)}: planned {planned:g} m above terrain "
+            reader.notes.append(f"item {seq} {name}: planned {planned:g} m above terrain "
                                 f"(QGroundControl AltitudeMode 3); the file gives the AMSL altitude {alt:g} m "
                                 "QGroundControl computed from its terrain data, and that is what is flown")
     item = make_item(reader.source, seq=seq, frame=frame, command=command, param1=p1, param2=p2,
@@ -276,7 +277,7 @@ def _json_number(value: float) -> float | None:
 
 
 def _item_json(item: MissionItem) -> dict:
-    xyz = (item.lat_deg, item.lon_deg, item.alt_m)
+    xyz: tuple[float, ...] = (item.lat_deg, item.lon_deg, item.alt_m)
     if not has_location(item):  # no location: 0 where nothing is given, as the wire carries it
         xyz = tuple(0.0 if math.isnan(value) else value for value in xyz)
     values = (item.param1, item.param2, item.param3, item.param4, *xyz)

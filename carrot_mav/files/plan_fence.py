@@ -59,7 +59,7 @@ class _Section:
             self.fail(path, str(exc))
 
 
-_KIND_NAMES = {dict: "an object", list: "an array", bool: "true or false", int: "a number"}
+_KIND_NAMES: dict[object, str] = {dict: "an object", list: "an array", bool: "true or false", int: "a number"}
 
 
 def _version(section: _Section, obj: object, path: str) -> int | None:
@@ -78,11 +78,11 @@ def _version(section: _Section, obj: object, path: str) -> int | None:
 
 def _polygon(section: _Section, entry: object, path: str) -> FencePolygon:
     inclusion = section.key(entry, "inclusion", path, bool)
-    vertices = section.key(entry, "polygon", path, list)
-    if len(vertices) > _MAX_VERTICES:  # type: ignore[arg-type]
+    vertices: list[object] = section.key(entry, "polygon", path, list)  # type: ignore[assignment]
+    if len(vertices) > _MAX_VERTICES:
         section.fail(f"{path}.polygon", f"too many vertices (the limit is {_MAX_VERTICES})")
-    points = tuple(tuple(section.numbers(vertex, f"{path}.polygon[{index}]", 2))
-                   for index, vertex in enumerate(vertices))  # type: ignore[arg-type]
+    points = tuple((lat, lon) for lat, lon in (section.numbers(vertex, f"{path}.polygon[{index}]", 2)
+                                               for index, vertex in enumerate(vertices)))
     if len(points) > 3 and points[0] == points[-1]:
         points = points[:-1]  # a closed ring: the first vertex is not a corner twice
     return section.build(path, FencePolygon, inclusion=inclusion, vertices=points)  # type: ignore[return-value]

@@ -177,7 +177,7 @@ def loads_wpl(data: str | bytes, source: str = "<string>") -> Mission:
 
 
 def _row(item: MissionItem) -> str:
-    xyz = (item.lat_deg, item.lon_deg, item.alt_m)
+    xyz: tuple[float, ...] = (item.lat_deg, item.lon_deg, item.alt_m)
     if not has_location(item):  # not given -> 0, as the wire carries it
         xyz = tuple(0.0 if math.isnan(value) else value for value in xyz)
     numbers = (item.param1, item.param2, item.param3, item.param4, *xyz)

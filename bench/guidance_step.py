@@ -8,11 +8,11 @@ import math
 import statistics
 import time
 
-from carrot_mav.files.config import load_config
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import NavState, follow_line, follow_orbit
-from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.l1 import L1Controller
+from carrot_mav.core.shapes import Line, Orbit
+from carrot_mav.files.config import load_config
 
 N = 20000
 

@@ -8,10 +8,10 @@ import json
 import time
 from pathlib import Path
 
-from carrot_mav.lab.compare import law_config
-from carrot_mav.files.mission_files import load_mission
-from carrot_mav.lab.simulate import simulate
 from carrot_mav.core.model import Wind
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.compare import law_config
+from carrot_mav.lab.simulate import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
 MISSIONS = ["missions/bench/rectangle.yaml", "missions/bench/lawnmower.yaml", "missions/bench/orbit_outside.yaml"]

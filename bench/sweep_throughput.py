@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from carrot_mav.core.model import Wind
 from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate
 from carrot_mav.lab.sweep import lanes_from, run_lanes
-from carrot_mav.core.model import Wind
 
 MISSION = Path(__file__).resolve().parents[1] / "missions" / "bench" / "rectangle.yaml"
 

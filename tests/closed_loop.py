@@ -6,8 +6,8 @@ import math
 
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import CarrotGains, NavState, follow_line, follow_orbit
-from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.shapes import Line, Orbit
 
 
 def fly(shape: Line | Orbit, gains: CarrotGains, state: AircraftState, *, seconds: float,

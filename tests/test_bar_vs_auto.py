@@ -14,12 +14,12 @@ import threading
 import numpy as np
 import pytest
 
+from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
+from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.metrics import distance_to_path, planned_shapes
 from carrot_mav.files.config import load_config
 from carrot_mav.files.flightlog import read_flight_log
-from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.metrics import distance_to_path, planned_shapes
 from carrot_mav.files.mission_files import load_mission
-from carrot_mav.core.legs import plan_legs
 from tests.sitl_helpers import AUTO, ROOT, M, running_sitl, stop_process
 from tests.udp_proxy import free_udp_port
 

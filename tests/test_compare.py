@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.lab.compare import run_law
-from carrot_mav.files.mission_files import load_mission
 from carrot_mav.core.model import Wind
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.compare import run_law
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY_KEYS = {"completed", "legs_total", "legs_completed", "flight_time_s", "xtrack_rms_m", "xtrack_max_m",

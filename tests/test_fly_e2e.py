@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
 from carrot_mav.core.metrics import distance_to_path
+from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
 from tests.sitl_helpers import FBWA, GUIDED, ROOT, running_sitl
 from tests.udp_proxy import UdpProxy, free_udp_port
 

@@ -5,12 +5,12 @@ import math
 
 import pytest
 
-from carrot_mav.files.config import law_choice, load_config
 from carrot_mav.core.follower import Follower, Sample, TurnRateLoop
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import follow_line
 from carrot_mav.core.mission import Cmd
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.files.config import law_choice, load_config
 from tests.mission_builders import HOME, mission
 
 DT = 0.05

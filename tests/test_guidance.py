@@ -6,12 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from carrot_mav.files.config import load_config
-from carrot_mav.core.geo import PointNE
 from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import CarrotGains, NavState, follow_line, follow_orbit
-from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.model import AircraftState, Wind
+from carrot_mav.core.shapes import Line, Orbit
+from carrot_mav.files.config import load_config
 from tests.closed_loop import fly, settle_time
 
 coord = st.floats(-5000.0, 5000.0)

@@ -6,9 +6,9 @@ import pytest
 
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import NavState
-from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.l1 import L1Controller, L1Params
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.shapes import Line, Orbit
 
 P = L1Params(period_s=17.0, damping=0.75, xtrack_i_gain=0.02, wp_radius_m=90.0,  # ArduPlane's
              bank_limit_rad=math.radians(45.0))

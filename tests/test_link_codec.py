@@ -13,9 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from carrot_mav.mavlink import encode
-
-from carrot_mav.mavlink import telemetry
+from carrot_mav.mavlink import encode, telemetry
 
 TARGET = encode.Target(system=1, component=1)
 

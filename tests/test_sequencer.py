@@ -6,8 +6,8 @@ from dataclasses import replace
 import pytest
 
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.mission import Cmd
 from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.mission import Cmd
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 from tests.mission_builders import HOME, mission
 

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from carrot_mav.core.model import Wind
 from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate
 from carrot_mav.lab.sweep import Lane, run_lanes
-from carrot_mav.core.model import Wind
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [

@@ -5,7 +5,8 @@ leg, the law's output and the altitude and speed to hold. ``TurnRateLoop`` turns
 commanded turn (heading) rate into a bank angle for autopilots that take bank (ArduPlane):
 phi = atan(V_air r (1 + trim) / g), where the trim integrates the relative error between
 commanded and measured heading rate, within limits. (The law's output is the heading rate
-that gives its course rate in wind, so the loop closes on the heading, not the course.) A real ArduPlane turned at about 74 %
+that gives its course rate in wind, so the loop closes on the heading, not the course.) A real ArduPlane
+turned at about 74 %
 of the ideal coordinated rate at a held bank (AUTOPILOTS.md): the trim absorbs that.
 No clock and no I/O: times are the vehicle's own (time_boot_ms), passed in.
 """

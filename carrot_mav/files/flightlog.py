@@ -18,8 +18,8 @@ import numpy as np
 
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.legs import Leg
+from carrot_mav.core.shapes import Line, Orbit
 
 FIELDS = (
     "time_s", "lat_deg", "lon_deg", "alt_m", "north_m", "east_m", "course_deg", "ground_speed_m_s",

@@ -45,7 +45,8 @@ MAX_LOITER_TIME_S = 65535.0
 """Longest NAV_LOITER_TIME [s] (ArduPilot stores whole seconds in 16 bits)."""
 _INT32 = 2**31
 
-NAN_KEPT: dict[int, set[int]] = {Cmd.NAV_WAYPOINT: {4}, Cmd.NAV_LAND: {4}, Cmd.NAV_TAKEOFF: {4}, Cmd.NAV_VTOL_TAKEOFF: {4},
+NAN_KEPT: dict[int, set[int]] = {Cmd.NAV_WAYPOINT: {4}, Cmd.NAV_LAND: {4}, Cmd.NAV_TAKEOFF: {4},
+                                 Cmd.NAV_VTOL_TAKEOFF: {4},
             Cmd.NAV_VTOL_LAND: {3, 4}}
 """Params (1-4) that may stay NaN ("not given"): the ones ArduPilot accepts as NaN."""
 

@@ -22,13 +22,13 @@ from typing import Any
 
 import numpy as np
 
-from carrot_mav.files.config import Config, load_config
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.mission import Mission
-from carrot_mav.core.pilot import LAWS
-from carrot_mav.lab.simulate import SimResult, simulate
 from carrot_mav.core.model import Wind
+from carrot_mav.core.pilot import LAWS
+from carrot_mav.files.config import Config, load_config
+from carrot_mav.lab.simulate import SimResult, simulate
 
 PAPER_GAINS = {"lookahead_m": 5.0, "k1": 0.5, "k2": 0.0}
 MIN_CORNER_RAD = math.radians(5.0)

@@ -13,15 +13,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from carrot_mav.core import pilot
-from carrot_mav.files.config import Config, law_choice
 from carrot_mav.core.errors import MissionError
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.legs import Leg, Plan, plan_legs
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission, MissionItem
-from carrot_mav.core.pilot import carrot_steer
-from carrot_mav.core.legs import Leg, Plan, plan_legs
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.pilot import carrot_steer
+from carrot_mav.files.config import Config, law_choice
 
 TRACE_FIELDS = (
     "time_s", "north_m", "east_m", "alt_m", "course_rad", "ground_speed_m_s", "yaw_rate_rad_s",
@@ -171,8 +171,8 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
 
 def write_log(result: SimResult, path) -> None:
     """Write a simulation as a flight log (the same CSV as ``fly``; mode SIM, profile sim)."""
-    from carrot_mav.files.flightlog import FlightLogWriter, leg_columns
     from carrot_mav.core.geo import ne_to_geodetic
+    from carrot_mav.files.flightlog import FlightLogWriter, leg_columns
 
     trace = result.trace
     lat, lon = ne_to_geodetic(trace["north_m"], trace["east_m"], result.origin)

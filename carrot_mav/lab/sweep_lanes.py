@@ -56,7 +56,9 @@ class LegTable:
 
     def __init__(self, legs, settings) -> None:
         n = len(legs)
-        f = lambda: np.zeros(n)
+        def f() -> np.ndarray:
+            return np.zeros(n)
+
         self.n = n
         self.is_line = np.array([leg.line is not None for leg in legs])
         self.a_n, self.a_e, self.b_n, self.b_e = f(), f(), f(), f()
@@ -105,7 +107,9 @@ def gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:
     """The lanes' CarrotGains field by field, as arrays of shape (lanes,) (``limit`` is the
     acceleration limit)."""
     g = [lane.gains for lane in lanes]
-    arr = lambda name: np.array([getattr(x, name) for x in g], dtype=float)
+    def arr(name: str) -> np.ndarray:
+        return np.array([getattr(x, name) for x in g], dtype=float)
+
     out = {name: arr(name) for name in ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad",
                                         "intercept_limit_rad", "min_ground_speed_m_s")}
     out["limit"] = np.array([x.accel_limit_m_s2 for x in g])
@@ -123,7 +127,9 @@ class LaneState:
         """Every lane at the start state ``s0``, before the first step, with the per-lane
         switches and winds and the config's fixed settings."""
         st = cls()
-        full = lambda v: np.full(n, float(v))
+        def full(v: float) -> np.ndarray:
+            return np.full(n, float(v))
+
         st.n, st.table, st.g, st.params, st.cruise, st.dt = n, table, gains, params, cruise, dt
         st.rho_k = 1.0 / (GRAVITY_M_S2 * math.tan(settings.bank_limit_rad))
         st.bank_limit_rad = settings.bank_limit_rad

@@ -45,7 +45,8 @@ def row(label: str, result) -> str:
 
 
 def main() -> None:
-    header = "| case | settles (|e| < 0.2 m) after [s] | final e [m] | max |e| last 10 s [m] | max |e| after capture [m] |\n|---|---|---|---|---|"
+    header = ("| case | settles (|e| < 0.2 m) after [s] | final e [m] | max |e| last 10 s [m] "
+              "| max |e| after capture [m] |\n|---|---|---|---|---|")
     print("## The four figures\n")
     print(header)
     for name in ("fig1", "fig2", "fig3", "fig4"):

@@ -14,12 +14,12 @@ from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
-from carrot_mav.core.pilot import LAWS
-from carrot_mav.lab.compare import compare_mission, suite_files, suite_summary
-from carrot_mav.files.config import load_config
 from carrot_mav.core.mission import Mission
-from carrot_mav.files.mission_files import load_mission
 from carrot_mav.core.model import Wind
+from carrot_mav.core.pilot import LAWS
+from carrot_mav.files.config import load_config
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.compare import compare_mission, suite_files, suite_summary
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

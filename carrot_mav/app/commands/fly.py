@@ -13,10 +13,10 @@ from carrot_mav.app.commands._common import UsageError, print_summary
 from carrot_mav.app.companion import Companion
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.app.session import FlyOptions
-from carrot_mav.files.config import SCHEMA, Config, load_config
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LAWS
+from carrot_mav.files.config import SCHEMA, Config, load_config
 
 log = logging.getLogger("carrot_mav.fly")
 
@@ -93,8 +93,8 @@ def _terminate(signum, frame):
 
 def run(args: argparse.Namespace) -> int:
     """Check the flags, fly the mission (or the vehicle's) and report; 0 when completed."""
-    from carrot_mav.mavlink.endpoints import signing_key_from_file
     from carrot_mav.files.mission_files import load_mission
+    from carrot_mav.mavlink.endpoints import signing_key_from_file
 
     if args.upload and not args.mission:
         raise UsageError("--upload needs --mission")

@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 
 from carrot_mav.core.errors import CarrotMavError
-from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
 from carrot_mav.core.metrics import distance_to_path
+from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -8,12 +8,12 @@ from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
-from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.core.metrics import planned_shapes
+from carrot_mav.core.model import Wind
 from carrot_mav.core.pilot import LAWS
+from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate, write_log
-from carrot_mav.core.model import Wind
 
 log = logging.getLogger("carrot_mav.lab.simulate")
 

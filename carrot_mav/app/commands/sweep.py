@@ -23,11 +23,11 @@ import numpy as np
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
 from carrot_mav.app.output import EXIT_OK
-from carrot_mav.lab.compare import suite_files
+from carrot_mav.core.model import Wind
 from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.compare import suite_files
 from carrot_mav.lab.sweep import lanes_from, run_lanes
-from carrot_mav.core.model import Wind
 
 _SEQ_KEYS = ("turn_anticipation", "orbit_entry_anticipation")
 

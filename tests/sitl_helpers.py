@@ -28,10 +28,12 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from carrot_mav.core.mission import MissionItem
+from carrot_mav.core.modes import ArduPlaneMode
 
 ROOT = Path(__file__).resolve().parents[1]
 GLOBAL_FRAMES = {0, 3, 5, 6, 10, 11}
-GUIDED, LOITER, AUTO, RTL, FBWA = 15, 12, 10, 11, 5
+GUIDED, LOITER, AUTO, RTL, FBWA = (int(m) for m in (ArduPlaneMode.GUIDED, ArduPlaneMode.LOITER, ArduPlaneMode.AUTO,
+                                                   ArduPlaneMode.RTL, ArduPlaneMode.FBWA))
 
 
 class Gcs:

@@ -27,6 +27,8 @@ from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.pilot import LawChoice
+from carrot_mav.core.plausibility import PlausibilityLimits
+from carrot_mav.core.vehicle_clock import ClockLimits
 from carrot_mav.core.sequencer import SequencerSettings
 from carrot_mav.files.config_schema import (
     SCHEMA,
@@ -35,6 +37,7 @@ from carrot_mav.files.config_schema import (
     GuidanceSection,
     L1Section,
     ModelSection,
+    PlausibilitySection,
     SequencerSection,
     SimulationSection,
 )
@@ -56,6 +59,7 @@ class Config:
     model: ModelSection = field(default_factory=ModelSection)
     simulation: SimulationSection = field(default_factory=SimulationSection)
     companion: CompanionSection = field(default_factory=CompanionSection)
+    plausibility: PlausibilitySection = field(default_factory=PlausibilitySection)
 
     @property
     def paper_law(self) -> bool:
@@ -113,6 +117,18 @@ class Config:
             anticipation_wind=s.anticipation_wind,
             anticipation_lead_s=s.anticipation_lead_s,
         )
+
+    @property
+    def plausibility_limits(self) -> PlausibilityLimits:
+        """What telemetry the companion believes; the speed limit defaults to three times the
+        cruise airspeed plus the wind limit."""
+        p = self.plausibility
+        speed = p.max_ground_speed_m_s
+        if speed is None:
+            speed = 3.0 * self.model.cruise_airspeed_m_s + p.wind_limit_m_s
+        return PlausibilityLimits(max_speed_m_s=speed, max_climb_m_s=p.max_climb_m_s,
+                                  position_slack_m=p.position_slack_m,
+                                  clock=ClockLimits(max_rate=p.max_clock_rate))
 
 
 def law_choice(config: Config) -> LawChoice:

@@ -1,7 +1,7 @@
 """The config schema: every setting's type, unit, range, default and meaning, in one place.
 
 One frozen dataclass per YAML section (``guidance``, ``l1``, ``sequencer``, ``model``,
-``simulation``, ``companion``); each field is one setting, ``section.key`` in YAML. The field's
+``simulation``, ``companion``, ``plausibility``); each field is one setting, ``section.key`` in YAML. The field's
 annotation is its type (``X | None`` where null is allowed), its default is the program's only
 default for it (the core's parameter classes take none; ``carrot_mav.files.config`` builds
 them from these sections), and its metadata holds the unit, the range in interval notation
@@ -197,9 +197,21 @@ class CompanionSection(_Section):
         None, "-", "(0, 1]", "turn rate the law plans with / ideal; null = by autopilot (ArduPilot 0.74, else 1)")
 
 
+@dataclass(frozen=True, kw_only=True, slots=True)
+class PlausibilitySection(_Section):
+    """``plausibility``: what telemetry the companion believes (carrot_mav.core.plausibility)."""
+
+    max_ground_speed_m_s: float | None = _num(
+        None, "m/s", "> 0", "largest believable ground speed and airspeed; null = 3 x cruise + wind limit")
+    wind_limit_m_s: float = _num(30.0, "m/s", ">= 0", "the strongest wind the airframe is flown in")
+    max_climb_m_s: float = _num(60.0, "m/s", "> 0", "largest believable vertical speed")
+    position_slack_m: float = _num(30.0, "m", ">= 0", "position noise allowed on top of max speed x time")
+    max_clock_rate: float = _num(200.0, "-", ">= 1", "vehicle seconds per wall second at most (sitl --speedup)")
+
+
 SECTIONS: dict[str, type[_Section]] = {
     "guidance": GuidanceSection, "l1": L1Section, "sequencer": SequencerSection, "model": ModelSection,
-    "simulation": SimulationSection, "companion": CompanionSection,
+    "simulation": SimulationSection, "companion": CompanionSection, "plausibility": PlausibilitySection,
 }
 """Section name -> its class, in file order."""
 

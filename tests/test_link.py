@@ -224,7 +224,7 @@ def pump(link: Link, seconds: float) -> None:
 def test_wait_heartbeat_ignores_gcs_companions_and_other_components():
     """Given a GCS, another companion, a camera and a second vehicle's component 2
     heartbeating first, the link locks onto system 7 component 1 and names ArduPilot."""
-    with open_link() as link, Peer(link.local_port, sysid=7, decoys=True):
+    with open_link(target_component=1) as link, Peer(link.local_port, sysid=7, decoys=True):
         info = link.wait_heartbeat(3.0)
         assert (info.system_id, info.component_id) == (7, 1)
         assert info.autopilot is AutopilotKind.ARDUPILOT and info.is_fixed_wing

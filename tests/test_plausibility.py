@@ -169,3 +169,17 @@ def test_given_a_sped_up_vehicle_then_fresh_samples_never_lag():
         boot, wall = 1.0 + 0.05 * i, 100.0 + 0.05 * i / 40.0  # speed-up 40
         assert clock.observe(boot, wall) is Tick.NEW
         assert clock.lag_s(boot, wall) == 0.0
+
+
+def test_given_a_mission_count_or_checksum_changing_or_an_upload_by_someone_else_then_the_watch_says_so():
+    from carrot_mav.core.mission_watch import MissionWatch
+
+    watch = MissionWatch()
+    watch.expect(foreign_acks=0)
+    assert not watch.observe(total=6, mission_id=None, foreign_acks=0)
+    assert not watch.observe(total=6, mission_id=None, foreign_acks=0)
+    assert watch.observe(total=3, mission_id=None, foreign_acks=0)
+    watch.expect(foreign_acks=0)
+    assert not watch.observe(total=3, mission_id=77, foreign_acks=0)
+    assert watch.observe(total=3, mission_id=78, foreign_acks=0)
+    assert watch.observe(total=None, mission_id=None, foreign_acks=1) and watch.changes == 3

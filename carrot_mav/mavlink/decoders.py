@@ -127,9 +127,13 @@ class StatusText:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class MissionCurrent:
-    """MISSION_CURRENT: the mission item the vehicle is flying to."""
+    """MISSION_CURRENT: the mission item the vehicle is flying to; ``total``: the items it
+    holds (home excluded), None when the message does not say (0 or no field; 65535 = no
+    mission is 0 here); ``mission_id``: the mission's checksum, None when not given."""
 
     seq: int
+    total: int | None = None
+    mission_id: int | None = None
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -220,7 +224,10 @@ def decode_statustext(msg: Any) -> StatusText:
 
 def decode_mission_current(msg: Any) -> MissionCurrent:
     """MISSION_CURRENT -> MissionCurrent."""
-    return MissionCurrent(seq=int(msg.seq))
+    total = int(getattr(msg, "total", 0) or 0)
+    mission_id = int(getattr(msg, "mission_id", 0) or 0)
+    return MissionCurrent(seq=int(msg.seq), total=0 if total == UINT16_UNKNOWN else (total or None),
+                          mission_id=mission_id or None)
 
 
 def decode_mission_item_reached(msg: Any) -> MissionItemReached:

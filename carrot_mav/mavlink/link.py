@@ -67,7 +67,7 @@ class Link:
     """A MAVLink 2 connection to one autopilot. Build it with ``Link.connect``."""
 
     def __init__(
-        self, conn: Any, *, url: str, target_system: int | None, target_component: int,
+        self, conn: Any, *, url: str, target_system: int | None, target_component: int | None,
         heartbeat_period_s: float, heartbeat_timeout_s: float, clock: Callable[[], float],
         tlog: BinaryIO | None, signed: bool,
     ) -> None:
@@ -86,13 +86,14 @@ class Link:
     @classmethod
     def connect(
         cls, url: str, *, source_system: int = 255, source_component: int = 191,
-        target_system: int | None = None, target_component: int = 1, signing_key: bytes | None = None,
+        target_system: int | None = None, target_component: int | None = None, signing_key: bytes | None = None,
         heartbeat_period_s: float = 1.0, heartbeat_timeout_s: float = 3.0,
         tlog_path: str | Path | None = None, clock: Callable[[], float] = time.monotonic,
     ) -> Link:
         """Open ``url`` (pymavlink connection string: udpin:, udpout:, tcp:, a serial device).
 
-        ``target_system`` None locks onto the first autopilot heartbeat. With
+        ``target_system`` / ``target_component`` None: the first autopilot heartbeat heard
+        (any system, any component) fixes it; other autopilots heard are warned about. With
         ``signing_key`` (32 bytes) outgoing packets are signed and incoming packets
         that are unsigned or wrongly signed are dropped.
         """
@@ -152,8 +153,8 @@ class Link:
         return self.state.target_system
 
     @property
-    def target_component(self) -> int:
-        """The autopilot's component id."""
+    def target_component(self) -> int | None:
+        """The autopilot's component id (None until its heartbeat is heard, unless given)."""
         return self.state.target_component
 
     @property

@@ -6,15 +6,20 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
 - BAD_DATA (garbage, bad CRC, unknown id, bad or missing signature when signing is
   on) is counted (``bad_data`` / ``bad_signature``) and dropped;
 - the first autopilot heartbeat (not a GCS, not an onboard controller, not
-  MAV_AUTOPILOT_INVALID, from the autopilot component, 1 by default) fixes the target
-  system; packets from any other system or component, or addressed to someone else,
-  are counted as ``foreign`` and dropped;
+  MAV_AUTOPILOT_INVALID) of the wanted system and component (any, by default) fixes the
+  target; packets from any other system or component, or addressed to someone else,
+  are counted as ``foreign`` and dropped. Other autopilots heard (``other_autopilots``)
+  are warned about once each; other onboard controllers' heartbeats and setpoints
+  (``controllers_heard``: who -> when) and MISSION_ACKs the vehicle sent to someone else
+  (``foreign_mission_acks``) are remembered, for the companion to notice a second
+  controller or ground station;
 - decoded values (carrot_mav.mavlink.telemetry) become ``latest[name]``; impossible ones are
   counted as ``bad_values`` and dropped;
-- a ``time_boot_ms`` that goes back by more than 1 s to under half its last value is a
-  vehicle reboot (``reboots``), which forgets the latest HOME_POSITION and HEARTBEAT (its
-  mode is unknown until it says); UDP reordering at a fake vehicle's speed-up does not
-  look like one. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
+- a ``time_boot_ms`` that starts again (``carrot_mav.core.vehicle_clock``: back by more
+  than 1 s to under half its last value, to no more than the vehicle could have counted
+  since, confirmed by the next sample) is a vehicle reboot (``reboots``), which forgets the
+  latest HOME_POSITION and HEARTBEAT (its mode is unknown until it says); UDP reordering
+  at a fake vehicle's speed-up does not look like one, nor does a jump ahead and back. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
   one comes back (``link_losses``).
 
 Pymavlink's message objects are read, never changed: ``decoded`` counts the values
@@ -28,13 +33,16 @@ import logging
 from dataclasses import dataclass
 from typing import Any
 
+from carrot_mav.core.vehicle_clock import Tick, VehicleClock
 from carrot_mav.mavlink import telemetry
 from carrot_mav.mavlink.decoders import StatusText
 
 log = logging.getLogger("carrot_mav.mavlink.link")
 
-REBOOT_BACKSTEP_S = 1.0
-"""A ``time_boot_ms`` must go back by more than this [s] (and under half) to be a reboot."""
+SETPOINT_MESSAGES = frozenset({"SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT",
+                               "SET_ATTITUDE_TARGET"})
+"""Messages that only a controller sends: seen from someone else, they are another controller's."""
+MAV_MISSION_ACCEPTED = 0
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -65,13 +73,16 @@ class LinkState:
         source_system: int,
         source_component: int,
         target_system: int | None = None,
-        target_component: int = 1,
+        target_component: int | None = None,
         heartbeat_timeout_s: float = 3.0,
     ) -> None:
         self.source_system = source_system
         self.source_component = source_component
-        self.target_system = target_system
-        self.target_component = target_component
+        locked = target_system is not None and target_component is not None
+        self.wanted = (target_system, target_component)
+        """(system, component) asked for; None = any."""
+        self.target_system = target_system if locked else None
+        self.target_component = target_component if locked else None
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.vehicle: telemetry.VehicleInfo | None = None
         self.vehicle_lost = False
@@ -82,7 +93,13 @@ class LinkState:
         self.counts = dict.fromkeys(LinkStats.__slots__, 0)
         self.decoded = 0
         """Values stored in ``latest`` so far (a sequence number: it grows by one per decoded message)."""
-        self._last_boot_s: float | None = None
+        self.other_autopilots: set[tuple[int, int]] = set()
+        """Autopilots heard other than the target: (system, component)."""
+        self.controllers_heard: dict[tuple[int, int], float] = {}
+        """Other onboard controllers (heartbeat or setpoints) -> ``now_s`` when last heard."""
+        self.foreign_mission_acks = 0
+        """Accepting MISSION_ACKs the vehicle sent to someone else (an upload not ours)."""
+        self.clock = VehicleClock()
 
     @property
     def stats(self) -> LinkStats:
@@ -120,6 +137,7 @@ class LinkState:
             self._consider_autopilot(msg)
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         if src != (self.target_system, self.target_component) or not self._addressed_to_us(msg):
+            self._note_foreign(kind, msg, src, now_s)
             self.count("foreign")
             return False
         if kind in telemetry.DECODERS and not self._update(kind, msg, now_s):
@@ -129,8 +147,34 @@ class LinkState:
 
     def _consider_autopilot(self, msg: Any) -> None:
         beat = telemetry.decode_heartbeat(msg)
-        if beat.is_autopilot_candidate and beat.component_id == self.target_component:
-            self.target_system = beat.system_id
+        system, component = self.wanted
+        if beat.is_autopilot_candidate and system in (None, beat.system_id) and component in (None, beat.component_id):
+            self.target_system, self.target_component = beat.system_id, beat.component_id
+
+    def _note_foreign(self, kind: str, msg: Any, src: tuple[int, int], now_s: float) -> None:
+        """Remember who else is on the link: other autopilots, other controllers, others' uploads."""
+        if src == (self.source_system, self.source_component):
+            return
+        if kind == "HEARTBEAT":
+            try:
+                beat = telemetry.decode_heartbeat(msg)
+            except (ValueError, TypeError, AttributeError):
+                return
+            if beat.is_autopilot_candidate and src not in self.other_autopilots:
+                self.other_autopilots.add(src)
+                log.warning("another autopilot on the link: system %d component %d (%s; choose with "
+                            "--target-system / --target-component)", *src,
+                            f"flying {self.target_system}/{self.target_component}" if self.target_system
+                            is not None else "not the one asked for")
+            elif beat.mav_type == telemetry.MAV_TYPE_ONBOARD_CONTROLLER:
+                self.controllers_heard[src] = now_s
+        elif kind in SETPOINT_MESSAGES:
+            self.controllers_heard[src] = now_s
+        elif (kind == "MISSION_ACK" and src == (self.target_system, self.target_component)
+              and getattr(msg, "type", None) == MAV_MISSION_ACCEPTED):
+            self.foreign_mission_acks += 1
+            log.warning("the vehicle accepted a mission upload from system %s component %s",
+                        getattr(msg, "target_system", "?"), getattr(msg, "target_component", "?"))
 
     def _addressed_to_us(self, msg: Any) -> bool:
         system = getattr(msg, "target_system", 0)
@@ -153,7 +197,7 @@ class LinkState:
             log.info("vehicle: %s", value.text)
         boot_s = getattr(value, "time_boot_s", None)
         if boot_s is not None:
-            self._track_boot(boot_s)
+            self._track_boot(boot_s, now_s)
         self.latest[kind] = value
         self.received_at_s[kind] = now_s
         self.decoded += 1
@@ -173,13 +217,10 @@ class LinkState:
             self.count("link_losses")
             log.warning("vehicle heartbeat back after %.1f s", self.age_s("HEARTBEAT", now_s))
 
-    def _track_boot(self, boot_s: float) -> None:
-        last = self._last_boot_s
-        rebooted = last is not None and boot_s < last - REBOOT_BACKSTEP_S and boot_s < 0.5 * last
-        if rebooted:
+    def _track_boot(self, boot_s: float, now_s: float) -> None:
+        last = self.clock.newest
+        if self.clock.observe(boot_s, now_s) is Tick.RESTART:
             self.count("reboots")
             for stale in ("HOME_POSITION", "HEARTBEAT"):  # its home and mode are unknown until it says again
                 self.latest.pop(stale, None)
-            log.warning("vehicle rebooted (time_boot %.1f s -> %.1f s)", last, boot_s)
-        if last is None or boot_s > last or rebooted:
-            self._last_boot_s = boot_s
+            log.warning("vehicle rebooted (time_boot %.1f s -> %.1f s)", last[0] if last else 0.0, boot_s)

@@ -20,6 +20,12 @@ restarted vehicle's first heartbeat, in its boot mode, may come before the telem
 shows the restart, so a lost GUIDED ends the flight only after ``MODE_LOSS_GRACE_S`` with no
 restart seen (setpoints stop at once either way).
 
+Only telemetry the plausibility gate accepts reaches the law (carrot_mav.app.trusted): a
+refused sample never steps the sequencer, and a run of them is stale telemetry. A mission
+changed under the companion (carrot_mav.core.mission_watch) pauses it while the mission is
+read again (carrot_mav.app.mission_guard); with ``take_control`` it refuses to start when the
+vehicle is already in GUIDED with another controller there.
+
 This module owns the loop and its states; the set-up steps, the sample read from the link and
 the hand-over are carrot_mav.app.session; the record, log rows and summary are
 carrot_mav.app.flight_record.
@@ -33,24 +39,25 @@ import sys
 from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
+from carrot_mav.app.mission_guard import other_controller, reread_mission
 from carrot_mav.app.profiles import ProfileSender, resolve_profile
 from carrot_mav.app.session import (
     GUIDED,
     RESYNC_TIMEOUT_S,
     FlyOptions,
     current_mode,
-    find_origin,
     hand_back,
     planning_choice,
-    read_sample,
     request_streams,
     wait_until,
 )
+from carrot_mav.app.trusted import TrustedTelemetry, trusted_origin
 from carrot_mav.core.errors import CarrotMavError
+from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, plan_outline
 from carrot_mav.core.follower import Follower
-from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
 from carrot_mav.core.mission import Mission
+from carrot_mav.core.mission_watch import MissionWatch
 from carrot_mav.core.modes import arduplane_mode_name
 from carrot_mav.files.config import Config, law_choice
 from carrot_mav.files.flightlog import FlightLogWriter
@@ -86,11 +93,15 @@ class Companion:
         self.profile = ""
         self.sender: ProfileSender | None = None
         self.log_csv: Path | None = None
-        self._start: PointNE | None = None
-        self._start_alt = 0.0
+        self.outline: PlanOutline | None = None
+        self.trusted = TrustedTelemetry(config.plausibility_limits, stale_s=config.companion.stale_timeout_s)
+        self.watch = MissionWatch()
+        self.watch.expect(link.state.foreign_mission_acks)
+        self.control_taken = False
+        """GUIDED was asked for or found: from here on a failure hands back (``fly``)."""
+        self._mission_current = None
         self._paused_since: float | None = None
         self._last_sample_boot_s = -math.inf
-        self._time_offset_s = 0.0  # added to the vehicle's boot time: grows at each restart
         self._reboots_seen = 0
         self._mode_lost_since: float | None = None
         self.resyncs = 0
@@ -110,9 +121,9 @@ class Companion:
                                     trim_limit=self.config.companion.turn_trim_limit)
         request_streams(self.link, self.config.companion.rate_hz)
         self.state = "waiting for position"
-        wait_until(self.link, lambda: self.link.position is not None,
-                   self.config.companion.heartbeat_timeout_s, "no GLOBAL_POSITION_INT from the vehicle")
-        self.origin = find_origin(self.link, self.mission)
+        wait_until(self.link, lambda: self.trusted.update(self.link) or self.trusted.position is not None,
+                   self.config.companion.heartbeat_timeout_s, "no plausible GLOBAL_POSITION_INT from the vehicle")
+        self.origin = trusted_origin(self.link, self.mission, self.trusted)
 
     def _mode(self) -> int | None:
         return current_mode(self.link)
@@ -120,11 +131,17 @@ class Companion:
     def wait_guided(self) -> None:
         """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it."""
         self.state = "waiting for guided"
+        other = other_controller(self.link, self.link.now())
+        if self.options.take_control and self._mode() == GUIDED and other is not None:
+            raise CarrotMavError(f"refusing to take control: the vehicle is already in GUIDED and another "
+                                 f"controller is there ({other})")
         if self.options.take_control and self._mode() != GUIDED:
+            self.control_taken = True
             self.link.set_mode(GUIDED)
         log.info("waiting for GUIDED (now %s)", self._mode_name())
         wait_until(self.link, lambda: self._mode() == GUIDED, self.options.wait_guided_s,
                    "the vehicle did not enter GUIDED")
+        self.control_taken = True
 
     # -- the loop -----------------------------------------------------------------------
 
@@ -144,7 +161,11 @@ class Companion:
                     return
                 msg = self._newest(self.link.recv(0.05))
                 self._watch_reboot()
-                if self.link.age_s("GLOBAL_POSITION_INT") > stale_s or self.link.vehicle_lost:
+                fresh = self.trusted.update(self.link)
+                if self._mission_changed() and not self._reread_mission():
+                    self.record.stop_reason = "mission changed"
+                    return
+                if self.trusted.position_age_s(self.link.now()) > stale_s or self.link.vehicle_lost:
                     self._pause("telemetry stale")
                     continue
                 mode = self._mode()  # None: not known since a restart
@@ -157,7 +178,7 @@ class Companion:
                 if self._mode_lost_since is not None:  # GUIDED is back, but no restart explained its loss
                     self.record.stop_reason = "pilot took control"
                     return
-                if msg is None or msg.get_type() != "GLOBAL_POSITION_INT":
+                if msg is None or msg.get_type() != "GLOBAL_POSITION_INT" or not fresh:
                     continue
                 if self._step(writer) and self.options.exit_on_complete:
                     self.record.stop_reason = "complete"
@@ -222,8 +243,6 @@ class Companion:
             return
         self._reboots_seen = self.link.reboot_count
         self._mode_lost_since = None  # the restart, not a pilot, changed the mode
-        if math.isfinite(self._last_sample_boot_s):
-            self._time_offset_s = self._last_sample_boot_s  # the vehicle's clock starts again; ours goes on
         log.warning("the vehicle restarted: asking for the streams again")
         if self.sender is not None:
             self.sender.forget()
@@ -242,18 +261,40 @@ class Companion:
         if resync_mission(self.link, self.mission.items, self.options.resync, keeps_home=keeps_home,
                           timeout_s=RESYNC_TIMEOUT_S):
             self.resyncs += 1
+        self.watch.expect(self.link.state.foreign_mission_acks)
+
+    def _mission_changed(self) -> bool:
+        current = self.link.latest.get("MISSION_CURRENT")
+        acks = self.link.state.foreign_mission_acks
+        if current is self._mission_current and acks == self.watch.acks_seen:
+            return False
+        self._mission_current = current
+        return self.watch.observe(total=getattr(current, "total", None),
+                                  mission_id=getattr(current, "mission_id", None), foreign_acks=acks)
+
+    def _reread_mission(self) -> bool:
+        """The mission changed under the companion: no setpoints while it is read again."""
+        self._pause("mission changed")
+        log.warning("the vehicle's mission changed (not by this companion): reading it again")
+        vehicle = self.link.vehicle
+        ok = reread_mission(self.link, self.mission.items, self.options.resync,
+                            keeps_home=vehicle is not None and vehicle.keeps_own_home, timeout_s=RESYNC_TIMEOUT_S)
+        self.watch.expect(self.link.state.foreign_mission_acks)
+        self._mission_current = self.link.latest.get("MISSION_CURRENT")
+        return ok
 
     def _step(self, writer: FlightLogWriter | None) -> bool:
-        sample = read_sample(self.link, self.origin, time_offset_s=self._time_offset_s,
-                             stale_s=self.config.companion.stale_timeout_s)
+        sample = self.trusted.sample(self.origin, self.link.now(), self.config.companion.stale_timeout_s)
         if sample.time_s <= self._last_sample_boot_s:
             return False  # a duplicate or reordered packet: nothing new to act on
         self._last_sample_boot_s = sample.time_s
         self._resume_bookkeeping()
         if self.follower is None:
-            self._start, self._start_alt = sample.position, sample.alt_m
             self.follower = Follower(self.mission, self.origin, self.choice,
                                      start=sample.position, start_alt_m=sample.alt_m)
+            self.outline = plan_outline(self.mission, self.origin, self.choice.settings, sample.position,
+                                        sample.alt_m)
+            self.record.tracking = RunningTracking(self.outline.shapes)
             log.info("following from (%.1f, %.1f) m", sample.position.north_m, sample.position.east_m)
         out = self.follower.step(sample)
         sent = self.sender.send(sample, out)
@@ -263,7 +304,7 @@ class Companion:
     def _record(self, sample, out, sent, writer: FlightLogWriter | None) -> None:
         self.record.add(sample, out.guidance.xtrack_m, self.link.now())
         if writer is not None:
-            writer.write(log_row(sample, out, sent, self.link.position, mode=self._mode_name(),
+            writer.write(log_row(sample, out, sent, self.trusted.position, mode=self._mode_name(),
                                  profile=self.profile))
         self._status(out)
 
@@ -276,7 +317,7 @@ class Companion:
             return
         self._last_status = now
         end = out.leg.end_point
-        pos = self.link.position
+        pos = self.trusted.position
         north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self.origin)
         text = status_text(out, self.follower.sequencer.legs_completed,
                            math.hypot(end.north_m - north, end.east_m - east),
@@ -295,11 +336,12 @@ class Companion:
 
     def summary(self) -> dict:
         """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""
-        legs = []
-        if self.origin is not None and self._start is not None:
-            legs = list(plan_legs(self.mission, self.origin, self.choice.settings, self._start,
-                                  self._start_alt).legs)
-        return flight_summary(self.record, legs, self.follower.sequencer if self.follower is not None else None,
-                              profile=self.profile, log_csv=str(self.log_csv) if self.log_csv else None,
-                              setpoints_sent=self.sender.sent if self.sender else 0,
-                              mission_resyncs=self.resyncs, link_stats=self.link.stats.as_dict())
+        summary = flight_summary(self.record, self.outline,
+                                 self.follower.sequencer if self.follower is not None else None,
+                                 profile=self.profile, log_csv=str(self.log_csv) if self.log_csv else None,
+                                 setpoints_sent=self.sender.sent if self.sender else 0,
+                                 mission_resyncs=self.resyncs, link_stats=self.link.stats.as_dict())
+        state = self.link.state
+        summary.update(rejected_samples=self.trusted.rejected, mission_changes=self.watch.changes,
+                       other_autopilots=[f"{s}/{c}" for s, c in sorted(state.other_autopilots)])
+        return summary

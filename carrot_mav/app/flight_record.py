@@ -2,6 +2,10 @@
 log's row for a step, the status line, and the summary (DESIGN.md keys plus the companion's
 own: profile, pauses, skipped samples, link counters).
 
+The record is flat in memory whatever the flight's length: running sums and maxima
+(carrot_mav.core.flight_metrics), and the summary lists at most ``SUMMARY_LIST_MAX`` waypoints
+and notes (with their full counts).
+
 Pure bookkeeping: the caller (carrot_mav.app.companion) passes in the clock readings and
 the link's state; nothing here reads the link.
 """
@@ -10,29 +14,21 @@ from __future__ import annotations
 
 import math
 import resource
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-
 from carrot_mav.app.profiles import SentCommand
+from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, bounded
 from carrot_mav.core.follower import Sample, StepOutput
-from carrot_mav.core.legs import Leg
-from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.files.flightlog import leg_columns
-
-_NO_METRICS = {"final_xtrack_m": None, "xtrack_rms_m": None, "xtrack_max_m": None, "path_rms_m": None,
-               "path_max_m": None}
 
 
 @dataclass
 class FlightRecord:
-    """What the loop measured, for the summary (times in vehicle seconds, walls in link seconds)."""
+    """What the loop measured, for the summary (times in vehicle seconds, walls in link seconds);
+    ``tracking`` is replaced, with the planned path's shapes, when following starts."""
 
-    xtrack_m: list[float] = field(default_factory=list)
-    north_m: list[float] = field(default_factory=list)
-    east_m: list[float] = field(default_factory=list)
+    tracking: RunningTracking = field(default_factory=lambda: RunningTracking(()))
     first_time_s: float | None = None
     last_time_s: float | None = None
     first_wall_s: float | None = None
@@ -48,9 +44,7 @@ class FlightRecord:
             self.first_wall_s = wall_s
         self.last_time_s = sample.time_s
         self.last_wall_s = wall_s
-        self.xtrack_m.append(xtrack_m)
-        self.north_m.append(sample.position.north_m)
-        self.east_m.append(sample.position.east_m)
+        self.tracking.add(xtrack_m, sample.position.north_m, sample.position.east_m)
 
 
 def log_row(sample: Sample, out: StepOutput, sent: SentCommand, position: Any, *, mode: str,
@@ -78,23 +72,23 @@ def status_text(out: StepOutput, legs_completed: int, to_go_m: float, *, mode: s
             f"{mode}  {profile}")
 
 
-def flight_summary(record: FlightRecord, legs: Sequence[Leg], sequencer, *, profile: str,
+def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer, *, profile: str,
                    log_csv: str | None, setpoints_sent: int, mission_resyncs: int,
                    link_stats: dict) -> dict:
-    """The flight's summary; ``legs`` are the planned legs from where following started
-    (empty when it never started), ``sequencer`` the follower's (None likewise)."""
+    """The flight's summary; ``outline`` is the planned path from where following started
+    (None when it never started), ``sequencer`` the follower's (None likewise)."""
     rec, seq = record, sequencer
-    xtrack = np.asarray(rec.xtrack_m, dtype=float)
-    path = distance_to_path(np.asarray(rec.north_m), np.asarray(rec.east_m), planned_shapes(list(legs)))
-    metrics = tracking_summary(xtrack, path) if xtrack.size else dict(_NO_METRICS)
-    metrics.pop("capture_step", None)
+    reached, reached_count = bounded(seq.reached if seq else [])
+    notes, notes_count = bounded(seq.notes if seq else [])
     return {
         "completed": bool(seq.complete) if seq else False,
-        "legs_total": len(legs),
+        "legs_total": outline.legs_total if outline else 0,
+        "legs_total_bounded": bool(outline.bounded) if outline else False,
         "legs_completed": seq.legs_completed if seq else 0,
         "flight_time_s": (rec.last_time_s - rec.first_time_s) if rec.first_time_s is not None else 0.0,
-        **metrics,
-        "waypoints_reached": list(seq.reached) if seq else [],
+        **rec.tracking.summary(),
+        "waypoints_reached": reached,
+        "waypoints_reached_count": reached_count,
         "jump_capped": bool(seq.capped) if seq else False,
         "profile": profile,
         "log_csv": log_csv,
@@ -106,5 +100,6 @@ def flight_summary(record: FlightRecord, legs: Sequence[Leg], sequencer, *, prof
         "setpoints_sent": setpoints_sent,
         "mission_resyncs": mission_resyncs,
         "link": link_stats,
-        "notes": list(seq.notes) if seq else [],
+        "notes": notes,
+        "notes_count": notes_count,
     }

@@ -32,6 +32,7 @@ RESYNC_TIMEOUT_S = 30.0
 RESYNC_MODES = ("none", "upload", "check")  # see carrot_mav.mavlink.mission_transfer.resync_mission
 ARDUPILOT_TURN_EFFICIENCY = 0.74
 """Achieved / ideal turn rate of a real ArduPlane at a held bank (AUTOPILOTS.md)."""
+MISSION_CURRENT_HZ = 1.0
 _AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
 
 
@@ -84,10 +85,12 @@ def wait_until(link, ready: Callable[[], bool], timeout_s: float, what: str) -> 
 
 def request_streams(link, rate_hz: float) -> None:
     """Ask for the telemetry, and the heartbeat too, at the control rate [Hz] (so that a
-    pilot's mode change is seen within a period)."""
+    pilot's mode change is seen within a period); MISSION_CURRENT at ``MISSION_CURRENT_HZ``
+    (its item count shows a mission changed under the companion)."""
     report = link.request_streams(rate_hz)
     log.info("streams: %s", report.as_dict() if hasattr(report, "as_dict") else report)
     link.request_streams(rate_hz, ("HEARTBEAT",), measure_s=0.0)
+    link.request_streams(MISSION_CURRENT_HZ, ("MISSION_CURRENT",), measure_s=0.0)
 
 
 def find_origin(link, mission: Mission) -> GeoPoint:

@@ -17,20 +17,21 @@ class MissionWatch:
     def __init__(self) -> None:
         self.total: int | None = None
         self.mission_id: int | None = None
-        self._acks_seen = 0
+        self.acks_seen = 0
+        """The link's count of others' accepted uploads when last fed."""
         self.changes = 0
 
     def expect(self, foreign_acks: int) -> None:
         """The companion has just made (uploaded) or read the mission: learn it afresh;
         ``foreign_acks`` is the link's count of others' accepted uploads so far."""
         self.total = self.mission_id = None
-        self._acks_seen = foreign_acks
+        self.acks_seen = foreign_acks
 
     def observe(self, *, total: int | None, mission_id: int | None, foreign_acks: int) -> bool:
         """Feed one MISSION_CURRENT's count and checksum (None = not given) and the link's
         count of others' accepted uploads; True when the mission changed since ``expect``."""
-        changed = foreign_acks > self._acks_seen
-        self._acks_seen = foreign_acks
+        changed = foreign_acks > self.acks_seen
+        self.acks_seen = foreign_acks
         if total is not None:
             changed |= self.total is not None and total != self.total
             self.total = total

@@ -15,6 +15,7 @@ from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.app.session import FlyOptions
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
+from carrot_mav.core.mission_ranges import flight_problems
 from carrot_mav.core.pilot import LAWS
 from carrot_mav.files.config import SCHEMA, Config, load_config
 
@@ -57,6 +58,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="stop when the mission is complete (default: keep orbiting the last point)")
     parser.add_argument("--resume-after-pilot", action="store_true",
                         help="resume following when GUIDED comes back after a pilot's mode change")
+    parser.add_argument("--target-system", type=int, metavar="N",
+                        help="the autopilot's system id (default: the first autopilot heard)")
+    parser.add_argument("--target-component", type=int, metavar="N",
+                        help="the autopilot's component id (default: any)")
+    parser.add_argument("--source-system", type=int, default=255, metavar="N",
+                        help="our MAVLink system id (default 255)")
+    parser.add_argument("--source-component", type=int, metavar="N",
+                        help="our MAVLink component id (default: config companion.component_id, 191, "
+                             "an onboard computer's)")
     add_flight_args(parser)
     parser.set_defaults(func=run)
 
@@ -109,12 +119,26 @@ def run(args: argparse.Namespace) -> int:
                          resume_after_pilot=config.companion.resume_after_pilot,
                          max_flight_s=args.max_flight_s, out_dir=out_dir,
                          status_line=sys.stderr.isatty() and not args.json)
-    summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key)
+    ids = link_ids(args, config)
+    summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key, ids=ids)
     return report(summary, args.json_out if args.json else None, out_dir, args.mission or "vehicle mission")
 
 
+def link_ids(args: argparse.Namespace, config: Config) -> dict:
+    """``Link.connect``'s source and target ids from the flags (checked: exit 2 when out of range)."""
+    ids = {"source_system": getattr(args, "source_system", 255),
+           "source_component": getattr(args, "source_component", None) or config.companion.component_id,
+           "target_system": getattr(args, "target_system", None),
+           "target_component": getattr(args, "target_component", None)}
+    for name, value in ids.items():
+        low = 1 if name.endswith("system") else 0
+        if value is not None and not low <= value <= 255:
+            raise UsageError(f"--{name.replace('_', '-')} must be in [{low}, 255], got {value}")
+    return ids
+
+
 def fly_session(url: str, mission: Mission | None, config: Config, options: FlyOptions, *, upload: bool,
-                signing_key: bytes | None = None) -> dict:
+                signing_key: bytes | None = None, ids: dict | None = None) -> dict:
     """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
     from carrot_mav.mavlink.link import Link
     from carrot_mav.mavlink.mission_transfer import download_mission, upload_and_verify
@@ -123,7 +147,8 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
     previous = signal.signal(signal.SIGTERM, _terminate)
-    link = Link.connect(url, source_component=config.companion.component_id, signing_key=signing_key,
+    ids = ids if ids is not None else {"source_component": config.companion.component_id}
+    link = Link.connect(url, **ids, signing_key=signing_key,
                         heartbeat_timeout_s=3.0,
                         tlog_path=out_dir / "flight.tlog" if out_dir is not None else None)
     try:
@@ -138,6 +163,10 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         resync = "upload" if upload else "check" if mission is None else "none"
         if mission is None:
             items = download_mission(link)
+            problems = flight_problems(items)
+            if problems:
+                raise ProtocolError(f"the vehicle's mission cannot be flown ({len(problems)} bad item(s)): "
+                                    f"{problems[0]}; nothing was sent, control not taken")
             mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
             log.info("flying the vehicle's mission (%d items)", len(items))
         companion = Companion(link, mission, config, replace(options, resync=resync))
@@ -150,6 +179,7 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
 
 
 def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
+    error = None
     try:
         companion.prepare(vehicle)
         companion.wait_guided()
@@ -157,10 +187,19 @@ def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:
     except KeyboardInterrupt:
         companion.record.stop_reason = "interrupted"
         log.info("interrupted: no more setpoints")
+    except Exception as exc:  # noqa: BLE001 - once GUIDED is taken, nothing escapes without the hand-back
+        if not companion.control_taken:
+            raise
+        log.exception("internal error after taking control: no more setpoints, handing back")
+        companion.record.stop_reason = "internal-error"
+        error = f"{type(exc).__name__}: {exc}"
     if companion.options.status_line:
         sys.stderr.write("\n")
     companion.hand_back()
-    return companion.summary()
+    summary = companion.summary()
+    if error is not None:
+        summary["error"] = error
+    return summary
 
 
 def report(summary: dict, json_out: JsonOutput | None, out_dir: Path | None, mission_name: str) -> int:
@@ -179,4 +218,6 @@ def report(summary: dict, json_out: JsonOutput | None, out_dir: Path | None, mis
         print_summary({"mission": mission_name, **summary})
         sys.stdout.write(f"  profile: {summary['profile']}  paused {summary['paused_s']:.1f} s  "
                          f"stop: {summary['stop_reason']}\n")
+    if summary.get("stop_reason") == "internal-error":
+        return EXIT_FAILED
     return EXIT_OK if summary["completed"] else EXIT_FAILED

@@ -1,0 +1,59 @@
+"""Who else is flying the vehicle: another controller's setpoints before taking control, and
+a mission changed under the companion (a second ground station uploading mid-flight).
+
+``other_controller`` names another onboard controller the link heard recently (its
+heartbeat, or setpoints of someone else's that a router forwarded): with ``--take-control``
+the companion refuses to start when the vehicle is already in GUIDED and one is there.
+``reread_mission`` is what the companion does when ``carrot_mav.core.mission_watch`` says
+the vehicle's mission changed: read it again; the flight goes on if it is still the one
+flown, or (when the companion uploaded it, resync "upload") once it is uploaded again and
+verified; otherwise it is no longer the vehicle's mission and the flight ends.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+
+from carrot_mav.core.errors import LinkTimeout, ProtocolError
+from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_transfer import compare_missions, download_mission, upload_and_verify
+
+log = logging.getLogger(__name__)
+
+CONTROLLER_RECENT_S = 5.0
+"""Another controller heard within this many wall seconds is "there"."""
+
+
+def other_controller(link, now_s: float, recent_s: float = CONTROLLER_RECENT_S) -> str | None:
+    """"system S component C" of another onboard controller heard lately, or None."""
+    heard = [src for src, at in link.state.controllers_heard.items() if now_s - at <= recent_s]
+    if not heard:
+        return None
+    return ", ".join(f"system {s} component {c}" for s, c in sorted(heard))
+
+
+def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_home: bool,
+                   timeout_s: float = 30.0) -> bool:
+    """Read the vehicle's mission again after it changed under the companion; True when the
+    flight can go on with ``items`` (see the module docstring). Never raises for the link."""
+    try:
+        held = download_mission(link, timeout_s=timeout_s)
+    except (LinkTimeout, ProtocolError) as exc:
+        log.error("could not read the changed mission: %s", exc)
+        return False
+    differences = compare_missions(items, held, keeps_home=keeps_home)
+    if not differences:
+        log.info("the vehicle still holds the mission being flown: following on")
+        return True
+    log.warning("the vehicle's mission is not the one being flown (%s)", differences[0])
+    if resync != "upload":
+        return False
+    try:
+        report = upload_and_verify(link, items, keeps_home=keeps_home, timeout_s=timeout_s)
+    except (LinkTimeout, ProtocolError) as exc:
+        log.error("uploading the mission again failed: %s", exc)
+        return False
+    if report.ok:
+        log.warning("the companion's mission uploaded again and verified (%d items): following on", report.items)
+    return bool(report.ok)

@@ -161,7 +161,8 @@ class Companion:
                     return
                 msg = self._newest(self.link.recv(0.05))
                 self._watch_reboot()
-                fresh = self.trusted.update(self.link)
+                self.trusted.update(self.link)
+                fresh = self.trusted.newest_fresh
                 if self._mission_changed() and not self._reread_mission():
                     self.record.stop_reason = "mission changed"
                     return
@@ -194,11 +195,13 @@ class Companion:
         on every old one, and see any mode change in the queue before acting."""
         if msg is None:
             return None
+        self.trusted.update(self.link)
         skipped, oldest_ms = 0, None
         for _ in range(_DRAIN_MAX):
             queued = self.link.recv(0.0)
             if queued is None:
                 break
+            self.trusted.update(self.link)
             if queued.get_type() == "GLOBAL_POSITION_INT":
                 if msg.get_type() == "GLOBAL_POSITION_INT":
                     skipped += 1

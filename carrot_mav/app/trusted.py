@@ -3,7 +3,8 @@ plausibility gate (carrot_mav.core.plausibility), and the follower's sample buil
 
 ``TrustedTelemetry.update(link)`` feeds the gate every value that is new in the link's
 ``latest`` (each decoded message is a new object, so values read while the link waited
-for an answer are judged too). The loop steps only on an accepted position that is fresh
+for an answer are judged too; the companion calls it after every message it reads, so
+each sample of a burst is judged, though it steps only on the newest). The loop steps only on an accepted position that is fresh
 by the vehicle's own clock (``update`` says so) and keeps its staleness on the wall time of
 the last such one (``position_age_s``); refused values are counted
 by kind (``rejected``) and never reach the law: a refused airspeed or attitude is treated
@@ -34,6 +35,8 @@ class TrustedTelemetry:
         self.stale_s = stale_s
         self.fresh_wall_s: float | None = None
         """Wall time [s] of the last accepted position that was fresh by the vehicle's clock."""
+        self.newest_fresh = False
+        """The newest position judged was accepted and fresh: the loop may step on it."""
         self.position: Any = None
         """The last accepted GLOBAL_POSITION_INT value (None: none yet)."""
         self.verdict: PositionVerdict | None = None
@@ -68,6 +71,7 @@ class TrustedTelemetry:
         if pos is None:
             return False
         self.verdict = self.gate.position(pos, now)
+        self.newest_fresh = False
         if not self.verdict.accepted:
             return False
         self.position = pos
@@ -75,6 +79,7 @@ class TrustedTelemetry:
             log.debug("a position %.2f s late by the vehicle's clock: not acted on", self.verdict.lag_s)
             return False
         self.fresh_wall_s = now
+        self.newest_fresh = True
         return True
 
     def position_age_s(self, now_s: float) -> float:

@@ -280,11 +280,13 @@ class Companion:
         self._pause("mission changed")
         log.warning("the vehicle's mission changed (not by this companion): reading it again")
         vehicle = self.link.vehicle
-        ok = reread_mission(self.link, self.mission.items, self.options.resync,
-                            keeps_home=vehicle is not None and vehicle.keeps_own_home, timeout_s=RESYNC_TIMEOUT_S)
+        outcome = reread_mission(self.link, self.mission.items, self.options.resync,
+                                 keeps_home=vehicle is not None and vehicle.keeps_own_home,
+                                 timeout_s=RESYNC_TIMEOUT_S)
         self.watch.expect(self.link.state.foreign_mission_acks)
         self._mission_current = self.link.latest.get("MISSION_CURRENT")
-        return ok
+        self.resyncs += outcome == "uploaded"
+        return outcome != "lost"
 
     def _step(self, writer: FlightLogWriter | None) -> bool:
         sample = self.trusted.sample(self.origin, self.link.now(), self.config.companion.stale_timeout_s)

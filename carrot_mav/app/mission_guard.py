@@ -34,26 +34,28 @@ def other_controller(link, now_s: float, recent_s: float = CONTROLLER_RECENT_S) 
 
 
 def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_home: bool,
-                   timeout_s: float = 30.0) -> bool:
-    """Read the vehicle's mission again after it changed under the companion; True when the
-    flight can go on with ``items`` (see the module docstring). Never raises for the link."""
+                   timeout_s: float = 30.0) -> str:
+    """Read the vehicle's mission again after it changed under the companion: "same" (it
+    still holds ``items``), "uploaded" (``items`` uploaded again and verified) or "lost" (the
+    flight cannot go on with ``items``; see the module docstring). Never raises for the link."""
     try:
         held = download_mission(link, timeout_s=timeout_s)
     except (LinkTimeout, ProtocolError) as exc:
         log.error("could not read the changed mission: %s", exc)
-        return False
+        return "lost"
     differences = compare_missions(items, held, keeps_home=keeps_home)
     if not differences:
         log.info("the vehicle still holds the mission being flown: following on")
-        return True
+        return "same"
     log.warning("the vehicle's mission is not the one being flown (%s)", differences[0])
     if resync != "upload":
-        return False
+        return "lost"
     try:
         report = upload_and_verify(link, items, keeps_home=keeps_home, timeout_s=timeout_s)
     except (LinkTimeout, ProtocolError) as exc:
         log.error("uploading the mission again failed: %s", exc)
-        return False
-    if report.ok:
-        log.warning("the companion's mission uploaded again and verified (%d items): following on", report.items)
-    return bool(report.ok)
+        return "lost"
+    if not report.ok:
+        return "lost"
+    log.warning("the companion's mission uploaded again and verified (%d items): following on", report.items)
+    return "uploaded"

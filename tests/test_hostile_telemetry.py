@@ -18,7 +18,6 @@ import time
 import tracemalloc
 
 import pytest
-
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from carrot_mav.app import cli

@@ -15,6 +15,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import islice
+from typing import TypeVar
 
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.legs import LegBuilder, LegDefaults
@@ -108,6 +109,9 @@ class RunningTracking:
                 "path_rms_m": math.sqrt(self._path_sq / self._n), "path_max_m": self._path_max}
 
 
-def bounded(values: Sequence, limit: int = SUMMARY_LIST_MAX) -> tuple[list, int]:
+T = TypeVar("T")
+
+
+def bounded(values: Sequence[T], limit: int = SUMMARY_LIST_MAX) -> tuple[list[T], int]:
     """The first ``limit`` entries of ``values`` and how many there were."""
     return list(values[:limit]), len(values)

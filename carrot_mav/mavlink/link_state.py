@@ -19,7 +19,8 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
   than 1 s to under half its last value, to no more than the vehicle could have counted
   since, confirmed by the next sample) is a vehicle reboot (``reboots``), which forgets the
   latest HOME_POSITION and HEARTBEAT (its mode is unknown until it says); UDP reordering
-  at a fake vehicle's speed-up does not look like one, nor does a jump ahead and back. No heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
+  at a fake vehicle's speed-up does not look like one, nor does a jump ahead and back. No
+  heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
   one comes back (``link_losses``).
 
 Pymavlink's message objects are read, never changed: ``decoded`` counts the values

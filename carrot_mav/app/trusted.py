@@ -5,8 +5,8 @@ plausibility gate (carrot_mav.core.plausibility), and the follower's sample buil
 ``latest`` (each decoded message is a new object, so values read while the link waited
 for an answer are judged too; the companion calls it after every message it reads, so
 each sample of a burst is judged, though it steps only on the newest). The loop steps only
-on an accepted position that is fresh by the vehicle's own clock (``update`` says so) and keeps its staleness on the wall time of
-the last such one (``position_age_s``); refused values are counted
+on an accepted position that is fresh by the vehicle's own clock (``update`` says so) and
+keeps its staleness on the wall time of the last such one (``position_age_s``); refused values are counted
 by kind (``rejected``) and never reach the law: a refused airspeed or attitude is treated
 as missing, a refused home as no home.
 """

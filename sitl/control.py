@@ -21,6 +21,7 @@ from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.model import AircraftState, Command, ModelParams, bank_for_accel
 from sitl.nav import heading_hold_bank, loiter_lateral_accel
 from sitl.params import Tuning
+from sitl.personality import Personality
 from sitl.vehicle_values import AttitudeSetpoint, HeadingHold, NavOutput
 
 CRUISE_THROTTLE = 0.5
@@ -41,11 +42,19 @@ def external(command: Command, state: AircraftState, course_rad: float) -> tuple
     return command, NavOutput(bank_rad=bank, desired_course_rad=course_rad, target_bearing_rad=course_rad)
 
 
-def heading_hold(state: AircraftState, tuning: Tuning, hold: HeadingHold) -> tuple[Command, NavOutput]:
-    """GUIDED_CHANGE_HEADING: bank toward the held course (or heading) within its acceleration limit."""
+def heading_hold(state: AircraftState, tuning: Tuning, hold: HeadingHold,
+                 personality: Personality) -> tuple[Command, NavOutput]:
+    """GUIDED_CHANGE_HEADING: bank toward the held course (or heading) within its acceleration
+    limit, with the personality's gain. ArduPlane (ModeGuided::update) asks for GUIDED_P times
+    the course error, limited to atan(param3 / g) and the roll limit, and knows nothing of the
+    turn efficiency: with the bank lag this P loop is slow and lightly damped, and a course
+    re-sent by a path-following law makes it weave (AUTOPILOTS.md)."""
     current = state.course_rad(tuning.wind) if hold.use_course else state.heading_rad
     error = wrap_pi(hold.target_rad - current)
-    bank = heading_hold_bank(error, hold.accel_limit_m_s2 / tuning.turn_efficiency, tuning.bank_limit_rad)
+    accel = hold.accel_limit_m_s2
+    if personality.heading_knows_efficiency:
+        accel /= tuning.turn_efficiency
+    bank = heading_hold_bank(error, accel, tuning.bank_limit_rad, gain=personality.heading_gain)
     return external(Command(bank_rad=bank), state, hold.target_rad)
 
 

@@ -4,7 +4,8 @@ This stands in for ArduPlane's navigation in the modes where the autopilot, not 
 companion, steers (LOITER, RTL, GUIDED without a setpoint, DO_REPOSITION). The loiter is
 the core's ArduPilot L1 loiter law (carrot_mav.core.l1.loiter_accel: Park, Deyst & How,
 AIAA GNC 2004, in the circle form ArduPilot's L1 controller uses), flown without memory
-(no indecision prevention); the heading hold is this vehicle's own simple P law.
+(no indecision prevention); the heading hold is a P law on the course error (gain per
+personality: ArduPlane's GUIDED_P for ``arduplane``).
 
 Frame (DESIGN.md): local north/east metres; lateral acceleration positive = right.
 Pure: no clock, no I/O.

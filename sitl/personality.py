@@ -5,12 +5,14 @@
 ``arduplane`` behaves as a real ArduPlane was measured to behave (AUTOPILOTS.md): it
 ignores yaw-rate setpoints (frame 7 only moves the altitude target), turns at about
 74 % of g tan(bank) / V, caps telemetry at 40 Hz, asks for mission items with the
-legacy MISSION_REQUEST, keeps its own home as mission item 0 and refuses MISSION_CLEAR_ALL
-while AUTO is flying the mission (AP_Mission::clear).
+legacy MISSION_REQUEST, keeps its own home as mission item 0, refuses MISSION_CLEAR_ALL
+while AUTO is flying the mission (AP_Mission::clear), and holds GUIDED_CHANGE_HEADING with
+ArduPlane's own heading controller (the ``GUIDED_P`` PID, ModeGuided::update).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -27,6 +29,10 @@ class Personality:
     wp_radius_m: default WP_RADIUS [m] (ArduPlane's is 90 m: L1 turns min(90 m, L1) early)
     clear_refused_while_running: MISSION_CLEAR_ALL is answered MAV_MISSION_ERROR while AUTO
         flies the mission (ArduPilot); otherwise it is accepted and AUTO stops and loiters
+    heading_gain: GUIDED_CHANGE_HEADING bank per course error [rad/rad]
+    heading_knows_efficiency: the heading hold asks for the bank that gives param3's lateral
+        acceleration with the airframe's turn efficiency (the generic vehicle); ArduPlane
+        limits the bank to atan(param3 / g) and turns at whatever rate that bank gives
     """
 
     name: str
@@ -38,12 +44,18 @@ class Personality:
     auto_law: str = "carrot"
     wp_radius_m: float = 30.0
     clear_refused_while_running: bool = False
+    heading_gain: float = 1.0
+    heading_knows_efficiency: bool = True
 
     @property
     def is_arduplane(self) -> bool:
         """This is the ``arduplane`` personality."""
         return self.name == "arduplane"
 
+
+ARDUPLANE_GUIDED_P = math.radians(50.0)
+"""ArduPlane's default GUIDED_P, 5000 centidegrees of bank per radian of course error, as
+[rad/rad] (ParametersG2::guidedHeading: I, D and FF 0, 5 Hz filters)."""
 
 GENERIC = Personality(
     name="generic",
@@ -64,6 +76,8 @@ ARDUPLANE = Personality(
     auto_law="l1",
     wp_radius_m=90.0,
     clear_refused_while_running=True,
+    heading_gain=ARDUPLANE_GUIDED_P,
+    heading_knows_efficiency=False,
 )
 
 PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE)}

@@ -249,7 +249,7 @@ class Vehicle:
         if mode == Mode.GUIDED and self.yaw_rate_setpoint is not None:
             return control.external(Command(turn_rate_rad_s=self.yaw_rate_setpoint[0]), state, state.heading_rad)
         if mode == Mode.GUIDED and self.heading_hold is not None:
-            return control.heading_hold(state, self.tuning, self.heading_hold)
+            return control.heading_hold(state, self.tuning, self.heading_hold, self.personality)
         clockwise = True if mode == Mode.GUIDED else self.tuning.loiter_clockwise  # ArduPlane's guided loiter
         return control.loiter(state, self.tuning, self.centre, clockwise)
 

@@ -4,7 +4,14 @@
 - ``attitude``: SET_ATTITUDE_TARGET bank angle, mask 0xC6, through ``TurnRateLoop``, with
   altitude by SET_POSITION_TARGET_GLOBAL_INT and speed by MAV_CMD_GUIDED_CHANGE_SPEED
   (ArduPlane, which ignores yaw-rate setpoints);
-- ``heading``: MAV_CMD_GUIDED_CHANGE_HEADING with the desired course and the acceleration limit.
+- ``heading``: MAV_CMD_GUIDED_CHANGE_HEADING with a shaped course and the acceleration limit.
+  The law's desired course itself is not sent: ArduPlane holds a course with its own P law
+  (bank = GUIDED_P x course error), slow and lightly damped with the roll lag, and a path law's
+  course re-sent through it weaves (AUTOPILOTS.md: a zero crossing every ~8.6 s, 3-5 per leg).
+  Instead the bank the attitude profile would command (``TurnRateLoop``) is turned into the
+  course that makes that P law ask for it: ``present course + bank / GUIDED_P``, plus the
+  course the commanded rate turns through in half a command period (the target is held
+  until the next one). The turn-rate loop's trim absorbs a GUIDED_P other than the default.
 
 ``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat.
 """
@@ -12,6 +19,7 @@
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 from carrot_mav.core.errors import CarrotMavError
@@ -22,6 +30,9 @@ log = logging.getLogger(__name__)
 
 PROFILES = ("yaw-rate", "attitude", "heading")
 _REFRESH_S = 2.0  # altitude and speed targets are re-sent this often (vehicle time)
+GUIDED_P_RAD_PER_RAD = math.radians(50.0)
+"""ArduPlane's default GUIDED_P: 5000 centidegrees of bank per radian of course error."""
+_MAX_HOLD_S = 0.5  # a gap longer than this between samples is not a command period
 
 
 class UnsupportedAutopilot(CarrotMavError):
@@ -67,6 +78,7 @@ class ProfileSender:
                                       bank_limit_rad=bank_limit_rad)
         self._alt_sent: tuple[float, float] | None = None  # (alt, vehicle time)
         self._speed_sent: tuple[float | None, float] | None = None
+        self._last_sample_s: float | None = None
         self.sent = 0
 
     def send(self, sample: Sample, out: StepOutput) -> SentCommand:
@@ -77,19 +89,31 @@ class ProfileSender:
             self.link.send_yaw_rate(rate, out.alt_m)
             command = SentCommand(yaw_rate_rad_s=rate)
         elif self.profile == "attitude":
-            self.turn_loop.observe(sample.time_s, sample.heading_rad, roll_rad=sample.roll_rad,
-                                   airspeed_m_s=sample.airspeed_m_s)
-            bank = self.turn_loop.bank_for(rate, sample.airspeed_or_ground_m_s)
+            bank = self._bank(sample, rate)
             self.link.send_bank(bank, sample.heading_rad)
             self._keep_altitude(sample, out)
             command = SentCommand(yaw_rate_rad_s=rate, bank_rad=bank)
         else:
-            self.link.change_heading(out.guidance.desired_course_rad, self.accel_limit_m_s2)
+            bank = self._bank(sample, rate)
+            self.link.change_heading(self._course_for(sample, bank, rate), self.accel_limit_m_s2)
             self._keep_altitude(sample, out)
-            command = SentCommand(yaw_rate_rad_s=rate)
+            command = SentCommand(yaw_rate_rad_s=rate, bank_rad=bank)
         self._keep_speed(sample, out)
         self.sent += 1
         return command
+
+    def _bank(self, sample: Sample, rate_rad_s: float) -> float:
+        """The bank [rad] that gives the course rate, from the turn-rate loop fed this sample."""
+        self.turn_loop.observe(sample.time_s, sample.heading_rad, roll_rad=sample.roll_rad,
+                               airspeed_m_s=sample.airspeed_m_s)
+        return self.turn_loop.bank_for(rate_rad_s, sample.airspeed_or_ground_m_s)
+
+    def _course_for(self, sample: Sample, bank_rad: float, rate_rad_s: float) -> float:
+        """``heading`` profile: the course [rad] whose error makes ArduPlane's heading P law
+        bank ``bank_rad``, led by half a command period of the commanded turn."""
+        last, self._last_sample_s = self._last_sample_s, sample.time_s
+        period = 0.0 if last is None else min(max(sample.time_s - last, 0.0), _MAX_HOLD_S)
+        return sample.course_rad + bank_rad / GUIDED_P_RAD_PER_RAD + 0.5 * period * rate_rad_s
 
     def forget(self) -> None:
         """Send the altitude and speed targets again with the next step (the vehicle restarted)."""

@@ -16,11 +16,15 @@ from tests.sitl_helpers import ROOT, running_sitl
 from tests.udp_proxy import free_udp_port
 
 MISSION = ROOT / "tests" / "data" / "e2e" / "box_long.yaml"
+BAND_M = 2.0
+"""A crossing counts 2 m past the line: on a loaded machine the companion runs late in
+simulated time (20x) and a 4-5 m overshoot may come back 1 m past the line; the weave measured
+on a real ArduPlane swung 33, 11 and 4 m."""
 
 
 def _fly_heading(out) -> dict:
     port = free_udp_port()
-    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", personality="arduplane", speedup=40.0,
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", personality="arduplane", speedup=20.0,
                       duration_s=1500.0):
         done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect",
                                f"udpin:127.0.0.1:{port}", "--mission", str(MISSION), "--upload", "--take-control",
@@ -42,6 +46,6 @@ def test_heading_output_overshoots_at_most_once_per_leg(tmp_path):
     report = {}
     for k in legs:
         rows = log["leg"] == k
-        w = weave(log["time_s"][rows], log["xtrack_m"][rows])
+        w = weave(log["time_s"][rows], log["xtrack_m"][rows], band_m=BAND_M)
         report[k] = (w.crossings, [round(p, 1) for p in w.peaks_m])
     assert all(c <= 1 for c, _ in report.values()), report

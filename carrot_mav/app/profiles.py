@@ -11,7 +11,8 @@
   Instead the bank the attitude profile would command (``TurnRateLoop``) is turned into the
   course that makes that P law ask for it: ``present course + bank / GUIDED_P``, plus the
   course the commanded rate turns through in half a command period (the target is held
-  until the next one). The turn-rate loop's trim absorbs a GUIDED_P other than the default.
+  until the next one). A GUIDED_P other than the default is learnt from the roll that comes
+  back (``HeadingGain``).
 
 ``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat.
 """
@@ -56,6 +57,43 @@ def resolve_profile(requested: str, vehicle: VehicleInfo) -> tuple[str, str]:
     return "yaw-rate", f"{vehicle.autopilot.value} autopilot: yaw-rate setpoints are the project's own contract"
 
 
+class HeadingGain:
+    """The autopilot's heading gain relative to the default GUIDED_P [-], learnt in flight: the
+    RMS ratio of measured roll to the bank the course offset asks for at the default GUIDED_P
+    (lagged by a 0.5 s roll response) over the last ~3 s of turning; banks under 3 degrees or
+    near the limit are not used. An amplitude ratio, not a correlation, so a link delay does
+    not read as a low gain. Within [0.3, 3]; 1 until a turn has been seen.
+    """
+
+    _ROLL_TAU_S = 0.5
+    _WINDOW_S = 3.0
+    _MIN_BANK_RAD = math.radians(3.0)
+    _RANGE = (0.3, 3.0)
+
+    def __init__(self, bank_limit_rad: float) -> None:
+        self.ratio = 1.0
+        self._max_bank_rad = 0.9 * bank_limit_rad
+        self._lagged = 0.0
+        self._sums = (0.0, 0.0)  # filtered roll^2, lagged^2
+        self._last_s: float | None = None
+
+    def observe(self, time_s: float, offset_rad: float, roll_rad: float | None) -> None:
+        """One step: the course offset sent now (target - course) and the roll measured now [rad]."""
+        last, self._last_s = self._last_s, time_s
+        if roll_rad is None or last is None or not 0.0 < time_s - last <= _MAX_HOLD_S:
+            return
+        dt = time_s - last
+        lagged = self._lagged
+        self._lagged += (GUIDED_P_RAD_PER_RAD * offset_rad - lagged) * dt / (self._ROLL_TAU_S + dt)
+        if not self._MIN_BANK_RAD <= abs(lagged * self.ratio) <= self._max_bank_rad:
+            return
+        w = dt / (self._WINDOW_S + dt)
+        num, den = self._sums
+        self._sums = (num + w * (roll_rad * roll_rad - num), den + w * (lagged * lagged - den))
+        low, high = self._RANGE
+        self.ratio = min(max(math.sqrt(self._sums[0] / self._sums[1]), low), high)
+
+
 @dataclass(slots=True)
 class SentCommand:
     """What a profile sent for one step (for the flight log)."""
@@ -79,6 +117,7 @@ class ProfileSender:
         self._alt_sent: tuple[float, float] | None = None  # (alt, vehicle time)
         self._speed_sent: tuple[float | None, float] | None = None
         self._last_sample_s: float | None = None
+        self.heading_gain = HeadingGain(bank_limit_rad)
         self.sent = 0
 
     def send(self, sample: Sample, out: StepOutput) -> SentCommand:
@@ -110,10 +149,12 @@ class ProfileSender:
 
     def _course_for(self, sample: Sample, bank_rad: float, rate_rad_s: float) -> float:
         """``heading`` profile: the course [rad] whose error makes ArduPlane's heading P law
-        bank ``bank_rad``, led by half a command period of the commanded turn."""
+        bank ``bank_rad`` (with its learnt gain), led by half a command period of the turn."""
         last, self._last_sample_s = self._last_sample_s, sample.time_s
         period = 0.0 if last is None else min(max(sample.time_s - last, 0.0), _MAX_HOLD_S)
-        return sample.course_rad + bank_rad / GUIDED_P_RAD_PER_RAD + 0.5 * period * rate_rad_s
+        offset = bank_rad / (GUIDED_P_RAD_PER_RAD * self.heading_gain.ratio) + 0.5 * period * rate_rad_s
+        self.heading_gain.observe(sample.time_s, offset, sample.roll_rad)
+        return sample.course_rad + offset
 
     def forget(self) -> None:
         """Send the altitude and speed targets again with the next step (the vehicle restarted)."""

@@ -98,3 +98,19 @@ def test_a_crosswind_line_is_held_by_the_integrator_and_course_steering():
     errors, _ = _fly(NORTH, AircraftState(north_m=0.0, east_m=80.0, alt_m=100.0, heading_rad=0.0,
                                           airspeed_m_s=22.0), 80.0, wind=Wind.from_meteo(10.0, math.radians(90.0)))
     assert max(abs(e) for e in errors[-200:]) < 0.5
+
+
+def test_moving_backwards_the_law_uses_the_real_ground_velocity_not_the_nose():
+    # ArduPilot falls back to a 0.1 m/s vector along the nose only below 0.1 m/s of ground
+    # speed: blown backwards at 5 m/s (course 180 deg off the heading) it steers on the
+    # real ground velocity, with L1 from 5 m/s, and commands a full turn (eta clamped at 90 deg)
+    g = L1Controller(P).follow_line(_nav(100.0, 0.0, 180.0, speed=5.0, heading_deg=0.0), NORTH, 0.0)
+    l1 = P.l1_distance_m(5.0)
+    assert abs(g.lateral_accel_m_s2) == pytest.approx(4 * 0.75 ** 2 * 5.0 ** 2 / l1, rel=1e-6)
+    assert math.hypot(g.vtp.north_m - 100.0, g.vtp.east_m) == pytest.approx(l1)
+
+
+def test_below_a_tenth_of_a_metre_per_second_the_nose_direction_is_used():
+    g = L1Controller(P).follow_line(_nav(100.0, 0.0, 180.0, speed=0.05, heading_deg=0.0), NORTH, 0.0)
+    assert g.lateral_accel_m_s2 == pytest.approx(0.0, abs=1e-9)
+    assert math.hypot(g.vtp.north_m - 100.0, g.vtp.east_m) == pytest.approx(P.l1_distance_m(0.1))

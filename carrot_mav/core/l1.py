@@ -98,12 +98,12 @@ class L1Controller:
         self._last_waypoint_s: float | None = None
 
     def _velocity(self, nav: NavState) -> tuple[float, float, float]:
-        """Ground velocity (n, e) and speed; a 0.1 m/s vector along the nose when slow or
-        moving backwards (ArduPilot's fallback)."""
+        """Ground velocity (n, e) and speed; a 0.1 m/s vector along the nose below 0.1 m/s
+        of ground speed (ArduPilot's fallback; a course far from the heading, as in a
+        headwind stronger than the airspeed, keeps the real ground velocity)."""
         speed = nav.ground_speed_m_s
         v_n, v_e = speed * math.cos(nav.course_rad), speed * math.sin(nav.course_rad)
-        forwards = abs(wrap_pi(nav.course_rad - nav.heading_rad)) < math.pi / 2
-        if speed < 0.1 or not forwards:
+        if speed < 0.1:
             speed = 0.1
             v_n, v_e = speed * math.cos(nav.heading_rad), speed * math.sin(nav.heading_rad)
         return v_n, v_e, speed

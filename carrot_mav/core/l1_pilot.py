@@ -2,8 +2,12 @@
 
 ``L1Pilot`` steers each leg with carrot_mav.core.l1's controller: a line with
 ``follow_line``, an orbit with the loiter law, and a line that leads into an orbit of the
-same item (loiter entry, RTL's line home) with that orbit's loiter law, as ArduPlane flies
-the whole item. Cross-track errors are reported as the carrot law reports them.
+same item (loiter entry, RTL's line home) as ArduPlane's ``Plane::update_loiter`` flies
+the item in AUTO: the waypoint law from the previous waypoint to the centre while more
+than ``LOITER_WAYPOINT_LAW_RADII`` radii from the centre, the loiter law inside that. The
+end of a mission (``Leg.end``: ArduPlane's RTL mode after the last item) is flown with
+the loiter law all the way, as RTL mode does. Cross-track errors are reported as the
+carrot law reports them.
 
 Waypoint switching (ArduPlane ``verify_nav_wp``), ``ArduPlaneSwitching``: a waypoint is
 reached inside ``min(WP_RADIUS, L1)`` scaled by turn / 90 degrees below a 90-degree turn
@@ -24,6 +28,12 @@ from carrot_mav.core.l1 import L1Controller, L1Params
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Cmd, Mission
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.shapes import Line
+
+LOITER_WAYPOINT_LAW_RADII = 3.0
+"""ArduPlane (``Plane::update_loiter``, AUTO and GUIDED): a loiter not yet reached is
+approached with the waypoint law from the previous waypoint while the aircraft is more
+than this many radii from its centre."""
 
 
 def leg_xtrack_m(position: PointNE, leg: Leg) -> float:
@@ -42,10 +52,10 @@ def leg_xtrack_m(position: PointNE, leg: Leg) -> float:
 
 
 def is_orbit_capture(leg: Leg, following: Leg | None) -> bool:
-    """A line that leads into an orbit of the same item (loiter entry, RTL's line home):
-    ArduPlane flies that whole item with its loiter law."""
+    """A line that leads into an orbit of the same item (loiter entry, RTL's line home, the
+    end of the mission's line home): ArduPlane flies that whole item with ``update_loiter``."""
     return (leg.line is not None and following is not None and following.orbit is not None
-            and following.item_seq == leg.item_seq and following.reaches_item)
+            and following.item_seq == leg.item_seq and (following.reaches_item or (leg.end and following.end)))
 
 
 class L1Pilot:
@@ -62,7 +72,13 @@ class L1Pilot:
         assert leg.line is not None
         if is_orbit_capture(leg, following):
             assert following is not None and following.orbit is not None
-            g = self.controller.follow_orbit(nav, following.orbit, time_s)
+            orbit = following.orbit
+            c, p = orbit.centre, nav.position
+            far = math.hypot(p.north_m - c.north_m, p.east_m - c.east_m) > LOITER_WAYPOINT_LAW_RADII * orbit.radius_m
+            if far and not leg.end:
+                g = self.controller.follow_line(nav, Line(start=leg.line.start, end=c), time_s)
+            else:
+                g = self.controller.follow_orbit(nav, orbit, time_s)
         else:
             g = self.controller.follow_line(nav, leg.line, time_s)
         return Guidance(yaw_rate_rad_s=g.yaw_rate_rad_s, lateral_accel_m_s2=g.lateral_accel_m_s2,

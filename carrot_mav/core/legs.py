@@ -66,6 +66,8 @@ class Leg:
     exit_value: turns [-], seconds [s] or altitude [m] for the orbit exits.
     acceptance_radius_m: line legs end inside this distance of their end.
     reaches_item: finishing this leg reaches ``item_seq`` (False for the line into a loiter).
+    end: the leg flies the end of the mission after the last item (``Mission.end_of_mission``
+        "rtl": the autopilot's RTL, a line home and the orbit round it)
     """
 
     index: int
@@ -79,6 +81,7 @@ class Leg:
     exit_value: float = 0.0
     acceptance_radius_m: float = 30.0
     reaches_item: bool = True
+    end: bool = False
 
     @property
     def endless(self) -> bool:

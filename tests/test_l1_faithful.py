@@ -1,0 +1,47 @@
+"""The L1 baseline flown as ArduPlane flies mission items (issue 13): the approach to a
+loiter, leaving it, the end of a mission."""
+
+import math
+
+import pytest
+
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance import NavState
+from carrot_mav.core.l1 import L1Controller, L1Params
+from carrot_mav.core.l1_pilot import LOITER_WAYPOINT_LAW_RADII, L1Pilot
+from carrot_mav.core.legs import Leg
+from carrot_mav.core.shapes import Line, Orbit
+
+P = L1Params(period_s=17.0, damping=0.75, xtrack_i_gain=0.02, wp_radius_m=90.0, bank_limit_rad=math.radians(45.0))
+CENTRE = PointNE(north_m=2000.0, east_m=0.0)
+ORBIT = Orbit(centre=CENTRE, radius_m=100.0, clockwise=True)
+# the line from the previous waypoint (the origin) to the circle, then the loiter: one item (seq 2)
+ENTRY = Leg(index=0, kind="line", item_seq=2, alt_m=100.0,
+            line=Line(start=PointNE(north_m=0.0, east_m=0.0), end=PointNE(north_m=1900.0, east_m=0.0)),
+            reaches_item=False, acceptance_radius_m=1.0)
+LOITER = Leg(index=1, kind="orbit", item_seq=2, alt_m=100.0, orbit=ORBIT, exit="turns", exit_value=1.0)
+
+
+def _nav(n, e, course_deg, speed=22.0):
+    c = math.radians(course_deg)
+    return NavState(position=PointNE(north_m=n, east_m=e), course_rad=c, ground_speed_m_s=speed, heading_rad=c,
+                    airspeed_m_s=speed)
+
+
+def test_far_from_a_loiter_the_waypoint_law_flies_the_line_from_the_previous_waypoint():
+    # 150 m right of the track, 1500 m (15 radii) from the centre, flying parallel to the track:
+    # ArduPlane's update_waypoint(prev, centre) steers back to the track (at most 45 degrees)
+    nav = _nav(500.0, 150.0, 0.0)
+    g = L1Pilot(P).guide(nav, ENTRY, LOITER, 0.0)
+    expected = L1Controller(P).follow_line(nav, Line(start=ENTRY.line.start, end=CENTRE), 0.0)
+    assert g.lateral_accel_m_s2 == pytest.approx(expected.lateral_accel_m_s2)
+    assert g.desired_course_rad == pytest.approx(expected.desired_course_rad)
+    # the loiter law would head for the centre instead: a different command
+    loiter = L1Controller(P).follow_orbit(nav, ORBIT, 0.0)
+    assert abs(loiter.desired_course_rad - g.desired_course_rad) > math.radians(30.0)
+
+
+def test_within_three_radii_the_loiter_law_takes_over():
+    inside = _nav(CENTRE.north_m - (LOITER_WAYPOINT_LAW_RADII * 100.0 - 1.0), 20.0, 0.0)
+    g = L1Pilot(P).guide(inside, ENTRY, LOITER, 0.0)
+    assert g.lateral_accel_m_s2 == pytest.approx(L1Controller(P).follow_orbit(inside, ORBIT, 0.0).lateral_accel_m_s2)

@@ -3,6 +3,7 @@ loiter, leaving it, the end of a mission."""
 
 import math
 
+import numpy as np
 import pytest
 
 from carrot_mav.core.geo import PointNE
@@ -45,3 +46,49 @@ def test_within_three_radii_the_loiter_law_takes_over():
     inside = _nav(CENTRE.north_m - (LOITER_WAYPOINT_LAW_RADII * 100.0 - 1.0), 20.0, 0.0)
     g = L1Pilot(P).guide(inside, ENTRY, LOITER, 0.0)
     assert g.lateral_accel_m_s2 == pytest.approx(L1Controller(P).follow_orbit(inside, ORBIT, 0.0).lateral_accel_m_s2)
+
+
+def _l1_flight(rows):
+    from carrot_mav.lab.compare import law_config
+    from carrot_mav.lab.simulate import simulate
+    from tests.mission_builders import mission
+
+    m = mission(*rows)
+    return simulate(m, law_config(m, "l1"))
+
+
+def test_a_loiter_is_left_only_once_the_course_points_at_the_next_waypoint():
+    # one clockwise turn entered from the south (course west there) with the next waypoint far
+    # to the east: after the turn the course is ~180 degrees off; ArduPlane flies on round
+    from carrot_mav.core.mission import Cmd
+
+    result = _l1_flight([(Cmd.NAV_WAYPOINT, 0.0, 0.0), (Cmd.NAV_LOITER_TURNS, 1000.0, 0.0, {"p1": 1.0, "p3": 100.0}),
+                         (Cmd.NAV_WAYPOINT, 900.0, 3000.0)])
+    trace, legs = result.trace, result.legs
+    orbit = next(leg for leg in legs if leg.kind == "orbit" and leg.exit == "turns")
+    after = np.flatnonzero(trace["leg"] > orbit.index)[0]
+    bearing = math.atan2(3000.0 - trace["east_m"][after], 900.0 - trace["north_m"][after])
+    error = abs(math.remainder(bearing - trace["course_rad"][after], 2.0 * math.pi))
+    assert error <= math.radians(10.0) + 1e-6
+    on_orbit = trace["time_s"][trace["leg"] == orbit.index]
+    assert on_orbit[-1] - on_orbit[0] > 1.2 * 2.0 * math.pi * 100.0 / 22.0  # more than the one turn
+
+
+
+def test_the_exit_tolerance_grows_by_10_degrees_per_full_circle_after_the_condition():
+    from carrot_mav.core.l1_pilot import ArduPlaneLoiterExit
+
+    rule = ArduPlaneLoiterExit()
+    after = Leg(index=2, kind="line", item_seq=3, alt_m=100.0,
+                line=Line(start=CENTRE, end=PointNE(north_m=2000.0, east_m=3000.0)))
+    here = PointNE(north_m=1900.0, east_m=0.0)  # south point; bearing to the next waypoint ~88 deg
+    bearing = math.atan2(3000.0, 100.0)
+    off15 = bearing + math.radians(15.0)
+    assert rule.loiter_done(LOITER, here, bearing + math.radians(9.0), 0.0, after)
+    assert not rule.loiter_done(LOITER, here, off15, 0.0, after)
+    assert not rule.loiter_done(LOITER, here, off15, 1.9 * math.pi, after)
+    assert rule.loiter_done(LOITER, here, off15, 2.0 * math.pi, after)  # one circle: 20 degrees
+    near = Leg(index=2, kind="line", item_seq=3, alt_m=100.0,
+               line=Line(start=CENTRE, end=PointNE(north_m=2050.0, east_m=50.0)))
+    assert rule.loiter_done(LOITER, here, off15 + 2.0, 0.0, near)  # next waypoint inside 1.05 r: at once
+    assert rule.loiter_done(LOITER, here, off15 + 2.0, 0.0, None)  # no next waypoint: at once

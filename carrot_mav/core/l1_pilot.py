@@ -13,7 +13,12 @@ Waypoint switching (ArduPlane ``verify_nav_wp``), ``ArduPlaneSwitching``: a wayp
 reached inside ``min(WP_RADIUS, L1)`` scaled by turn / 90 degrees below a 90-degree turn
 (or inside the item's own acceptance radius when it gives one), or past the finish line
 through B; a line into an orbit of the same item ends on reaching the circle.
-``L1Sequencer`` is the sequencer with that rule. Pure: no clock, no I/O.
+Leaving a loiter (ArduPlane ``verify_loiter_heading`` and ``ModeLoiter::isHeadingLinedUp``),
+``ArduPlaneLoiterExit``: once the loiter's condition is met the aircraft stays on the circle
+until its ground course is within 10 degrees of the bearing to the next waypoint, plus 10
+degrees for each full circle flown since the condition was met; it leaves at once when there
+is no next waypoint or the next one is within 1.05 radii of the centre.
+``L1Sequencer`` is the sequencer with both rules. Pure: no clock, no I/O.
 """
 
 from __future__ import annotations
@@ -125,13 +130,42 @@ class ArduPlaneSwitching:
         return self.l1.turn_distance_m(ground_speed_m_s, _turn_rad(leg, following))
 
 
+LOITER_EXIT_TOLERANCE_RAD = math.radians(10.0)
+"""ArduPlane's loiter exit: course within this of the bearing to the next waypoint, and this
+much more for every full circle flown since the loiter's condition was met [rad]."""
+
+LOITER_EXIT_NEAR_RADII = 1.05
+"""ArduPlane leaves a loiter at once when the next waypoint is within this many radii of its centre."""
+
+
+class ArduPlaneLoiterExit:
+    """ArduPlane's rule for leaving a loiter once its condition is met (see the module doc)."""
+
+    def loiter_done(self, leg: Leg, position: PointNE, course_rad: float | None, turned_since_met_rad: float,
+                    following: Leg | None) -> bool:
+        """See ``carrot_mav.core.sequencer.LoiterExit.loiter_done``. The next waypoint is the
+        next leg's end (for a line into another loiter, its entry point on that circle)."""
+        orbit = leg.orbit
+        assert orbit is not None
+        if following is None or following.end or course_rad is None:
+            return True  # no next waypoint (the mission's end is a mode change in ArduPlane)
+        target = following.end_point
+        c = orbit.centre
+        if math.hypot(target.north_m - c.north_m, target.east_m - c.east_m) < LOITER_EXIT_NEAR_RADII * orbit.radius_m:
+            return True
+        bearing = math.atan2(target.east_m - position.east_m, target.north_m - position.north_m)
+        circles = math.floor(abs(turned_since_met_rad) / (2.0 * math.pi) + 1e-9)
+        return abs(wrap_pi(bearing - course_rad)) <= LOITER_EXIT_TOLERANCE_RAD * (1 + circles)
+
+
 class L1Sequencer(Sequencer):
-    """The sequencer with ArduPlane's waypoint switching (``ArduPlaneSwitching``) for line legs."""
+    """The sequencer with ArduPlane's waypoint switching (``ArduPlaneSwitching``) for line legs
+    and its loiter exit (``ArduPlaneLoiterExit``)."""
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *, start: PointNE,
                  start_alt_m: float, start_seq: int = 1, l1: L1Params) -> None:
         super().__init__(mission, origin, settings, start=start, start_alt_m=start_alt_m, start_seq=start_seq,
-                         switching=ArduPlaneSwitching(l1, mission))
+                         switching=ArduPlaneSwitching(l1, mission), loiter_exit=ArduPlaneLoiterExit())
 
 
 def _turn_rad(leg: Leg, following: Leg | None) -> float | None:

@@ -45,8 +45,8 @@ def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: 
                start_alt_m: float, start_seq: int = 1) -> tuple[Sequencer, Steer]:
     """The sequencer (flying from item ``start_seq``) and the steering function for ``choice.law``."""
     if choice.law == "l1":
-        # ArduPlane leaves a loiter as soon as its condition is met (heading not required);
-        # the carrot-only switching options do not apply to it
+        # the carrot-only switching options do not apply to it (ArduPlane's own loiter exit,
+        # lined up with the next waypoint, is the L1 sequencer's)
         settings = replace(choice.settings, turn_anticipation=False, orbit_entry_anticipation=False,
                            loiter_exit_alignment=False, anticipation_wind=False)
         l1_sequencer = L1Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m,

@@ -7,7 +7,9 @@ The legs come from carrot_mav.core.legs. A leg ends when its exit is met:
   that (and, with the options of ``SequencerSettings``, within a turn radius of the
   orbit it leads into). ArduPlane's own rule is carrot_mav.core.l1_pilot.ArduPlaneSwitching.
 - an orbit leg, by its exit (turns, time, altitude; never for the endless ones),
-  optionally held until the aircraft is lined up with the next leg (``loiter_exit_alignment``).
+  optionally held until the aircraft is lined up with the next leg (``loiter_exit_alignment``),
+  or, with a ``LoiterExit`` rule (ArduPlane's is carrot_mav.core.l1_pilot.ArduPlaneLoiterExit),
+  held until that rule says so once the exit condition has been met.
 Pure: fed positions and times, no clock, no I/O.
 """
 
@@ -91,6 +93,18 @@ class LineSwitching(Protocol):
         ...
 
 
+class LoiterExit(Protocol):
+    """When a loiter whose exit condition has been met may be left: the sequencer's hook for
+    laws that leave loiters their own way (``Sequencer(..., loiter_exit=...)``)."""
+
+    def loiter_done(self, leg: Leg, position: PointNE, course_rad: float | None, turned_since_met_rad: float,
+                    following: Leg | None) -> bool:
+        """True once the aircraft at ``position`` [m] on course ``course_rad`` [rad] (None =
+        unknown) may leave orbit ``leg``; ``turned_since_met_rad``: angle flown round the
+        centre since the exit condition was met [rad]; ``following``: the next leg or None."""
+        ...
+
+
 class CarrotSwitching:
     """The carrot laws' line rule: inside the acceptance radius, or past the perpendicular
     at the end, moved earlier by turn anticipation (``turn_anticipation``,
@@ -164,9 +178,13 @@ class Sequencer:
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *,
                  start: PointNE, start_alt_m: float, start_seq: int = 1,
-                 switching: LineSwitching | None = None) -> None:
+                 switching: LineSwitching | None = None, loiter_exit: LoiterExit | None = None) -> None:
         self.settings = settings
         self.switching: LineSwitching = switching if switching is not None else CarrotSwitching(settings)
+        self.loiter_exit = loiter_exit
+        self._course: float | None = None
+        self._last_position: PointNE | None = None
+        self._met_turned_rad: float | None = None
         self.builder = LegBuilder(mission, origin, settings)
         self._legs = self.builder.legs(start, start_alt_m, start_seq)
         self._next: Leg | None = None
@@ -203,11 +221,15 @@ class Sequencer:
         return self._next
 
     def update(self, position: PointNE, alt_m: float, time_s: float,
-               ground_speed_m_s: float | None = None, wind_m_s: tuple[float, float] | None = None) -> Leg:
+               ground_speed_m_s: float | None = None, wind_m_s: tuple[float, float] | None = None,
+               course_rad: float | None = None) -> Leg:
         """Feed the aircraft's position [m], altitude above the origin [m] and time [s];
         the active leg after every exit this satisfies. ``ground_speed_m_s``: present ground
-        speed [m/s]; ``wind_m_s``: a wind estimate (north, east) [m/s], for ``anticipation_wind``."""
+        speed [m/s]; ``wind_m_s``: a wind estimate (north, east) [m/s], for ``anticipation_wind``;
+        ``course_rad``: the ground course [rad] for ``loiter_exit`` (default: the direction of
+        the last move)."""
         self._wind = wind_m_s
+        self._track_course(position, course_rad)
         for _ in range(16):  # several short legs can end in one step
             if self._leg_start_s is None:
                 self._leg_start_s = time_s
@@ -215,6 +237,14 @@ class Sequencer:
                 break
             self._advance()
         return self.leg
+
+    def _track_course(self, position: PointNE, course_rad: float | None) -> None:
+        last = self._last_position
+        if course_rad is not None:
+            self._course = course_rad
+        elif last is not None and math.hypot(position.north_m - last.north_m, position.east_m - last.east_m) > 1e-3:
+            self._course = math.atan2(position.east_m - last.east_m, position.north_m - last.north_m)
+        self._last_position = position
 
     def _advance(self) -> None:
         finished = self.leg
@@ -228,6 +258,7 @@ class Sequencer:
         self._leg_start_s = None
         self._orbit_phi = None
         self._orbit_turned_rad = 0.0
+        self._met_turned_rad = None
         self._mark_if_endless()
 
     def _mark_if_endless(self) -> None:
@@ -256,6 +287,11 @@ class Sequencer:
             return False
         if met and self.settings.loiter_exit_alignment:
             return self._aligned_for_exit(leg, phi, ground_speed_m_s)
+        if self.loiter_exit is not None and (met or self._met_turned_rad is not None):
+            if self._met_turned_rad is None:
+                self._met_turned_rad = self._orbit_turned_rad  # once met, it stays met
+            return self.loiter_exit.loiter_done(leg, position, self._course,
+                                                self._orbit_turned_rad - self._met_turned_rad, self.peek_next())
         return met
 
     def _aligned_for_exit(self, leg: Leg, phi: float, ground_speed_m_s: float | None) -> bool:

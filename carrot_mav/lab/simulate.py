@@ -130,10 +130,11 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         position = PointNE(north_m=state.north_m, east_m=state.east_m)
         wind_estimate = (vn - state.airspeed_m_s * math.cos(state.heading_rad),
                          ve - state.airspeed_m_s * math.sin(state.heading_rad))
-        leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate)
+        course = state.course_rad(wind)
+        leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
         if sequencer.complete and complete_at is None:
             complete_at = t
-        nav = NavState(position=position, course_rad=state.course_rad(wind), ground_speed_m_s=ground_speed,
+        nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
                        heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s)
         g = law(nav, leg, t)
         rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,

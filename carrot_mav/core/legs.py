@@ -11,7 +11,9 @@ Rules (DESIGN.md, ArduPilot's meaning of each command):
 - take-off, landing and other commands the companion does not fly are passed over with
   a recorded note (the autopilot flies those);
 - after the last item, an endless orbit around the last point (unless the mission holds
-  its last line leg forever, the paper's "follow the line").
+  its last line leg forever, the paper's "follow the line"), or, with the mission's
+  ``end_of_mission`` "rtl", the autopilot's RTL: a line home and an endless orbit round it
+  at the last altitude and speed (both ``Leg.end``, item seq one past the last item).
 
 This module owns ``Leg``, the lazy ``LegBuilder`` and the dry run ``plan_legs``; when a
 leg ends is the sequencer's business (carrot_mav.core.sequencer). Pure: no clock, no I/O.
@@ -172,9 +174,22 @@ class LegBuilder:
             return
         last_seq = items[-1].seq if items else 0
         radius = self.settings.loiter_radius_m
+        if self.mission.end_of_mission == "rtl":
+            yield from self._rtl_end(cursor, index, last_seq + 1)
+            return
         yield Leg(index=index, kind="orbit", item_seq=last_seq, alt_m=cursor.alt_m,
                   orbit=Orbit(centre=cursor.point, radius_m=radius, clockwise=True),
                   speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False)
+
+    def _rtl_end(self, cursor: _Cursor, index: int, seq: int) -> Iterator[Leg]:
+        """The end as ArduPlane's AUTO has it: RTL, a line home, then its loiter."""
+        home = self.home()
+        yield Leg(index=index, kind="line", item_seq=seq, alt_m=cursor.alt_m, line=Line(start=cursor.point, end=home),
+                  speed_m_s=cursor.speed_m_s, acceptance_radius_m=self.settings.acceptance_radius_m,
+                  reaches_item=False, end=True)
+        yield Leg(index=index + 1, kind="orbit", item_seq=seq, alt_m=cursor.alt_m,
+                  orbit=Orbit(centre=home, radius_m=self.settings.loiter_radius_m, clockwise=True),
+                  speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False, end=True)
 
     def _item_legs(self, item: MissionItem, cursor: _Cursor, index: int) -> tuple[int, list[Leg]]:
         """Legs for one item and the seq of the next item to read."""

@@ -190,6 +190,9 @@ class Mission:
     ``first_item_is_leg_start`` (the first leg starts at item 1 instead of the start
     position: the paper's line from W_i to W_i+1),
     a fixed simulated ``duration_s`` and config overrides (nested mapping).
+    ``end_of_mission`` says what is flown after the last item: "orbit" (an endless orbit
+    round the last point, the companion's own end) or "rtl" (what ArduPlane's AUTO does: RTL,
+    a line home and the endless loiter round it; the offline lab's end, set from its config).
     ``fence`` and ``rally_points`` come from a `.plan` (QGroundControl's geoFence and
     rallyPoints); ``notes`` says what the loader read in a way the file did not spell out
     (a ``null`` given its default, rows renumbered), for ``check`` to show.
@@ -205,8 +208,11 @@ class Mission:
     fence: GeoFence | None = None
     rally_points: tuple[RallyPoint, ...] = ()
     notes: tuple[str, ...] = ()
+    end_of_mission: str = "orbit"
 
     def __post_init__(self) -> None:
+        if self.end_of_mission not in ("orbit", "rtl"):
+            raise ValueError(f"end_of_mission must be orbit or rtl, got {self.end_of_mission!r}")
         for index, item in enumerate(self.items):
             if item.seq != index:
                 raise ValueError(f"item at index {index} has seq {item.seq}")

@@ -177,6 +177,9 @@ class SimulationSection(_Section):
     dt_s: float = _num(0.05, "s", "(0, 1]", "control and integration step")
     max_time_s: float = _num(3600.0, "s", "> 0", "a simulation stops here if not complete")
     settle_time_s: float = _num(30.0, "s", ">= 0", "time flown on the final endless leg before stopping")
+    end_of_mission: str = _word("rtl", ("rtl", "orbit"),
+                                "after the last item: rtl (ArduPlane's AUTO: a line home and its loiter) "
+                                "or orbit (an orbit round the last point)")
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

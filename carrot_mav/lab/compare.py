@@ -9,7 +9,13 @@ waypoint switching). Each result carries the simulate summary keys (DESIGN.md) p
 - ``corners``: per corner ``{leg, turn_deg, peak_m, bound_m, ratio}`` with the fillet bound
   ``r (1 - cos(turn / 2))``, ``r = Vg^2 / (g tan(bank limit))``, Vg the largest ground
   speed in the window (the tightest circle the aircraft can fly all the way round);
-- ``corner_ratio_max``; ``capture_time_s``; ``effort`` = integral of u^2 [m^2/s^3].
+- ``corner_ratio_max``; ``capture_time_s``; ``effort`` = integral of u^2 [m^2/s^3];
+- ``phases``: per phase (carrot_mav.lab.phases: ``legs``, ``loiters``, ``end``)
+  ``{path_rms_m, path_max_m, time_s, sq_share}``, and ``path_rms_legs_m``,
+  ``path_rms_loiters_m``, ``path_rms_end_m`` (None for a phase not flown).
+
+Every flight ends as the lab's config says (``simulation.end_of_mission``, default "rtl":
+ArduPlane's RTL home and its loiter), and the whole-flight figures include that end.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from carrot_mav.core.mission import Mission
 from carrot_mav.core.model import Wind
 from carrot_mav.core.pilot import LAWS
 from carrot_mav.files.config import Config, load_config
+from carrot_mav.lab.phases import PHASES, phase_metrics
 from carrot_mav.lab.simulate import SimResult, simulate
 
 PAPER_GAINS = {"lookahead_m": 5.0, "k1": 0.5, "k2": 0.0}
@@ -66,6 +73,8 @@ def corner_metrics(result: SimResult, bank_limit_rad: float) -> list[dict[str, f
     accel = GRAVITY_M_S2 * math.tan(bank_limit_rad)
     for i in range(len(legs) - 1):
         first, second = legs[i], legs[i + 1]
+        if second.end:
+            continue  # the corner into the end-of-mission RTL is the end phase's, not the mission's
         if first.line is None or second.line is None or first.line.length_m < 1e-6 or second.line.length_m < 1e-6:
             continue
         turn = abs(wrap_pi(second.line.bearing_rad - first.line.bearing_rad))
@@ -98,6 +107,10 @@ def run_law(mission: Mission, law: str, wind: Wind, *, config_path: str | Path |
     row["corner_peaks_m"] = [c["peak_m"] for c in corners]
     row["corners"] = corners
     row["corner_ratio_max"] = max((c["ratio"] for c in corners), default=None)
+    phases = phase_metrics(result.trace, result.legs, mission, config.simulation.dt_s)
+    row["phases"] = phases
+    for phase in PHASES:
+        row[f"path_rms_{phase}_m"] = phases[phase]["path_rms_m"]
     return row, result
 
 
@@ -144,8 +157,24 @@ def suite_summary(missions: Sequence[dict[str, Any]], laws: Sequence[str]) -> di
                     vs.append(mine / l1)
             entry["path_rms_ratio_to_l1_mean"] = float(np.mean(vs)) if vs else None
             entry["path_rms_ratio_to_l1_max"] = max(vs) if vs else None
+        entry["phases"] = {phase: _phase_summary(missions, law, phase, "l1" in laws and law != "l1")
+                           for phase in PHASES}
         out[law] = entry
     return out
+
+
+def _phase_summary(missions: Sequence[dict[str, Any]], law: str, phase: str, vs_l1: bool) -> dict[str, Any]:
+    """One phase over a suite: mean path RMS over the missions that flew it, and the ratio to L1."""
+    key = f"path_rms_{phase}_m"
+    mine = [next(r for r in m["results"] if r["law"] == law).get(key) for m in missions]
+    rms = [v for v in mine if v is not None]
+    entry: dict[str, Any] = {"path_rms_m_mean": float(np.mean(rms)) if rms else None, "missions": len(rms)}
+    if vs_l1:
+        l1 = [next(r for r in m["results"] if r["law"] == "l1").get(key) for m in missions]
+        vs = [a / b for a, b in zip(mine, l1) if a is not None and b]
+        entry["path_rms_ratio_to_l1_mean"] = float(np.mean(vs)) if vs else None
+        entry["path_rms_ratio_to_l1_max"] = max(vs) if vs else None
+    return entry
 
 
 def suite_files(directory: Path) -> list[Path]:

@@ -8,7 +8,7 @@ Simulated time only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -106,10 +106,17 @@ def start_plan(mission: Mission, config: Config) -> tuple[GeoPoint, PointNE, Pla
     return origin, start_point, plan
 
 
+def lab_mission(mission: Mission, config: Config) -> Mission:
+    """``mission`` with the lab's end-of-mission rule (``simulation.end_of_mission``)."""
+    return replace(mission, end_of_mission=config.simulation.end_of_mission)
+
+
 def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimResult:
     """Fly ``mission`` from its start (home by default) until it is complete and has
-    settled on its final leg, its fixed duration has passed, or the time limit."""
+    settled on its final leg, its fixed duration has passed, or the time limit; the end
+    of the mission is the config's ``simulation.end_of_mission``."""
     wind = wind or Wind()
+    mission = lab_mission(mission, config)
     origin, start_point, plan = start_plan(mission, config)
     legs = list(plan.legs)
     state = start_aircraft_state(mission, legs, config)

@@ -24,7 +24,7 @@ from carrot_mav.core.metrics import CAPTURE_M, planned_shapes
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.shapes import Line
 from carrot_mav.files.config import Config
-from carrot_mav.lab.simulate import model_params, start_aircraft_state, start_plan
+from carrot_mav.lab.simulate import lab_mission, model_params, start_aircraft_state, start_plan
 from carrot_mav.lab.sweep_lanes import Lane, LaneState, LegTable, gain_arrays, lanes_from
 from carrot_mav.lab.sweep_sequencing import sequence_lanes
 from carrot_mav.lab.sweep_step import guide_lanes, step_lanes
@@ -48,6 +48,7 @@ class SweepResult:
 def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record: bool = False,
               block_steps: int = 200, progress: Callable[[float], None] | None = None) -> SweepResult:
     """Fly every lane; ``config`` gives the model, the time step and the sequencer radii."""
+    mission = lab_mission(mission, config)
     _, _, plan = start_plan(mission, config)
     settings = config.sequencer_settings
     if not plan.finite:

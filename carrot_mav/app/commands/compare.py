@@ -87,7 +87,7 @@ def _f(value, digits: int = 2) -> str:
 
 
 _HEADER = (f"  {'law':<13}{'done':>5}{'path_rms':>10}{'path_max':>10}{'xtrk_rms':>10}{'capture_s':>10}"
-           f"{'corner/bound':>13}{'effort':>10}\n")
+           f"{'corner/bound':>13}{'effort':>10}{'rms legs':>10}{'loiters':>9}{'end':>7}\n")
 
 
 def _rows(out: dict) -> str:
@@ -95,7 +95,8 @@ def _rows(out: dict) -> str:
     for r in out["results"]:
         text += (f"  {r['law']:<13}{'yes' if r['completed'] else 'NO':>5}{_f(r['path_rms_m']):>10}"
                  f"{_f(r['path_max_m']):>10}{_f(r['xtrack_rms_m']):>10}{_f(r['capture_time_s'], 1):>10}"
-                 f"{_f(r['corner_ratio_max']):>13}{_f(r['effort'], 0):>10}\n")
+                 f"{_f(r['corner_ratio_max']):>13}{_f(r['effort'], 0):>10}{_f(r.get('path_rms_legs_m')):>10}"
+                 f"{_f(r.get('path_rms_loiters_m')):>9}{_f(r.get('path_rms_end_m')):>7}\n")
     return text
 
 
@@ -119,6 +120,16 @@ def _print_suite(out: dict) -> None:
                      f"worst {_f(s['path_rms_ratio_to_l1_max'])}")
         sys.stdout.write(f"  {law:<13} completed {s['completed']}/{s['missions']}, mean path RMS "
                          f"{_f(s['path_rms_m_mean'])} m, worst corner/bound {_f(s['corner_ratio_max'])}{extra}\n")
+        sys.stdout.write(f"  {'':<13} by phase: {_phase_text(s.get('phases', {}))}\n")
+
+
+def _phase_text(phases: dict) -> str:
+    parts = []
+    for name, p in phases.items():
+        ratio = "" if "path_rms_ratio_to_l1_mean" not in p else (
+            f" (/ L1 mean {_f(p['path_rms_ratio_to_l1_mean'])}, worst {_f(p['path_rms_ratio_to_l1_max'])})")
+        parts.append(f"{name} {_f(p['path_rms_m_mean'])} m{ratio}")
+    return "; ".join(parts)
 
 
 def _plot_mission(out: dict, sims: list, path: str) -> None:

@@ -92,3 +92,18 @@ def test_the_exit_tolerance_grows_by_10_degrees_per_full_circle_after_the_condit
                line=Line(start=CENTRE, end=PointNE(north_m=2050.0, east_m=50.0)))
     assert rule.loiter_done(LOITER, here, off15 + 2.0, 0.0, near)  # next waypoint inside 1.05 r: at once
     assert rule.loiter_done(LOITER, here, off15 + 2.0, 0.0, None)  # no next waypoint: at once
+
+
+def test_a_line_into_another_loiter_is_aimed_at_that_loiter_centre():
+    from carrot_mav.core.l1_pilot import ArduPlaneLoiterExit
+
+    next_centre = PointNE(north_m=2000.0, east_m=600.0)  # a loiter of radius 300 m next
+    into = Leg(index=2, kind="line", item_seq=3, alt_m=100.0, reaches_item=False,
+               line=Line(start=CENTRE, end=PointNE(north_m=2000.0, east_m=300.0)))
+    here = PointNE(north_m=1900.0, east_m=0.0)
+    to_centre = math.atan2(next_centre.east_m - here.east_m, next_centre.north_m - here.north_m)
+    to_entry = math.atan2(300.0, 100.0)
+    course = to_centre + math.radians(9.0)  # within 10 degrees of the centre, not of the entry point
+    assert abs(course - to_entry) > math.radians(10.0)
+    assert ArduPlaneLoiterExit(locate=lambda seq: next_centre).loiter_done(LOITER, here, course, 0.0, into)
+    assert not ArduPlaneLoiterExit().loiter_done(LOITER, here, course, 0.0, into)

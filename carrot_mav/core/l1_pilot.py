@@ -139,19 +139,32 @@ LOITER_EXIT_NEAR_RADII = 1.05
 
 
 class ArduPlaneLoiterExit:
-    """ArduPlane's rule for leaving a loiter once its condition is met (see the module doc)."""
+    """ArduPlane's rule for leaving a loiter once its condition is met (see the module doc).
+
+    loiter_radius_m: WP_LOITER_RAD, the radius of the "next waypoint is too close" test
+    (None = the loiter's own radius); locate: an item's position by seq, so that a line into
+    another loiter aims at that loiter's centre (ArduPlane's next waypoint), not the entry
+    point on its circle (None = the line's end).
+    """
+
+    def __init__(self, loiter_radius_m: float | None = None,
+                 locate: Callable[[int], PointNE] | None = None) -> None:
+        self.loiter_radius_m = loiter_radius_m
+        self.locate = locate
 
     def loiter_done(self, leg: Leg, position: PointNE, course_rad: float | None, turned_since_met_rad: float,
                     following: Leg | None) -> bool:
-        """See ``carrot_mav.core.sequencer.LoiterExit.loiter_done``. The next waypoint is the
-        next leg's end (for a line into another loiter, its entry point on that circle)."""
+        """See ``carrot_mav.core.sequencer.LoiterExit.loiter_done``."""
         orbit = leg.orbit
         assert orbit is not None
         if following is None or following.end or course_rad is None:
             return True  # no next waypoint (the mission's end is a mode change in ArduPlane)
         target = following.end_point
+        if following.line is not None and not following.reaches_item and self.locate is not None:
+            target = self.locate(following.item_seq)
         c = orbit.centre
-        if math.hypot(target.north_m - c.north_m, target.east_m - c.east_m) < LOITER_EXIT_NEAR_RADII * orbit.radius_m:
+        near_m = LOITER_EXIT_NEAR_RADII * (self.loiter_radius_m or orbit.radius_m)
+        if math.hypot(target.north_m - c.north_m, target.east_m - c.east_m) < near_m:
             return True
         bearing = math.atan2(target.east_m - position.east_m, target.north_m - position.north_m)
         circles = math.floor(abs(turned_since_met_rad) / (2.0 * math.pi) + 1e-9)
@@ -160,12 +173,16 @@ class ArduPlaneLoiterExit:
 
 class L1Sequencer(Sequencer):
     """The sequencer with ArduPlane's waypoint switching (``ArduPlaneSwitching``) for line legs
-    and its loiter exit (``ArduPlaneLoiterExit``)."""
+    and its loiter exit (``ArduPlaneLoiterExit``, WP_LOITER_RAD = ``settings.loiter_radius_m``)."""
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *, start: PointNE,
                  start_alt_m: float, start_seq: int = 1, l1: L1Params) -> None:
         super().__init__(mission, origin, settings, start=start, start_alt_m=start_alt_m, start_seq=start_seq,
-                         switching=ArduPlaneSwitching(l1, mission), loiter_exit=ArduPlaneLoiterExit())
+                         switching=ArduPlaneSwitching(l1, mission))
+        self.loiter_exit = ArduPlaneLoiterExit(settings.loiter_radius_m, self._item_point)
+
+    def _item_point(self, seq: int) -> PointNE:
+        return self.builder.local(self.builder.mission.items[seq])
 
 
 def _turn_rad(leg: Leg, following: Leg | None) -> float | None:

@@ -182,6 +182,25 @@ def _inject_while(proxy: RewritingProxy, stop: threading.Event, msg, source: tup
     return thread
 
 
+def test_given_another_controller_while_the_vehicle_is_in_guided_then_take_control_is_refused():
+    """Another onboard controller's heartbeat (as a router forwards it) and GUIDED already on:
+    the companion says so and exits 1 without a setpoint."""
+    other = M.MAVLink_heartbeat_message(M.MAV_TYPE_ONBOARD_CONTROLLER, M.MAV_AUTOPILOT_INVALID, 0, 0, 4, 3)
+    stop = threading.Event()
+    with RewritingProxy(lambda m: m, max_s=60.0) as proxy, running_sitl(
+            "--endpoint", f"udpout:127.0.0.1:{proxy.vehicle_port}", speedup=20.0, duration_s=600.0) as (gcs, _):
+        gcs.set_mode(GUIDED)
+        thread = _inject_while(proxy, stop, other, (1, 192))
+        try:
+            code, lines, err = fly(proxy.companion_port, "--mission", str(LOOP_JUMP), "--upload", "--take-control",
+                                   "--max-flight-s", "10", timeout_s=60.0)
+        finally:
+            stop.set()
+            thread.join()
+    assert code == 1 and "refusing to take control" in err and "system 1 component 192" in err
+    assert not any(proxy.uplink_messages(name) for name in SETPOINTS)
+
+
 def test_given_a_second_gcs_uploading_mid_flight_and_a_second_autopilot_then_the_companion_notices_both():
     """Mid-flight a ground station uploads another mission (its item count differs): the
     companion pauses, reads it, uploads its own again and flies on to completion. A second

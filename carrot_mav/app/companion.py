@@ -39,7 +39,7 @@ import sys
 from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
-from carrot_mav.app.mission_guard import other_controller, reread_mission
+from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission
 from carrot_mav.app.profiles import ProfileSender, resolve_profile
 from carrot_mav.app.session import (
     GUIDED,
@@ -52,7 +52,7 @@ from carrot_mav.app.session import (
     wait_until,
 )
 from carrot_mav.app.trusted import TrustedTelemetry, trusted_origin
-from carrot_mav.core.errors import CarrotMavError
+from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, plan_outline
 from carrot_mav.core.follower import Follower
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
@@ -129,11 +129,15 @@ class Companion:
         return current_mode(self.link)
 
     def wait_guided(self) -> None:
-        """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it."""
+        """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it.
+        Already in GUIDED with another controller heard (after listening a while:
+        ``mission_guard.listen_for_controllers``): refused, ProtocolError (exit 1)."""
         self.state = "waiting for guided"
+        if self.options.take_control and self._mode() == GUIDED:
+            listen_for_controllers(self.link)
         other = other_controller(self.link, self.link.now())
         if self.options.take_control and self._mode() == GUIDED and other is not None:
-            raise CarrotMavError(f"refusing to take control: the vehicle is already in GUIDED and another "
+            raise ProtocolError(f"refusing to take control: the vehicle is already in GUIDED and another "
                                  f"controller is there ({other})")
         if self.options.take_control and self._mode() != GUIDED:
             self.control_taken = True

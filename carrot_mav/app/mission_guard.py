@@ -4,6 +4,10 @@ a mission changed under the companion (a second ground station uploading mid-fli
 ``other_controller`` names another onboard controller the link heard recently (its
 heartbeat, or setpoints of someone else's that a router forwarded): with ``--take-control``
 the companion refuses to start when the vehicle is already in GUIDED and one is there.
+``listen_for_controllers`` first reads the link until it has been open for two periods of
+the 1 Hz heartbeat, so that "nobody heard" means nobody is there, not that the companion
+asked before anyone could have spoken (it reaches that point well under a second after
+opening its port when the upload is quick).
 ``reread_mission`` is what the companion does when ``carrot_mav.core.mission_watch`` says
 the vehicle's mission changed: read it again; the flight goes on if it is still the one
 flown, or (when the companion uploaded it, resync "upload") once it is uploaded again and
@@ -23,6 +27,15 @@ log = logging.getLogger(__name__)
 
 CONTROLLER_RECENT_S = 5.0
 """Another controller heard within this many wall seconds is "there"."""
+CONTROLLER_LISTEN_S = 2.0
+"""Wall seconds the link must have been open before an empty ``controllers_heard`` is believed:
+two periods of the 1 Hz HEARTBEAT every MAVLink component sends."""
+
+
+def listen_for_controllers(link, listen_s: float = CONTROLLER_LISTEN_S) -> None:
+    """Read the link until it has been open ``listen_s`` wall seconds (at once if it has)."""
+    while (left_s := listen_s - link.time_boot_ms() / 1000.0) > 0.0:
+        link.recv(min(0.2, left_s))
 
 
 def other_controller(link, now_s: float, recent_s: float = CONTROLLER_RECENT_S) -> str | None:

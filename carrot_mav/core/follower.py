@@ -65,6 +65,8 @@ class StepOutput:
     alt_m: float
     speed_m_s: float | None
     complete: bool
+    """The mission is over (the final leg entered), whether or not every waypoint was
+    reached: ``Follower.sequencer.complete`` says that."""
 
 
 class Follower:
@@ -83,7 +85,7 @@ class Follower:
                        airspeed_m_s=sample.airspeed_or_ground_m_s)
         guidance = self._steer(nav, leg, sample.time_s)
         return StepOutput(leg=leg, guidance=guidance, alt_m=leg.alt_m, speed_m_s=leg.speed_m_s,
-                          complete=self.sequencer.complete)
+                          complete=self.sequencer.finished)
 
 
 class TurnRateLoop:

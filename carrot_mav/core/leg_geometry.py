@@ -1,5 +1,6 @@
 """How consecutive legs meet: which line leads into an orbit, where a loiter's next line
-leaves its circle, the turn radius at a bank, and where a turn through the wind must start.
+leaves its circle, the turn radius at a bank, where a turn through the wind must start and
+how much of the legs turn anticipation may take.
 
 Pure geometry on ``Leg`` values (local north/east metres, courses from north, clockwise
 positive), shared by the sequencer's switching rules and the vectorised sweep. No clock,
@@ -19,6 +20,16 @@ from carrot_mav.core.shapes import Orbit
 def turn_radius_m(speed_m_s: float, bank_rad: float) -> float:
     """Radius of a coordinated turn at this speed [m/s] and bank [rad]: V^2 / (g tan(bank)) [m]."""
     return speed_m_s * speed_m_s / (GRAVITY_M_S2 * math.tan(bank_rad))
+
+
+def anticipation_cap_m(leg: Leg, following: Leg | None) -> float:
+    """The most turn anticipation may take before the end of line ``leg`` [m]: half the
+    shorter of the two lines that meet there (each line gives at most half of itself to
+    each of its corners, so the turns at its two ends never overlap); 0 when ``following``
+    is not a line."""
+    if leg.line is None or following is None or following.line is None:
+        return 0.0
+    return 0.5 * min(leg.line.length_m, following.line.length_m)
 
 
 def orbit_follows(leg: Leg, following: Leg | None) -> bool:

@@ -10,6 +10,9 @@ The legs come from carrot_mav.core.legs. A leg ends when its exit is met:
   optionally held until the aircraft is lined up with the next leg (``loiter_exit_alignment``),
   or, with a ``LoiterExit`` rule (ArduPlane's is carrot_mav.core.l1_pilot.ArduPlaneLoiterExit),
   held until that rule says so once the exit condition has been met.
+Turn anticipation never takes more than half the shorter of the two lines at the corner.
+Whether an ended leg was really flown, and its waypoint reached, is judged on the track
+by carrot_mav.core.completion (the same rule for every switching rule and law).
 Pure: fed positions and times, no clock, no I/O.
 """
 
@@ -21,8 +24,10 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.completion import Completion
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.leg_geometry import (
+    anticipation_cap_m,
     loiter_exit_bearing,
     orbit_follows,
     turn_radius_m,
@@ -152,6 +157,12 @@ class CarrotSwitching:
         after = following()
         if after is None or after.line is None or after.line.length_m < 1e-6:
             return 0.0
+        return min(self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after))
+
+    def _turn_anticipation_m(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
+                             wind_m_s: tuple[float, float] | None) -> float:
+        """The distance before the corner the turn onto ``after`` should begin, before the cap [m]."""
+        assert leg.line is not None and after.line is not None
         turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
         capped = min(turn, self.settings.anticipation_max_turn_rad)
         accel = GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad)
@@ -171,9 +182,11 @@ class Sequencer:
     """Which leg is active, as the aircraft flies. Pure: fed positions and times.
 
     ``update`` returns the active leg after applying every exit the new position
-    satisfies. ``legs_completed`` counts finished legs plus the final endless leg once it
-    is entered, so ``complete`` <=> the final leg has been entered. ``switching`` decides
-    when line legs end (default ``CarrotSwitching(settings)``).
+    satisfies. ``switching`` decides when line legs end (default
+    ``CarrotSwitching(settings)``); ``completion`` judges each ended leg on the track
+    (carrot_mav.core.completion): ``reached``, ``missed``, ``legs_completed`` come from it.
+    ``finished``: the final, endless leg has been entered; ``complete``: finished with
+    no leg missed.
     """
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *,
@@ -189,8 +202,7 @@ class Sequencer:
         self._legs = self.builder.legs(start, start_alt_m, start_seq)
         self._next: Leg | None = None
         self.leg = next(self._legs)
-        self.legs_completed = 0
-        self.reached: list[int] = []
+        self.completion = Completion(settings.bank_limit_rad)
         self._leg_start_s: float | None = None
         self._orbit_phi: float | None = None
         self._orbit_turned_rad = 0.0
@@ -198,9 +210,30 @@ class Sequencer:
         self._mark_if_endless()
 
     @property
+    def finished(self) -> bool:
+        """The final, endless leg has been entered: the mission is over, reached or not."""
+        return self.leg.endless
+
+    @property
     def complete(self) -> bool:
-        """The final, endless leg has been entered."""
-        return self.leg.endless and self.legs_completed > self.leg.index
+        """Finished, and every leg before the last was really flown (nothing missed)."""
+        return self.leg.endless and self.completion.legs_missed == 0
+
+    @property
+    def reached(self) -> list[int]:
+        """Item seqs of the waypoints reached on the track, in flying order."""
+        return self.completion.reached
+
+    @property
+    def missed(self) -> list[int]:
+        """Item seqs of the waypoints passed without being reached, in flying order."""
+        return self.completion.missed
+
+    @property
+    def legs_completed(self) -> int:
+        """Legs really flown (a missed or still-judged line does not count), the endless
+        last leg once entered."""
+        return self.completion.legs_done
 
     @property
     def notes(self) -> list[str]:
@@ -230,12 +263,13 @@ class Sequencer:
         the last move)."""
         self._wind = wind_m_s
         self._track_course(position, course_rad)
+        self.completion.observe(position)
         for _ in range(16):  # several short legs can end in one step
             if self._leg_start_s is None:
                 self._leg_start_s = time_s
             if self.leg.endless or not self._leg_done(position, alt_m, time_s, ground_speed_m_s):
                 break
-            self._advance()
+            self._advance(position, ground_speed_m_s)
         return self.leg
 
     def _track_course(self, position: PointNE, course_rad: float | None) -> None:
@@ -246,12 +280,11 @@ class Sequencer:
             self._course = math.atan2(position.east_m - last.east_m, position.north_m - last.north_m)
         self._last_position = position
 
-    def _advance(self) -> None:
+    def _advance(self, position: PointNE, ground_speed_m_s: float | None) -> None:
         finished = self.leg
-        self.legs_completed += 1
-        if finished.reaches_item and (not self.reached or self.reached[-1] != finished.item_seq):
-            self.reached.append(finished.item_seq)
         following = self.peek_next()
+        speed = ground_speed_m_s or finished.speed_m_s or self.settings.cruise_speed_m_s
+        self.completion.leg_ended(finished, following, position, speed)
         self._next = None
         assert following is not None
         self.leg = following
@@ -263,7 +296,7 @@ class Sequencer:
 
     def _mark_if_endless(self) -> None:
         if self.leg.endless:
-            self.legs_completed = self.leg.index + 1
+            self.completion.entered_endless()
 
     def _leg_done(self, position: PointNE, alt_m: float, time_s: float,
                   ground_speed_m_s: float | None) -> bool:

@@ -139,7 +139,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
                          ve - state.airspeed_m_s * math.sin(state.heading_rad))
         course = state.course_rad(wind)
         leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
-        if sequencer.complete and complete_at is None:
+        if sequencer.finished and complete_at is None:
             complete_at = t
         nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
                        heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s)
@@ -168,6 +168,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "capture_time_s": (None if metrics["capture_step"] is None
                            else float(trace["time_s"][metrics["capture_step"]])),
         "waypoints_reached": list(sequencer.reached),
+        "waypoints_missed": list(sequencer.missed),
         "jump_capped": sequencer.capped,
         "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
         "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},

@@ -16,7 +16,7 @@ import numpy as np
 from carrot_mav.core.angles import wrap_pi, wrap_pi_array
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.guidance import CarrotGains
-from carrot_mav.core.leg_geometry import loiter_exit_bearing, orbit_follows
+from carrot_mav.core.leg_geometry import anticipation_cap_m, loiter_exit_bearing, orbit_follows
 from carrot_mav.core.model import Wind
 from carrot_mav.files.config import Config
 
@@ -69,6 +69,7 @@ class LegTable:
         self.exit_value = np.array([leg.exit_value for leg in legs])
         self.turn_tan = f()  # tan(min(turn, cap) / 2) into the next line leg, 0 if none
         self.turn_tan_full = np.ones(n)  # tan(turn / 2)
+        self.cap = f()  # leg_geometry.anticipation_cap_m
         self.next_theta = f()
         self.entry = np.zeros(n, dtype=bool)  # next leg is this item's orbit
         self.entry_r = f()
@@ -84,6 +85,7 @@ class LegTable:
                 self.length[i], self.theta[i] = ln.length_m, ln.bearing_rad
                 self.cos[i], self.sin[i] = math.cos(ln.bearing_rad), math.sin(ln.bearing_rad)
                 nxt = legs[i + 1] if i + 1 < n else None
+                self.cap[i] = anticipation_cap_m(leg, nxt)
                 if nxt is not None and nxt.line is not None and nxt.line.length_m >= 1e-6:
                     full = abs(wrap_pi(nxt.line.bearing_rad - ln.bearing_rad))
                     turn = min(full, settings.anticipation_max_turn_rad)
@@ -144,6 +146,7 @@ class LaneState:
         st.oe = np.array([lane.orbit_entry_anticipation for lane in lanes], dtype=bool)
         st.la = np.array([lane.loiter_exit_alignment for lane in lanes], dtype=bool)
         st.leg = np.zeros(n, dtype=int)
+        st.pend, st.missed = np.full(n, -1), np.zeros(n, dtype=int)  # core.completion, per lane
         st.leg_start, st.orbit_phi, st.turned = full(np.nan), full(np.nan), full(0.0)
         st.active = np.ones(n, dtype=bool)
         st.complete = np.zeros(n, dtype=bool)
@@ -172,8 +175,9 @@ class LaneState:
         with np.errstate(invalid="ignore", divide="ignore"):
             xr = np.where(self.x_count > 0, np.sqrt(self.x_sum2 / np.maximum(self.x_count, 1)), np.nan)
             pr = np.where(self.p_count > 0, np.sqrt(self.p_sum2 / np.maximum(self.p_count, 1)), np.nan)
-        return {"completed": self.complete.copy(), "legs_total": np.full(self.n, self.table.n),
-                "legs_completed": self.leg + endless, "flight_time_s": self.last_t.copy(),
+        return {"completed": self.complete & (self.missed == 0), "legs_total": np.full(self.n, self.table.n),
+                "legs_completed": self.leg + endless - self.missed - (self.pend >= 0),
+                "flight_time_s": self.last_t.copy(),
                 "xtrack_rms_m": xr, "xtrack_max_m": np.where(self.x_count > 0, self.x_max, np.nan),
                 "final_xtrack_m": self.final_e.copy(), "path_rms_m": pr,
                 "path_max_m": np.where(self.p_count > 0, self.p_max, np.nan),

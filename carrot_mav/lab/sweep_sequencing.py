@@ -1,7 +1,8 @@
 """The mission sequencer of the vectorised sweep: ``Sequencer.update`` (carrot_mav.core.
 sequencer) for every lane at once, the same exit rules (acceptance radius, the perpendicular,
-turn anticipation with or without wind, orbit entry, loiter turns, time, altitude and exit
-alignment) on the lane arrays of carrot_mav.lab.sweep_lanes.
+turn anticipation with or without wind and its cap, orbit entry, loiter turns, time, altitude
+and exit alignment) and the same verdict on each ended leg (carrot_mav.core.completion) on the
+lane arrays of carrot_mav.lab.sweep_lanes.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import math
 import numpy as np
 
 from carrot_mav.core.angles import wrap_pi_array
+from carrot_mav.core.completion import finish_half_width_m, finish_verdict
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD
 from carrot_mav.lab.sweep_lanes import EXIT_CODES, LaneState
 
@@ -19,6 +21,7 @@ def sequence_lanes(st: LaneState, t: float) -> None:
     """Sequencer.update for every active lane: apply every exit the position satisfies."""
     tb = st.table
     pending = st.active.copy()
+    _observe_pending(st, pending)
     for _ in range(16):
         st.leg_start = np.where(pending & np.isnan(st.leg_start), t, st.leg_start)
         leg = st.leg
@@ -35,11 +38,35 @@ def sequence_lanes(st: LaneState, t: float) -> None:
         pending &= done
         if not pending.any():
             break
+        _judge(st, pending, leg)
         st.leg = np.where(pending, st.leg + 1, st.leg)
         st.leg_start = np.where(pending, np.nan, st.leg_start)
         st.orbit_phi = np.where(pending, np.nan, st.orbit_phi)
         st.turned = np.where(pending, 0.0, st.turned)
     st.complete = st.leg == tb.n - 1
+
+
+def _observe_pending(st: LaneState, lanes: np.ndarray) -> None:
+    """core.completion.Completion.observe per lane: a pending waypoint within D is reached."""
+    tb, p = st.table, np.maximum(st.pend, 0)
+    near = np.hypot(tb.b_n[p] - st.north, tb.b_e[p] - st.east) <= finish_half_width_m(tb.acc[p])
+    st.pend = np.where(lanes & (st.pend >= 0) & near, -1, st.pend)
+
+
+def _judge(st: LaneState, ending: np.ndarray, leg: np.ndarray) -> None:
+    """core.completion.Completion.leg_ended for the lanes whose ``leg`` ends now."""
+    tb = st.table
+    closing = ending & (st.pend >= 0)
+    st.missed += closing
+    speed = np.where(st.gs != 0.0, st.gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
+    reach = np.where(tb.entry[leg], tb.entry_r[leg] + np.maximum(finish_half_width_m(tb.acc[leg]),
+                                                                 speed * speed * st.rho_k), 0.0)
+    ok = finish_verdict(tb.b_n[leg] - st.north, tb.b_e[leg] - st.east, tb.cos[leg], tb.sin[leg], tb.cap[leg],
+                        tb.acc[leg], tb.c_n[leg] - st.north, tb.c_e[leg] - st.east, reach)
+    judged = ending & tb.is_line[leg] & ~ok
+    last = tb.exit[np.minimum(leg + 1, tb.n - 1)] == EXIT_CODES["never"]
+    st.missed += judged & last
+    st.pend = np.where(judged & ~last, leg, np.where(closing, -1, st.pend))
 
 
 def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
@@ -60,6 +87,7 @@ def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
         anticipation = np.where(np.isnan(wind), anticipation, wind)
     if st.lead_s > 0.0:
         anticipation = st.lead_s * speed + anticipation
+    anticipation = np.minimum(anticipation, tb.cap[leg])
     anticipation = np.where(st.ta & (tb.turn_tan[leg] > 0), anticipation, 0.0)
     return done | (remaining <= anticipation)
 

@@ -349,7 +349,8 @@ class Companion:
                                  self.follower.sequencer if self.follower is not None else None,
                                  profile=self.profile, log_csv=str(self.log_csv) if self.log_csv else None,
                                  setpoints_sent=self.sender.sent if self.sender else 0,
-                                 mission_resyncs=self.resyncs, link_stats=self.link.stats.as_dict())
+                                 mission_resyncs=self.resyncs, link_stats=self.link.stats.as_dict(),
+                                 wind=self.follower.wind_summary() if self.follower is not None else None)
         state = self.link.state
         summary.update(rejected_samples=self.trusted.rejected, mission_changes=self.watch.changes,
                        other_autopilots=[f"{s}/{c}" for s, c in sorted(state.other_autopilots)])

@@ -20,6 +20,7 @@ from typing import Any
 from carrot_mav.app.profiles import SentCommand
 from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, bounded
 from carrot_mav.core.follower import Sample, StepOutput
+from carrot_mav.core.strong_wind import WindRecord
 from carrot_mav.files.flightlog import leg_columns
 
 
@@ -74,9 +75,10 @@ def status_text(out: StepOutput, legs_completed: int, to_go_m: float, *, mode: s
 
 def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer, *, profile: str,
                    log_csv: str | None, setpoints_sent: int, mission_resyncs: int,
-                   link_stats: dict) -> dict:
+                   link_stats: dict, wind: dict | None = None) -> dict:
     """The flight's summary; ``outline`` is the planned path from where following started
-    (None when it never started), ``sequencer`` the follower's (None likewise)."""
+    (None when it never started), ``sequencer`` the follower's (None likewise), ``wind``
+    the follower's wind keys (``Follower.wind_summary``; none known when None)."""
     rec, seq = record, sequencer
     reached, reached_count = bounded(seq.reached if seq else [])
     notes, notes_count = bounded(seq.notes if seq else [])
@@ -90,6 +92,7 @@ def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer,
         "waypoints_reached": reached,
         "waypoints_reached_count": reached_count,
         "waypoints_missed": bounded(seq.missed)[0] if seq else [],
+        **(wind if wind is not None else WindRecord().summary()),
         "jump_capped": bool(seq.capped) if seq else False,
         "profile": profile,
         "log_csv": log_csv,

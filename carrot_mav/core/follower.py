@@ -15,13 +15,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
-from carrot_mav.core.pilot import LawChoice, make_pilot
+from carrot_mav.core.pilot import LawChoice, make_pilot, wind_hold_of
+from carrot_mav.core.strong_wind import WindRecord
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -75,17 +77,24 @@ class Follower:
     def __init__(self, mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE,
                  start_alt_m: float) -> None:
         self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m)
+        self.wind = WindRecord()
 
     def step(self, sample: Sample) -> StepOutput:
         """Advance the sequencer to ``sample`` and run the law on the active leg."""
+        wind = sample.wind_estimate()
+        self.wind.observe(sample.time_s, wind, sample.airspeed_m_s)
         leg = self.sequencer.update(sample.position, sample.alt_m, sample.time_s, sample.ground_speed_m_s,
-                                    wind_m_s=sample.wind_estimate())
+                                    wind_m_s=wind)
         nav = NavState(position=sample.position, course_rad=sample.course_rad,
                        ground_speed_m_s=sample.ground_speed_m_s, heading_rad=sample.heading_rad,
-                       airspeed_m_s=sample.airspeed_or_ground_m_s)
+                       airspeed_m_s=sample.airspeed_or_ground_m_s, wind_m_s=wind)
         guidance = self._steer(nav, leg, sample.time_s)
         return StepOutput(leg=leg, guidance=guidance, alt_m=leg.alt_m, speed_m_s=leg.speed_m_s,
                           complete=self.sequencer.finished)
+
+    def wind_summary(self) -> dict[str, Any]:
+        """The flight's wind keys for the summary (carrot_mav.core.strong_wind.WindRecord.summary)."""
+        return self.wind.summary(wind_hold_of(self._steer))
 
 
 class TurnRateLoop:

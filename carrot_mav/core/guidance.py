@@ -48,7 +48,9 @@ class NavState:
 
     position: local north/east [m]; course_rad: course over ground [rad];
     ground_speed_m_s [m/s]; heading_rad: nose direction [rad] (used when the ground speed
-    is below the fallback threshold); airspeed_m_s [m/s].
+    is below the fallback threshold); airspeed_m_s [m/s]; wind_m_s: the wind estimate
+    (north, east) [m/s], None when unknown (no measured airspeed): the strong-wind hold
+    (carrot_mav.core.strong_wind) needs it, the law itself does not.
     """
 
     position: PointNE
@@ -56,6 +58,7 @@ class NavState:
     ground_speed_m_s: float
     heading_rad: float
     airspeed_m_s: float
+    wind_m_s: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -1,8 +1,10 @@
 """A pilot = a sequencer plus the law that flies its legs, chosen by name.
 
 ``LAWS`` is the one list of law names (the config, the command line and compare use it).
-``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser;
-``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1 controller.
+``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser (``carrot``
+with the strong-wind hold of carrot_mav.core.strong_wind; ``carrot-paper`` is the paper's
+law as it stands); ``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1
+controller.
 Shared by the offline simulator, the companion's follower and the fake vehicle's AUTO,
 so that a law behaves the same in all three. Pure: no clock, no I/O.
 """
@@ -19,6 +21,7 @@ from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.strong_wind import WindHold
 
 LAWS = ("carrot", "carrot-paper", "l1")
 """The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1."""
@@ -55,8 +58,28 @@ def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: 
         return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
     sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
                           start_seq=start_seq)
-    gains = choice.gains
-    return sequencer, lambda nav, leg, t: carrot_steer(nav, leg, gains)
+    return sequencer, CarrotPilot(choice.gains, strong_wind=choice.law == "carrot")
+
+
+class CarrotPilot:
+    """The carrot chaser as a ``Steer``, with the strong-wind hold when ``strong_wind``
+    (``hold``: the ``WindHold``, or None)."""
+
+    def __init__(self, gains: CarrotGains, *, strong_wind: bool) -> None:
+        self.gains = gains
+        self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
+
+    def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
+        """The law's output for ``leg`` at ``time_s`` [s] (held when the wind says so)."""
+        guidance = carrot_steer(nav, leg, self.gains)
+        if self.hold is None:
+            return guidance
+        return self.hold.apply(nav, guidance, time_s, leg.line.end if leg.line is not None else None)
+
+
+def wind_hold_of(steer: Steer) -> WindHold | None:
+    """The strong-wind hold inside a steering function from ``make_pilot``, if it has one."""
+    return steer.hold if isinstance(steer, CarrotPilot) else None
 
 
 def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains) -> Guidance:

@@ -20,14 +20,17 @@ from carrot_mav.core.legs import Leg, Plan, plan_legs
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
-from carrot_mav.core.pilot import carrot_steer
+from carrot_mav.core.pilot import carrot_steer, wind_hold_of
+from carrot_mav.core.strong_wind import WindRecord
 from carrot_mav.files.config import Config, law_choice
 
 TRACE_FIELDS = (
     "time_s", "north_m", "east_m", "alt_m", "course_rad", "ground_speed_m_s", "yaw_rate_rad_s",
     "lateral_accel_m_s2", "xtrack_m", "along_track_m", "leg", "item_seq", "vtp_north_m",
-    "vtp_east_m", "path_m",
+    "vtp_east_m", "wind_hold", "path_m",
 )
+"""The per-step trace; ``wind_hold``: 1 while the carrot law holds against a wind it cannot beat
+(carrot_mav.core.strong_wind), else 0."""
 
 
 def model_params(config: Config) -> ModelParams:
@@ -121,6 +124,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     legs = list(plan.legs)
     state = start_aircraft_state(mission, legs, config)
     sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
+    hold, record = wind_hold_of(law), WindRecord()
     params = model_params(config)
     dt = config.simulation.dt_s
     limit_s = mission.duration_s or config.simulation.max_time_s
@@ -138,15 +142,16 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         wind_estimate = (vn - state.airspeed_m_s * math.cos(state.heading_rad),
                          ve - state.airspeed_m_s * math.sin(state.heading_rad))
         course = state.course_rad(wind)
+        record.observe(t, wind_estimate, state.airspeed_m_s)
         leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
         if sequencer.finished and complete_at is None:
             complete_at = t
         nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
-                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s)
+                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s, wind_m_s=wind_estimate)
         g = law(nav, leg, t)
         rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,
                      g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
-                     leg.item_seq, g.vtp.north_m, g.vtp.east_m))
+                     leg.item_seq, g.vtp.north_m, g.vtp.east_m, float(hold is not None and hold.holding)))
         if k == steps:
             break
         if mission.duration_s is None and complete_at is not None and t - complete_at >= settle_s:
@@ -172,6 +177,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "jump_capped": sequencer.capped,
         "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
         "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
+        **record.summary(hold),
         "law": config.guidance.law,
         "notes": list(sequencer.notes),
     }

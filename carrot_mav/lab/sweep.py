@@ -20,9 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.metrics import CAPTURE_M, planned_shapes
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.shapes import Line
+from carrot_mav.core.strong_wind import ENTER_RATIO as HOLD_RATIO
 from carrot_mav.files.config import Config
 from carrot_mav.lab.simulate import lab_mission, model_params, start_aircraft_state, start_plan
 from carrot_mav.lab.sweep_lanes import Lane, LaneState, LegTable, gain_arrays, lanes_from
@@ -56,6 +58,7 @@ def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record
     legs = list(plan.legs)
     table = LegTable(legs, settings)
     s0 = start_aircraft_state(mission, legs, config)
+    _refuse_strong_wind(lanes, legs, s0.airspeed_m_s, config.model.cruise_airspeed_m_s)
     dt = config.simulation.dt_s
     limit_s = mission.duration_s or config.simulation.max_time_s
     settle_s = config.simulation.settle_time_s
@@ -101,6 +104,16 @@ def run_lanes(mission: Mission, config: Config, lanes: Sequence[Lane], *, record
         progress(1.0)
     return SweepResult(metrics=st.summary(), lanes=list(lanes), steps=k + 1, lane_steps=lane_steps,
                        north_m=np.array(rec_n) if record else None, east_m=np.array(rec_e) if record else None)
+
+
+def _refuse_strong_wind(lanes: Sequence[Lane], legs, start_airspeed_m_s: float, cruise_m_s: float) -> None:
+    """The engine does not fly the carrot law's strong-wind hold (carrot_mav.core.strong_wind):
+    a wind that could engage it is refused, not flown differently from ``simulate``."""
+    slowest = min([start_airspeed_m_s, cruise_m_s] + [leg.speed_m_s for leg in legs if leg.speed_m_s])
+    strongest = max((lane.wind.speed_m_s for lane in lanes), default=0.0)
+    if strongest >= HOLD_RATIO * slowest:
+        raise ConfigError(f"winds: {strongest:g} m/s reaches {HOLD_RATIO:g} x the slowest airspeed ({slowest:g} m/s), "
+                          "where the carrot law holds against the wind; the sweep engine does not: simulate it")
 
 
 def _expected_s(legs, config: Config) -> float:

@@ -56,8 +56,10 @@ class MissionRunner:
 
     @property
     def complete(self) -> bool:
-        """The sequencer has flown every leg that has an end."""
-        return self.sequencer is not None and self.sequencer.complete
+        """The sequencer has run out of items (the final, endless leg is entered), as an
+        autopilot's AUTO ends a mission: whether every waypoint was passed closely is the
+        companion's measure (``Sequencer.complete``), not the autopilot's."""
+        return self.sequencer is not None and self.sequencer.finished
 
     def local(self, lat_deg: float, lon_deg: float) -> PointNE:
         """A geodetic point as local north / east of home [m]."""

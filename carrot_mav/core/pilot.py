@@ -4,7 +4,8 @@
 ``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser (``carrot``
 with the strong-wind hold of carrot_mav.core.strong_wind; ``carrot-paper`` is the paper's
 law as it stands); ``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1
-controller.
+controller; ``npfg`` the NPFG-like follower that stands in for PX4's mission mode
+(carrot_mav.core.npfg), with PX4's waypoint switching.
 Shared by the offline simulator, the companion's follower and the fake vehicle's AUTO,
 so that a law behaves the same in all three. Pure: no clock, no I/O.
 """
@@ -20,11 +21,13 @@ from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
+from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
 from carrot_mav.core.strong_wind import WindHold
 
-LAWS = ("carrot", "carrot-paper", "l1")
-"""The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1."""
+LAWS = ("carrot", "carrot-paper", "l1", "npfg")
+"""The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1,
+and the NPFG-like stand-in for PX4's own mission mode."""
 
 Steer = Callable[[NavState, Leg, float], Guidance]
 """(nav, active leg, time_s) -> the law's output."""
@@ -32,12 +35,14 @@ Steer = Callable[[NavState, Leg, float], Guidance]
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class LawChoice:
-    """Everything that selects and tunes a law."""
+    """Everything that selects and tunes a law (``npfg``: the NPFG tuning, PX4's defaults
+    unless given)."""
 
     law: str
     gains: CarrotGains
     settings: SequencerSettings
     l1: L1Params
+    npfg: NpfgParams = NpfgParams()
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -56,6 +61,8 @@ def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: 
                                    start_seq=start_seq, l1=choice.l1)
         pilot = L1Pilot(choice.l1)
         return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
+    if choice.law == "npfg":
+        return _npfg_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m, start_seq=start_seq)
     sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
                           start_seq=start_seq)
     return sequencer, CarrotPilot(choice.gains, strong_wind=choice.law == "carrot")
@@ -88,3 +95,14 @@ def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains) -> Guidance:
         return follow_line(nav, leg.line, gains)
     assert leg.orbit is not None
     return follow_orbit(nav, leg.orbit, gains)
+
+
+def _npfg_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE, start_alt_m: float,
+                start_seq: int) -> tuple[Sequencer, Steer]:
+    """PX4's way: no turn anticipation, NPFG's switch distance, NPFG on every leg."""
+    settings = replace(choice.settings, turn_anticipation=False, orbit_entry_anticipation=False,
+                       loiter_exit_alignment=False, anticipation_wind=False)
+    params = choice.npfg
+    sequencer = Sequencer(mission, origin, settings, start=start, start_alt_m=start_alt_m, start_seq=start_seq,
+                          switching=NpfgSwitching(params))
+    return sequencer, lambda nav, leg, t: follow_leg(nav, leg, params)

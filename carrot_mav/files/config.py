@@ -26,6 +26,7 @@ import yaml
 from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.l1 import L1Params
+from carrot_mav.core.npfg import NpfgParams
 from carrot_mav.core.pilot import LawChoice
 from carrot_mav.core.plausibility import PlausibilityLimits
 from carrot_mav.core.sequencer import SequencerSettings
@@ -134,7 +135,7 @@ class Config:
 def law_choice(config: Config) -> LawChoice:
     """The pilot selection (law, gains, sequencer settings, L1 parameters) of a config."""
     return LawChoice(law=config.guidance.law, gains=config.gains, settings=config.sequencer_settings,
-                     l1=config.l1_params)
+                     l1=config.l1_params, npfg=NpfgParams(bank_limit_rad=config.bank_limit_rad))
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping | None = None,

@@ -116,7 +116,7 @@ class _Section:
 class GuidanceSection(_Section):
     """``guidance``: which law flies the legs, and the carrot chaser's gains and limits."""
 
-    law: str = _word("carrot", LAWS, "the law: carrot, carrot-paper or l1 (ArduPilot's L1, section l1)")
+    law: str = _word("carrot", LAWS, "the law: carrot, carrot-paper, l1 (ArduPilot's L1, section l1) or npfg (PX4's)")
     lookahead_m: float = _num(20.0, "m", "> 0", "delta: VTP distance ahead of the projection (the minimum)")
     lookahead_time_s: float = _num(1.8, "s", ">= 0", "delta >= this many seconds of ground speed; 0 = fixed")
     k1: float = _num(1.0, "1/s", "> 0", "heading-error gain")

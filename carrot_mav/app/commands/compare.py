@@ -21,13 +21,17 @@ from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.compare import compare_mission, suite_files, suite_summary
 
+DEFAULT_LAWS = ("carrot", "carrot-paper", "l1")
+"""Laws compared when --laws is not given (npfg is asked for by name)."""
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``compare`` subcommand."""
     parser = subparsers.add_parser("compare", help="compare guidance laws on a mission or a suite directory")
     parser.add_argument("mission", help="mission file, or a directory of mission files (a suite)")
-    parser.add_argument("--laws", default=",".join(LAWS),
-                        help=f"comma-separated laws (default {','.join(LAWS)})")
+    parser.add_argument("--laws", default=",".join(DEFAULT_LAWS),
+                        help=f"comma-separated laws from {', '.join(LAWS)} (default {','.join(DEFAULT_LAWS)}; "
+                             "npfg = the stand-in for PX4's own mission mode)")
     parser.add_argument("--config", help="YAML config overriding the defaults (all laws)")
     add_wind_args(parser)
     parser.add_argument("--plot", metavar="PNG", help="tracks of every law (mission) or path RMS bars (suite)")

@@ -1,8 +1,8 @@
 """``python -m sitl``: the fake vehicle, a MAVLink point-mass fixed-wing aircraft.
 
-Starts airborne and armed, 100 m above home, in LOITER (80 m radius), so a companion can
-take over at once. Runs until SIGINT / SIGTERM, or for ``--duration-s`` simulated seconds.
-Exit codes: 0 clean stop, 2 bad arguments.
+Starts airborne and armed, 100 m above home, in LOITER (80 m radius; AUTO.LOITER in the
+``px4`` personality), so a companion can take over at once. Runs until SIGINT / SIGTERM,
+or for ``--duration-s`` simulated seconds. Exit codes: 0 clean stop, 2 bad arguments.
 """
 
 from __future__ import annotations
@@ -16,11 +16,20 @@ import sys
 from pathlib import Path
 
 from carrot_mav.core.geo import GeoPoint
-from sitl.params import NAMES, SPECS, ParamStore, Tuning
+from sitl.params import ARDUPILOT_TABLE, ParamStore, ParamTable
 from sitl.personality import PERSONALITIES, personality
+from sitl.px4_params import PX4_TABLE
 
 log = logging.getLogger("sitl")
 DEFAULT_HOME = "-35.363261,149.165230,584"  # ArduPilot SITL's CMAC field
+DEFAULT_ENDPOINTS = {"px4": ["udpout:127.0.0.1:14540", "udpout:127.0.0.1:14550"]}
+"""Where each personality sends by default (PX4 SITL: the API link 14540 and the GCS link 14550)."""
+_DEFAULT_ENDPOINT = ["udpout:127.0.0.1:14550"]
+
+
+def param_table(personality_name: str) -> ParamTable:
+    """The parameter set a personality serves."""
+    return PX4_TABLE if personality_name == "px4" else ARDUPILOT_TABLE
 
 
 def _home(text: str) -> GeoPoint:
@@ -37,10 +46,11 @@ def _home(text: str) -> GeoPoint:
 
 
 def _param(text: str) -> tuple[str, float]:
+    """NAME=VALUE (the name is checked against the personality's set later)."""
     name, sep, value = text.partition("=")
     name = name.strip().upper()
-    if not sep or name not in SPECS:
-        raise argparse.ArgumentTypeError(f"expected NAME=VALUE with NAME one of {', '.join(NAMES)}, got {text!r}")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
     try:
         return name, float(value)
     except ValueError:
@@ -57,23 +67,27 @@ def _finite_float(text: str) -> float:
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``python -m sitl``."""
     p = argparse.ArgumentParser(prog="python -m sitl", description=__doc__.split("\n\n")[0],
-                                epilog="Parameters: " + ", ".join(f"{s.name} ({s.doc}, default {s.default:g})"
-                                                                  for s in SPECS.values()))
+                                epilog="Parameters (generic, arduplane): " + ", ".join(
+                                    f"{s.name} ({s.doc}, default {s.default:g})" for s in ARDUPILOT_TABLE.specs)
+                                + ". Parameters (px4): " + ", ".join(
+                                    f"{s.name} ({s.doc}, default {s.default:g})" for s in PX4_TABLE.specs))
     p.add_argument("--endpoint", action="append", metavar="URL",
                    help="pymavlink connection string (udpout:HOST:PORT, udpin:HOST:PORT, tcpin:HOST:PORT, "
-                        "serial device...); repeat for several links; default udpout:127.0.0.1:14550")
+                        "serial device...); repeat for several links; default udpout:127.0.0.1:14550 "
+                        "(px4: udpout:127.0.0.1:14540 and :14550, as PX4 SITL)")
     p.add_argument("--home", type=_home, default=_home(DEFAULT_HOME), metavar="LAT,LON,ALT_M",
                    help=f"home position, degrees and metres AMSL (default {DEFAULT_HOME}); "
                         "a negative latitude may follow --home directly")
     p.add_argument("--heading-deg", type=_finite_float, default=0.0, help="initial heading [deg] (default 0)")
     p.add_argument("--airspeed-m-s", type=_finite_float, default=None,
-                   help="cruise airspeed [m/s] (default: AIRSPEED_CRUISE, 22)")
+                   help="cruise airspeed [m/s] (default: AIRSPEED_CRUISE, 22; px4: FW_AIRSPD_TRIM, 15)")
     p.add_argument("--speedup", type=_finite_float, default=1.0, help="simulated seconds per wall second (default 1)")
     p.add_argument("--wind-speed-m-s", type=_finite_float, default=None, help="wind speed [m/s] (default 0)")
     p.add_argument("--wind-from-deg", type=_finite_float, default=None,
                    help="direction the wind blows from [deg] (meteorological; default 180)")
     p.add_argument("--personality", choices=sorted(PERSONALITIES), default="generic",
-                   help="generic (the project's contract) or arduplane (behaves as a measured ArduPlane)")
+                   help="generic (the project's contract), arduplane or px4 (behave as a measured "
+                        "ArduPlane / PX4 fixed-wing)")
     p.add_argument("--sysid", type=int, default=None, help="MAVLink system id (default 1)")
     p.add_argument("--param", type=_param, action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter at start (repeatable)")
@@ -112,13 +126,16 @@ def read_signing_key(path: Path) -> bytes:
 def build_params(args: argparse.Namespace) -> ParamStore:
     """The parameter store the command line asks for (personality defaults, flags, then --param)."""
     character = personality(args.personality)
-    overrides: dict[str, float] = {"SIM_TURN_EFF": character.turn_efficiency, "WP_RADIUS": character.wp_radius_m}
-    for flag, name in (("airspeed_m_s", "AIRSPEED_CRUISE"), ("wind_speed_m_s", "SIM_WIND_SPD"),
-                       ("wind_from_deg", "SIM_WIND_DIR"), ("sysid", "SYSID_THISMAV")):
+    table = param_table(character.name)
+    roles = table.roles
+    overrides: dict[str, float] = {roles["turn_efficiency"]: character.turn_efficiency,
+                                   roles["acceptance"]: character.wp_radius_m}
+    for flag, role in (("airspeed_m_s", "cruise"), ("wind_speed_m_s", "wind_speed"),
+                       ("wind_from_deg", "wind_from"), ("sysid", "sysid")):
         if getattr(args, flag) is not None:
-            overrides[name] = float(getattr(args, flag))
+            overrides[roles[role]] = float(getattr(args, flag))
     overrides.update(dict(args.param))
-    return ParamStore(overrides)
+    return ParamStore(overrides, table=table)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -135,16 +152,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"python -m sitl: error: {exc}", file=sys.stderr)
         return 2
     from sitl.autopilot import Autopilot  # imported late: keeps --help fast
+    from sitl.px4 import Px4Vehicle
     from sitl.server import SitlServer
     from sitl.vehicle import Vehicle
 
     pers = personality(args.personality)
-    vehicle = Vehicle(home=args.home, personality=pers, tuning=Tuning.from_params(params),
-                      heading_rad=math.radians(args.heading_deg))
-    sysid = int(params["SYSID_THISMAV"])
+    kind = Px4Vehicle if pers.is_px4 else Vehicle
+    vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg))
+    sysid = int(params[param_table(pers.name).roles["sysid"]])
     autopilot = Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
     try:
-        server = SitlServer(autopilot, args.endpoint or ["udpout:127.0.0.1:14550"], speedup=args.speedup,
+        endpoints = args.endpoint or DEFAULT_ENDPOINTS.get(pers.name, _DEFAULT_ENDPOINT)
+        server = SitlServer(autopilot, endpoints, speedup=args.speedup,
                             signing_key=key, duration_s=args.duration_s)
     except (OSError, ValueError) as exc:
         print(f"python -m sitl: error: cannot open endpoint: {exc}", file=sys.stderr)

@@ -7,7 +7,8 @@ integers owned by the caller (sitl/server.py); ``Outgoing.link is None`` means e
 Replies go back on the link the request came from; STATUSTEXT, PARAM_VALUE after a
 PARAM_SET and MISSION_ITEM_REACHED go to every link (as ArduPilot). A telemetry message
 that cannot be built is dropped and counted in ``stats.unsent``, never fatal: the other
-streams keep flowing.
+streams keep flowing. In the ``px4`` personality, modes, offboard setpoints and the
+mission's numbering and feasibility go through sitl/px4*.py.
 """
 
 from __future__ import annotations
@@ -20,10 +21,11 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
-from sitl import commands, setpoints
+from sitl import commands, px4_mission, px4_setpoints, setpoints
 from sitl.mission_server import MissionServer
-from sitl.params import ParamStore, Tuning
+from sitl.params import ParamStore
 from sitl.personality import Personality
+from sitl.px4 import SEVERITY_CRITICAL, Px4Vehicle
 from sitl.telemetry import (
     DATA_STREAM_GROUPS,
     ON_REQUEST,
@@ -94,7 +96,7 @@ class Autopilot:
         """Make ``seq`` the current mission item; False if there is no such item."""
         if not self.mission.set_current(seq):
             return False
-        self.vehicle.runner.set_current(seq)
+        self.vehicle.runner.set_current(seq + self.vehicle.mission_seq_offset)
         return True
 
     # ---- input ---------------------------------------------------------------------
@@ -117,12 +119,13 @@ class Autopilot:
             ack = M.MAVLink_command_ack_message(args.command, result, 0, 0, *args.source)
             return [Outgoing(link, ack), *(e if isinstance(e, Outgoing) else Outgoing(link, e) for e in extra)]
         if kind == "SET_MODE":
-            ok = bool(int(msg.base_mode) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED) and self.vehicle.set_mode(
-                int(msg.custom_mode))
-            result = M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_FAILED
+            result = self._set_mode_message(msg)
             ack = M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
                                                 msg.get_srcSystem(), msg.get_srcComponent())
             return [Outgoing(link, ack)]
+        if isinstance(self.vehicle, Px4Vehicle) and kind in _PX4_SETPOINTS:
+            self._px4_setpoint(msg)
+            return []
         if kind == "SET_POSITION_TARGET_LOCAL_NED":
             note = setpoints.local_ned(self.vehicle, msg, self.personality.obeys_yaw_rate)
             return [self.text(SEVERITY_INFO, note)] if note else []
@@ -135,6 +138,25 @@ class Autopilot:
         elif kind == "REQUEST_DATA_STREAM":
             self._request_data_stream(msg, link)
         return []
+
+    def _set_mode_message(self, msg) -> int:
+        if not int(msg.base_mode) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return M.MAV_RESULT_FAILED
+        if isinstance(self.vehicle, Px4Vehicle):
+            return self.vehicle.request_custom_mode(int(msg.custom_mode))
+        return M.MAV_RESULT_ACCEPTED if self.vehicle.set_mode(int(msg.custom_mode)) else M.MAV_RESULT_FAILED
+
+    def _px4_setpoint(self, msg) -> None:
+        assert isinstance(self.vehicle, Px4Vehicle)
+        v, kind, now = self.vehicle, msg.get_type(), self.vehicle.time_s
+        if kind == "SET_POSITION_TARGET_LOCAL_NED":
+            setpoint = px4_setpoints.local_ned(msg, now)
+        elif kind == "SET_POSITION_TARGET_GLOBAL_INT":
+            setpoint = px4_setpoints.global_int(msg, now, v.home, v.local)
+        else:
+            setpoint = px4_setpoints.attitude_target(msg, now)
+        if setpoint is not None:
+            v.offboard_setpoint(setpoint)
 
     def _for_us(self, msg) -> bool:
         target = getattr(msg, "target_system", None)
@@ -153,13 +175,26 @@ class Autopilot:
         if msg.get_type() == "MISSION_SET_CURRENT" and self.mission.current_seq == int(msg.seq):
             self.set_mission_current(int(msg.seq))
             out.append(Outgoing(link, self.encoder.mission_current()))
-        self._sync_mission()
+        rejection = self._sync_mission()
+        if rejection is not None:
+            out.extend(Outgoing(None, m) for m in self.encoder.statustext_chunks(SEVERITY_CRITICAL, rejection))
         return out
 
-    def _sync_mission(self) -> None:
-        if self.mission.revision != self._mission_revision:
-            self._mission_revision = self.mission.revision
-            self.vehicle.load_mission(self.mission.items)
+    def _sync_mission(self) -> str | None:
+        """Hand a changed mission to the vehicle; PX4's feasibility verdict, if it refuses it."""
+        if self.mission.revision == self._mission_revision:
+            return None
+        self._mission_revision = self.mission.revision
+        items = self.mission.items
+        if not isinstance(self.vehicle, Px4Vehicle):
+            self.vehicle.load_mission(items)
+            return None
+        self.vehicle.load_mission(px4_mission.runner_items(items, self.vehicle.home))
+        rejection = px4_mission.feasibility(items, int(self.params["MIS_TKO_LAND_REQ"]))
+        self.vehicle.mission_feasible = rejection is None
+        if rejection is not None:
+            log.info("%s", rejection)
+        return rejection
 
     def _param_value(self, name: str):
         return M.MAVLink_param_value_message(name.encode(), self.params[name], M.MAV_PARAM_TYPE_REAL32,
@@ -180,7 +215,7 @@ class Autopilot:
                 log.info("PARAM_SET of unknown parameter %r ignored", name)
                 return []
             if self.params.set(name, float(msg.param_value)):
-                self.vehicle.set_tuning(Tuning.from_params(self.params))
+                self.vehicle.set_tuning(self.params.tuning())
                 log.info("parameter %s set to %g", name, self.params[name])
                 return [Outgoing(None, self._param_value(name))]
             return [Outgoing(link, self._param_value(name))]  # refused: the old value
@@ -201,7 +236,7 @@ class Autopilot:
         v = self.vehicle
         v.step()
         now = v.time_s
-        self.mission.current_seq = v.runner.current_seq if self.mission.items else 0
+        self.mission.current_seq = max(v.runner.current_seq - v.mission_seq_offset, 0) if self.mission.items else 0
         out: list[Outgoing] = []
         for event in v.take_events():
             if isinstance(event, StatusText):
@@ -241,6 +276,9 @@ class Autopilot:
         text = f"Link: {counts[0]} malformed, {counts[1]} refused (signing)"
         log.info(text)
         return [self.text(M.MAV_SEVERITY_WARNING, text)]
+
+
+_PX4_SETPOINTS = frozenset({"SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT", "SET_ATTITUDE_TARGET"})
 
 
 def _param_name(raw) -> str:

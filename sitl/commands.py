@@ -3,11 +3,15 @@
 Each handler gets the decoded arguments and returns the MAV_RESULT for the COMMAND_ACK,
 plus any messages to send after it. Results follow what ArduPlane answers
 (AUTOPILOTS.md): guided-only commands FAILED outside GUIDED, bad arguments DENIED,
-DO_REPOSITION only as COMMAND_INT, anything not in the table UNSUPPORTED.
+DO_REPOSITION only as COMMAND_INT, anything not in the table UNSUPPORTED. The ``px4``
+personality answers DO_SET_MODE in PX4's encoding (param2 main mode, param3 sub-mode,
+sitl/px4.py) and UNSUPPORTED for ArduPilot's GUIDED_CHANGE_* (PX4 has none) and for
+DO_REPOSITION (PX4's, a move of its Hold position, is not modelled).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -18,11 +22,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl.mission_codec import GLOBAL_FRAMES
 from sitl.personality import Personality
+from sitl.px4 import Px4Vehicle
 from sitl.setpoints import alt_above_home
 from sitl.telemetry import ON_REQUEST, STREAMS, StreamSchedule
 from sitl.vehicle import Vehicle
 from sitl.vehicle_values import SEVERITY_WARNING, HeadingHold
 
+log = logging.getLogger(__name__)
 M = mavlink2
 ACCEPTED, DENIED, FAILED, UNSUPPORTED = (M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_DENIED, M.MAV_RESULT_FAILED,
                                          M.MAV_RESULT_UNSUPPORTED)
@@ -91,7 +97,20 @@ def do_set_mode(ap: CommandHost, a: CommandArgs) -> Result:
     """MAV_CMD_DO_SET_MODE: param1 needs the custom-mode flag, param2 is the mode."""
     if not math.isfinite(a.p[1]) or not _int(a.p[0], 0) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return DENIED, []
-    return (ACCEPTED if ap.vehicle.set_mode(int(a.p[1])) else FAILED), []
+    v = ap.vehicle
+    if isinstance(v, Px4Vehicle):
+        return _px4_set_mode(v, a), []
+    return (ACCEPTED if v.set_mode(int(a.p[1])) else FAILED), []
+
+
+def _px4_set_mode(v: Px4Vehicle, a: CommandArgs) -> int:
+    was_offboard = v.mode == ArduPlaneMode.GUIDED
+    result = v.request_mode(a.p[1], _int(a.p[2], 0))
+    if v.mode == ArduPlaneMode.GUIDED and not was_offboard:
+        first = v.offboard.first_usable_s
+        log.info("OFFBOARD entered at %.2f s: %d setpoints in the last second, the first %.2f s before",
+                 v.time_s, v.offboard.recent_count(v.time_s), v.time_s - (first if first is not None else v.time_s))
+    return result
 
 
 def arm_disarm(ap: CommandHost, a: CommandArgs) -> Result:
@@ -243,11 +262,16 @@ COMMANDS: dict[int, Handler] = {
     M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
 }
 INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION})
+NOT_ON_PX4 = frozenset({M.MAV_CMD_GUIDED_CHANGE_HEADING, M.MAV_CMD_GUIDED_CHANGE_SPEED,
+                        M.MAV_CMD_GUIDED_CHANGE_ALTITUDE, M.MAV_CMD_DO_REPOSITION})
+"""ArduPilot's guided commands PX4 does not have, and DO_REPOSITION, which is not modelled for PX4."""
 
 
 def run_command(ap: CommandHost, args: CommandArgs) -> Result:
     """The handler's result for ``args``; UNSUPPORTED for a command not in the table."""
     handler = COMMANDS.get(args.command)
     if handler is None or (args.command in INT_ONLY and not args.is_int):
+        return UNSUPPORTED, []
+    if args.command in NOT_ON_PX4 and isinstance(ap.vehicle, Px4Vehicle):
         return UNSUPPORTED, []
     return handler(ap, args)

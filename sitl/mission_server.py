@@ -19,7 +19,9 @@ Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT -> MISSION_
 MISSION_REQUEST -> MISSION_ITEM (with a warning in the arduplane personality).
 Only MAV_MISSION_TYPE_MISSION is stored; fence and rally lists are always empty.
 In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploaded
-item 0 is discarded, and frames 5 / 6 / 11 are stored as 0 / 3 / 10.
+item 0 is discarded, and frames 5 / 6 / 11 are stored as 0 / 3 / 10. In the px4
+personality items are checked and stored by PX4's rules (sitl/px4_mission.py): item 0 is
+the first mission item, and an item PX4 refuses ends the upload with its error ACK.
 
 MISSION_CLEAR_ALL empties the mission (MAV_MISSION_ERROR during an upload); in the
 arduplane personality also while ``running`` (the owner sets it while AUTO flies the
@@ -35,6 +37,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import FRAME_CANONICAL, Cmd, Frame, MissionItem
+from sitl import px4_mission
 from sitl.mission_codec import decode_item, encode_item_float, encode_item_int
 from sitl.personality import Personality
 
@@ -99,6 +102,8 @@ class MissionServer:
     def _store(self, items: list[MissionItem]) -> None:
         if self.personality.home_is_item0:
             items = [replace(item, frame=FRAME_CANONICAL.get(item.frame, item.frame)) for item in items]
+        elif self.personality.is_px4:
+            items = [px4_mission.stored_item(item) for item in items]
         self._items = tuple(replace(item, current=False) for item in items)
         if not 0 < self.current_seq < len(self.items):
             self.current_seq = 1 if len(self.items) > 1 else 0
@@ -186,6 +191,9 @@ class MissionServer:
                 self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, MISSION)]
             return [*replies, self._request(upload)]
         item, result = decode_item(msg)
+        if item is not None and self.personality.is_px4:
+            result = px4_mission.check_item(item)
+            item = item if result == mavlink2.MAV_MISSION_ACCEPTED else None
         if item is None:
             self._upload = None
             log.info("mission upload from %s rejected at item %d: result %d", partner, seq, result)
@@ -197,8 +205,10 @@ class MissionServer:
         self._upload = None
         self._store(upload.items)
         self._last_upload = (partner, upload.count)
-        return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, MISSION),
-                _text(mavlink2.MAV_SEVERITY_INFO, "Flight plan received")]
+        ack = self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, MISSION)
+        if self.personality.is_px4:
+            return [ack]  # PX4 says nothing more
+        return [ack, _text(mavlink2.MAV_SEVERITY_INFO, "Flight plan received")]
 
     def _on_request_list(self, msg, partner, mission_type, now_s) -> list:
         if mission_type != MISSION:

@@ -2,15 +2,17 @@
 
 Names follow ArduPlane where ArduPlane has the parameter (AIRSPEED_CRUISE, ROLL_LIMIT_DEG,
 WP_LOITER_RAD, RTL_ALTITUDE, NAVL1_*, SYSID_THISMAV, SIM_WIND_*); the rest are this
-simulator's own. Values are plain floats (all sent as MAV_PARAM_TYPE_REAL32). Units at
-this edge are the parameter's own (degrees, metres); ``Tuning`` converts them to SI.
-Pure: no I/O.
+simulator's own. The ``px4`` personality serves PX4's names instead (sitl/px4_params.py):
+a ``ParamTable`` is one personality's set and how it becomes a ``Tuning``. Values are
+plain floats (all sent as MAV_PARAM_TYPE_REAL32). Units at this edge are the parameter's
+own (degrees, metres); ``Tuning`` converts them to SI. Pure: no I/O.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from carrot_mav.core.model import Wind
 
@@ -64,15 +66,35 @@ SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in _SPECS}
 NAMES: tuple[str, ...] = tuple(spec.name for spec in _SPECS)
 
 
-class ParamStore:
-    """Current values, in a fixed order (the index used by PARAM_REQUEST_READ)."""
+@dataclass(frozen=True, kw_only=True, slots=True)
+class ParamTable:
+    """One personality's parameters: their specs, in serving order; ``tuning`` turns a store
+    of them into a ``Tuning``; ``roles`` names the parameter behind each command-line flag
+    ("cruise", "wind_speed", "wind_from", "sysid", "turn_efficiency", "acceptance")."""
 
-    def __init__(self, overrides: dict[str, float] | None = None) -> None:
-        self._values = {spec.name: float(spec.default) for spec in _SPECS}
+    specs: tuple[ParamSpec, ...]
+    tuning: Callable[[ParamStore], Tuning]
+    roles: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def by_name(self) -> dict[str, ParamSpec]:
+        """Name -> spec."""
+        return {spec.name: spec for spec in self.specs}
+
+
+class ParamStore:
+    """Current values, in a fixed order (the index used by PARAM_REQUEST_READ), of one
+    ``ParamTable`` (default: the ArduPlane-style set)."""
+
+    def __init__(self, overrides: dict[str, float] | None = None, *, table: ParamTable | None = None) -> None:
+        self.table = ARDUPILOT_TABLE if table is None else table
+        self._specs = self.table.by_name
+        self._names = tuple(spec.name for spec in self.table.specs)
+        self._values = {spec.name: float(spec.default) for spec in self.table.specs}
         self.revision = 0
         for name, value in (overrides or {}).items():
             if not self.set(name, value):
-                spec = SPECS.get(name)
+                spec = self._specs.get(name)
                 if spec is None:
                     raise ValueError(f"unknown parameter {name!r}")
                 raise ValueError(f"{name}: must be within [{spec.minimum:g}, {spec.maximum:g}], got {value}")
@@ -87,16 +109,20 @@ class ParamStore:
         return len(self._values)
 
     def index(self, name: str) -> int:
-        """The parameter's index in the fixed order."""
-        return NAMES.index(name)
+        """Position of ``name`` in the serving order."""
+        return self._names.index(name)
 
     def items(self) -> list[tuple[str, float]]:
-        """(name, value) of every parameter, in the fixed order."""
-        return [(name, self._values[name]) for name in NAMES]
+        """(name, value) in the serving order."""
+        return [(name, self._values[name]) for name in self._names]
+
+    def tuning(self) -> Tuning:
+        """The values as the vehicle uses them."""
+        return self.table.tuning(self)
 
     def set(self, name: str, value: float) -> bool:
         """Set a value; False (nothing changed) for an unknown name or a bad value."""
-        spec = SPECS.get(name)
+        spec = self._specs.get(name)
         if spec is None or not isinstance(value, (int, float)) or not math.isfinite(value):
             return False
         if not spec.minimum <= value <= spec.maximum:
@@ -113,7 +139,8 @@ class Tuning:
     cruise_airspeed_m_s, airspeed_min_m_s, airspeed_max_m_s [m/s]; bank_limit_rad [rad];
     loiter_radius_m [m] (> 0) with loiter_clockwise; acceptance_radius_m [m];
     rtl_alt_m: above home [m] or None (keep altitude); l1_period_s [s]; l1_damping [-];
-    yaw_rate_timeout_s [s]; wind; turn_efficiency [-]; gps_noise_m [m].
+    yaw_rate_timeout_s [s]; wind; turn_efficiency [-]; gps_noise_m [m];
+    offboard_loss_timeout_s: PX4's COM_OF_LOSS_T [s] (the px4 personality only).
     """
 
     cruise_airspeed_m_s: float
@@ -130,25 +157,37 @@ class Tuning:
     wind: Wind
     turn_efficiency: float
     gps_noise_m: float
+    offboard_loss_timeout_s: float = 1.0
 
     @classmethod
     def from_params(cls, params: ParamStore) -> Tuning:
-        """The tuning the parameters in ``params`` give."""
-        radius = params["WP_LOITER_RAD"]
-        rtl = params["RTL_ALTITUDE"]
-        return cls(
-            cruise_airspeed_m_s=params["AIRSPEED_CRUISE"],
-            airspeed_min_m_s=params["AIRSPEED_MIN"],
-            airspeed_max_m_s=params["AIRSPEED_MAX"],
-            bank_limit_rad=math.radians(params["ROLL_LIMIT_DEG"]),
-            loiter_radius_m=max(abs(radius), 1.0),
-            loiter_clockwise=radius >= 0.0,
-            acceptance_radius_m=params["WP_RADIUS"],
-            rtl_alt_m=None if rtl < 0.0 else rtl,
-            l1_period_s=params["NAVL1_PERIOD"],
-            l1_damping=params["NAVL1_DAMPING"],
-            yaw_rate_timeout_s=params["GUID_TIMEOUT"],
-            wind=Wind.from_meteo(params["SIM_WIND_SPD"], math.radians(params["SIM_WIND_DIR"])),
-            turn_efficiency=params["SIM_TURN_EFF"],
-            gps_noise_m=params["SIM_GPS_NOISE"],
-        )
+        """The tuning of a store, by its table (see ``ParamStore.tuning``)."""
+        return params.tuning()
+
+
+def _ardupilot_tuning(params: ParamStore) -> Tuning:
+    radius = params["WP_LOITER_RAD"]
+    rtl = params["RTL_ALTITUDE"]
+    return Tuning(
+        cruise_airspeed_m_s=params["AIRSPEED_CRUISE"],
+        airspeed_min_m_s=params["AIRSPEED_MIN"],
+        airspeed_max_m_s=params["AIRSPEED_MAX"],
+        bank_limit_rad=math.radians(params["ROLL_LIMIT_DEG"]),
+        loiter_radius_m=max(abs(radius), 1.0),
+        loiter_clockwise=radius >= 0.0,
+        acceptance_radius_m=params["WP_RADIUS"],
+        rtl_alt_m=None if rtl < 0.0 else rtl,
+        l1_period_s=params["NAVL1_PERIOD"],
+        l1_damping=params["NAVL1_DAMPING"],
+        yaw_rate_timeout_s=params["GUID_TIMEOUT"],
+        wind=Wind.from_meteo(params["SIM_WIND_SPD"], math.radians(params["SIM_WIND_DIR"])),
+        turn_efficiency=params["SIM_TURN_EFF"],
+        gps_noise_m=params["SIM_GPS_NOISE"],
+    )
+
+
+ARDUPILOT_TABLE = ParamTable(
+    specs=_SPECS, tuning=_ardupilot_tuning,
+    roles={"cruise": "AIRSPEED_CRUISE", "wind_speed": "SIM_WIND_SPD", "wind_from": "SIM_WIND_DIR",
+           "sysid": "SYSID_THISMAV", "turn_efficiency": "SIM_TURN_EFF", "acceptance": "WP_RADIUS"})
+"""The generic and arduplane personalities' parameters."""

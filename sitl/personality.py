@@ -1,4 +1,4 @@
-"""What differs between the fake vehicle's two personalities, in one place.
+"""What differs between the fake vehicle's personalities, in one place.
 
 ``generic`` is the project's own contract (DESIGN.md): it obeys yaw-rate
 ``SET_POSITION_TARGET_LOCAL_NED`` setpoints and turns at the ideal coordinated rate.
@@ -7,7 +7,10 @@ ignores yaw-rate setpoints (frame 7 only moves the altitude target), turns at ab
 74 % of g tan(bank) / V, caps telemetry at 40 Hz, asks for mission items with the
 legacy MISSION_REQUEST, keeps its own home as mission item 0, refuses MISSION_CLEAR_ALL
 while AUTO is flying the mission (AP_Mission::clear), and holds GUIDED_CHANGE_HEADING with
-ArduPlane's own heading controller (the ``GUIDED_P`` PID, ModeGuided::update).
+ArduPlane's own heading controller (the ``GUIDED_P`` PID, ModeGuided::update). ``px4``
+behaves as a measured PX4 fixed-wing (AUTOPILOTS.md): PX4's modes and parameters, OFFBOARD
+instead of GUIDED (sitl/px4.py), mission item 0 = the first mission item (no home item) and
+AUTO flown with an NPFG-like follower.
 """
 
 from __future__ import annotations
@@ -25,14 +28,18 @@ class Personality:
     legacy_mission_requests: upload asks with MISSION_REQUEST instead of MISSION_REQUEST_INT
     home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
     auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
-        navigation (L1 with its waypoint switching), "carrot" for the generic vehicle
-    wp_radius_m: default WP_RADIUS [m] (ArduPlane's is 90 m: L1 turns min(90 m, L1) early)
+        navigation (L1 with its waypoint switching), "npfg" as PX4's, "carrot" for the
+        generic vehicle
+    wp_radius_m: default waypoint acceptance radius [m] (ArduPlane's WP_RADIUS is 90 m: L1
+        turns min(90 m, L1) early; PX4's NAV_ACC_RAD 10 m)
     clear_refused_while_running: MISSION_CLEAR_ALL is answered MAV_MISSION_ERROR while AUTO
         flies the mission (ArduPilot); otherwise it is accepted and AUTO stops and loiters
     heading_gain: GUIDED_CHANGE_HEADING bank per course error [rad/rad]
     heading_knows_efficiency: the heading hold asks for the bank that gives param3's lateral
         acceleration with the airframe's turn efficiency (the generic vehicle); ArduPlane
         limits the bank to atan(param3 / g) and turns at whatever rate that bank gives
+    first_item_seq: wire seq of the first mission item: 1 when item 0 is home (ArduPilot,
+        generic), 0 on PX4, whose missions have no home item
     """
 
     name: str
@@ -46,11 +53,17 @@ class Personality:
     clear_refused_while_running: bool = False
     heading_gain: float = 1.0
     heading_knows_efficiency: bool = True
+    first_item_seq: int = 1
 
     @property
     def is_arduplane(self) -> bool:
         """This is the ``arduplane`` personality."""
         return self.name == "arduplane"
+
+    @property
+    def is_px4(self) -> bool:
+        """True for the ``px4`` personality."""
+        return self.name == "px4"
 
 
 ARDUPLANE_GUIDED_P = math.radians(50.0)
@@ -80,7 +93,19 @@ ARDUPLANE = Personality(
     heading_knows_efficiency=False,
 )
 
-PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE)}
+PX4 = Personality(
+    name="px4",
+    turn_efficiency=1.0,
+    max_stream_hz=50.0,
+    obeys_yaw_rate=False,
+    legacy_mission_requests=False,
+    home_is_item0=False,
+    auto_law="npfg",
+    wp_radius_m=10.0,
+    first_item_seq=0,
+)
+
+PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE, PX4)}
 
 
 def personality(name: str) -> Personality:

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
+from sitl import px4_mission
+from sitl.px4 import Px4Vehicle
 from sitl.vehicle import Vehicle
 
 M = mavlink2
@@ -62,6 +64,13 @@ def identity_for(personality_name: str, sysid: int) -> Identity:
         return Identity(autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA, capabilities=caps,
                         flight_sw_version=(4 << 24) | (7 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_DEV,
                         uid=0x5349544C00000000 | sysid)
+    if personality_name == "px4":
+        caps |= (M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                 | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                 | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+        return Identity(autopilot=M.MAV_AUTOPILOT_PX4, capabilities=caps,
+                        flight_sw_version=(1 << 24) | (16 << 16) | (0 << 8) | M.FIRMWARE_VERSION_TYPE_DEV,
+                        uid=0x5349544C00000000 | sysid)
     return Identity(autopilot=M.MAV_AUTOPILOT_GENERIC,
                     capabilities=caps | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED,
                     flight_sw_version=(0 << 24) | (1 << 16) | M.FIRMWARE_VERSION_TYPE_OFFICIAL,
@@ -102,6 +111,7 @@ class Encoder:
         self._rng = random.Random(seed)
         self._noise: tuple[int, float, float] = (-1, 0.0, 0.0)
         self.mission_total: Callable[[], int] = lambda: 0
+        self._text_id = 0
 
     def _ms(self) -> int:
         return round(self.vehicle.time_s * 1000.0) & 0xFFFFFFFF
@@ -123,8 +133,9 @@ class Encoder:
         """HEARTBEAT: fixed wing, the personality's autopilot, the mode and arming state."""
         v = self.vehicle
         status = M.MAV_STATE_ACTIVE if v.armed else M.MAV_STATE_STANDBY
+        custom_mode = v.custom_mode if isinstance(v, Px4Vehicle) else int(v.mode)
         return M.MAVLink_heartbeat_message(M.MAV_TYPE_FIXED_WING, self.identity.autopilot, base_mode(v),
-                                           v.mode, status, 3)
+                                           custom_mode, status, 3)
 
     def sys_status(self):
         """SYS_STATUS: healthy sensors; the receive error counters in errors_comm / errors_count1..2."""
@@ -185,6 +196,8 @@ class Encoder:
     def mission_current(self):
         """MISSION_CURRENT: current seq, total, mission state and mode."""
         v = self.vehicle
+        if isinstance(v, Px4Vehicle):
+            return px4_mission.mission_current(v, self.mission_total())
         total = self.mission_total()
         runner = v.runner
         if total <= 1:
@@ -218,6 +231,11 @@ class Encoder:
     def statustext(self, severity: int, text: str):
         """STATUSTEXT of at most 50 ASCII characters."""
         return M.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50])
+
+    def statustext_chunks(self, severity: int, text: str) -> list:
+        """STATUSTEXT for any length, in MAVLink 2 chunks over 50 characters (as PX4 sends)."""
+        self._text_id = self._text_id % 65535 + 1
+        return px4_mission.statustext_chunks(severity, text, self._text_id)
 
 
 STREAMS: dict[int, str] = {

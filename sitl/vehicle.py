@@ -59,6 +59,9 @@ ALT_TARGET_MAX_M = 10_000.0
 class Vehicle:
     """One simulated fixed-wing aircraft and its autopilot's flight modes (see the module doc)."""
 
+    announces_modes = True  # a "Mode NAME" STATUSTEXT at each mode change (ArduPilot does, PX4 does not)
+    mission_seq_offset = 0  # seq of an item in AUTO minus its seq on the wire (1 if the wire has no home item)
+
     def __init__(self, *, home: GeoPoint, personality: Personality, tuning: Tuning,
                  heading_rad: float = 0.0, alt_m: float = 100.0) -> None:
         self.home = home
@@ -139,7 +142,7 @@ class Vehicle:
             self.alt_target_m = self.state.alt_m if rtl is None else rtl
         elif mode == Mode.AUTO:
             self.runner.start()
-        if mode != previous:
+        if mode != previous and self.announces_modes:
             self._say(SEVERITY_INFO, f"Mode {mode.name}")
         return True
 
@@ -215,7 +218,7 @@ class Vehicle:
         self.time_s += PHYSICS_DT_S
         self.steps += 1
         if self.mode == Mode.AUTO:
-            for seq in self.runner.take_reached():
+            for seq in (item - self.mission_seq_offset for item in self.runner.take_reached()):
                 self.events.append(ItemReached(seq=seq))
                 self._say(SEVERITY_INFO, f"Reached waypoint #{seq}")
             if self.runner.just_completed():

@@ -35,7 +35,7 @@ def test_given_a_negative_latitude_after_home_then_it_is_read_as_the_home(argv):
 
 
 @pytest.mark.parametrize("argv", [["--home", "-95,149,0"], ["--home", "a,b"], ["--param", "NOPE=1"],
-                                  ["--param", "ROLL_LIMIT_DEG=500"], ["--personality", "px4"],
+                                  ["--param", "ROLL_LIMIT_DEG=500"], ["--personality", "inav"],
                                   ["--speedup", "0"], ["--speedup", "nan"]])
 def test_given_bad_flags_then_exit_2(argv, capsys):
     try:

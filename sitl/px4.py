@@ -48,20 +48,6 @@ _REPORTED = {MANUAL: (Main.MANUAL, 0), FBWA: (Main.POSCTL, 0), AUTO: (Main.AUTO,
 """The vehicle's behaviour -> the (main, sub) PX4 mode its heartbeat reports."""
 
 
-def px4_mode_name(main: int, sub: int) -> str:
-    """PX4's name of a mode, e.g. ``"AUTO.RTL"``; ``"MAIN_9"`` for a number it does not have."""
-    try:
-        name = Main(main).name
-    except ValueError:
-        return f"MAIN_{main}"
-    if main != Main.AUTO:
-        return name
-    try:
-        return f"AUTO.{Sub(sub).name}"
-    except ValueError:
-        return f"AUTO.SUB_{sub}"
-
-
 class Px4Vehicle(Vehicle):
     """The simulated aircraft with PX4's modes and OFFBOARD (see the module doc)."""
 

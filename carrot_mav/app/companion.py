@@ -6,8 +6,11 @@ On each new GLOBAL_POSITION_INT the follower steps (sequencer + law) and the out
 profile sends the command. Safety rules (DESIGN.md):
 - a command is only computed from a position sample that has just arrived, so nothing
   is sent from telemetry older than the stale timeout (a silent vehicle gets silence);
-- nothing is sent unless the vehicle's last heartbeat says GUIDED; the companion asks for
-  heartbeats at the control rate so that a pilot's mode change stops it within a period;
+- nothing is sent unless the vehicle's last heartbeat says GUIDED (PX4: OFFBOARD, whose
+  setpoint stream must run before the mode is asked for and never pause longer than PX4's
+  loss timeout: the last point is sent again between samples, session.ControlMode); the
+  companion asks for heartbeats at the control rate so that a pilot's mode change stops it
+  within a period;
 - every wait is bounded; SIGINT/SIGTERM stop the sending and optionally hand back a mode.
 Time for the law comes from the vehicle's time_boot_ms; staleness is judged on the wall clock.
 
@@ -42,23 +45,25 @@ from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, 
 from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission
 from carrot_mav.app.profiles import ProfileSender, resolve_profile
 from carrot_mav.app.session import (
-    GUIDED,
     RESYNC_TIMEOUT_S,
+    ControlMode,
     FlyOptions,
+    control_mode_for,
     current_mode,
-    hand_back,
     planning_choice,
     request_streams,
+    take_control,
+    wait_for_control,
     wait_until,
 )
 from carrot_mav.app.trusted import TrustedTelemetry, trusted_origin
+from carrot_mav.core.course_setpoint import CourseSetpointParams
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, plan_outline
 from carrot_mav.core.follower import Follower
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.mission_watch import MissionWatch
-from carrot_mav.core.modes import arduplane_mode_name
 from carrot_mav.files.config import Config, law_choice
 from carrot_mav.files.flightlog import FlightLogWriter
 from carrot_mav.mavlink import telemetry
@@ -92,6 +97,7 @@ class Companion:
         self.origin: GeoPoint | None = None
         self.profile = ""
         self.sender: ProfileSender | None = None
+        self.control = ControlMode()  # PX4's OFFBOARD once the autopilot is known
         self.log_csv: Path | None = None
         self.outline: PlanOutline | None = None
         self.trusted = TrustedTelemetry(config.plausibility_limits, stale_s=config.companion.stale_timeout_s)
@@ -113,39 +119,49 @@ class Companion:
         """Pick the profile, ask for the streams, find the origin."""
         self.profile, why = resolve_profile(self.options.output, vehicle)
         log.info("output profile %s: %s", self.profile, why)
+        self.control = control_mode_for(vehicle)
         self.choice = planning_choice(self.config, vehicle)
-        gains = self.config.gains
-        self.sender = ProfileSender(self.profile, self.link, bank_limit_rad=gains.bank_limit_rad,
-                                    accel_limit_m_s2=gains.accel_limit_m_s2,
-                                    turn_rate_gain=self.config.companion.turn_rate_gain,
-                                    trim_limit=self.config.companion.turn_trim_limit)
         request_streams(self.link, self.config.companion.rate_hz)
         self.state = "waiting for position"
         wait_until(self.link, lambda: self.trusted.update(self.link) or self.trusted.position is not None,
                    self.config.companion.heartbeat_timeout_s, "no plausible GLOBAL_POSITION_INT from the vehicle")
         self.origin = trusted_origin(self.link, self.mission, self.trusted)
+        gains, companion = self.config.gains, self.config.companion
+        course = CourseSetpointParams(time_constant_s=companion.course_time_constant_s,
+                                      trim_gain_per_s=companion.turn_rate_gain, trim_limit=companion.turn_trim_limit)
+        self.sender = ProfileSender(self.profile, self.link, bank_limit_rad=gains.bank_limit_rad,
+                                    accel_limit_m_s2=gains.accel_limit_m_s2, turn_rate_gain=companion.turn_rate_gain,
+                                    trim_limit=companion.turn_trim_limit, origin=self.origin, course=course)
 
     def _mode(self) -> int | None:
         return current_mode(self.link)
 
     def wait_guided(self) -> None:
-        """Ask for GUIDED when ``take_control``, then wait (bounded) until the vehicle reports it.
-        Already in GUIDED with another controller heard (after listening a while:
+        """Ask for GUIDED (PX4: OFFBOARD) when ``take_control``, then wait (bounded) until the
+        vehicle reports it; on PX4 the hold-course setpoints stream all the while. Already in
+        that mode with another controller heard (after listening a while:
         ``mission_guard.listen_for_controllers``): refused, ProtocolError (exit 1)."""
-        self.state = "waiting for guided"
-        if self.options.take_control and self._mode() == GUIDED:
+        name = self.control.name
+        self.state = f"waiting for {name.lower()}"
+        if self.options.take_control and self._in_control():
             listen_for_controllers(self.link)
         other = other_controller(self.link, self.link.now())
-        if self.options.take_control and self._mode() == GUIDED and other is not None:
-            raise ProtocolError(f"refusing to take control: the vehicle is already in GUIDED and another "
+        if self.options.take_control and self._in_control() and other is not None:
+            raise ProtocolError(f"refusing to take control: the vehicle is already in {name} and another "
                                  f"controller is there ({other})")
-        if self.options.take_control and self._mode() != GUIDED:
-            self.control_taken = True
-            self.link.set_mode(GUIDED)
-        log.info("waiting for GUIDED (now %s)", self._mode_name())
-        wait_until(self.link, lambda: self._mode() == GUIDED, self.options.wait_guided_s,
-                   "the vehicle did not enter GUIDED")
+        self.control_taken = self.options.take_control and not self._in_control()
+        wait_for_control(self.link, self.control, take=self.options.take_control, feed=self._hold,
+                         timeout_s=self.options.wait_guided_s)
         self.control_taken = True
+
+    def _in_control(self) -> bool:
+        return self.control.in_control(self._mode())
+
+    def _hold(self) -> None:
+        """One hold-course setpoint (before the law runs; PX4 needs the stream to enter OFFBOARD)."""
+        self.trusted.update(self.link)
+        if self.trusted.position is not None and self.origin is not None:
+            self.sender.hold(self.trusted.sample(self.origin, self.link.now(), self.config.companion.stale_timeout_s))
 
     # -- the loop -----------------------------------------------------------------------
 
@@ -174,7 +190,7 @@ class Companion:
                     self._pause("telemetry stale")
                     continue
                 mode = self._mode()  # None: not known since a restart
-                if mode != GUIDED:
+                if not self.control.in_control(mode):
                     resumable = self._pause("pilot took another mode")
                     if mode is not None and not resumable and self._mode_lost_for() >= MODE_LOSS_GRACE_S:
                         self.record.stop_reason = "pilot took control"
@@ -184,6 +200,8 @@ class Companion:
                     self.record.stop_reason = "pilot took control"
                     return
                 if msg is None or msg.get_type() != "GLOBAL_POSITION_INT" or not fresh:
+                    if self.control.needs_stream:
+                        self.sender.keep_alive()
                     continue
                 if self._step(writer) and self.options.exit_on_complete:
                     self.record.stop_reason = "complete"
@@ -255,18 +273,19 @@ class Companion:
             self.sender.forget()
         request_streams(self.link, self.config.companion.rate_hz)
         self._resync_mission()
-        if self.options.take_control and self._mode() != GUIDED:
+        if self.options.take_control and not self._in_control():
             try:
-                self.link.set_mode(GUIDED)
-                wait_until(self.link, lambda: self._mode() == GUIDED, 3.0, "the vehicle did not report GUIDED")
+                take_control(self.link, self.control, self._hold if self.control.needs_stream else None)
+                wait_until(self.link, self._in_control, 3.0, f"the vehicle did not report {self.control.name}")
             except CarrotMavError as exc:
                 log.warning("could not take control again after the restart: %s", exc)
 
     def _resync_mission(self) -> None:
         vehicle = self.link.vehicle
         keeps_home = vehicle is not None and vehicle.keeps_own_home
+        has_home_item = vehicle is None or vehicle.has_home_item
         if resync_mission(self.link, self.mission.items, self.options.resync, keeps_home=keeps_home,
-                          timeout_s=RESYNC_TIMEOUT_S):
+                          timeout_s=RESYNC_TIMEOUT_S, has_home_item=has_home_item):
             self.resyncs += 1
         self.watch.expect(self.link.state.foreign_mission_acks)
 
@@ -286,7 +305,7 @@ class Companion:
         vehicle = self.link.vehicle
         outcome = reread_mission(self.link, self.mission.items, self.options.resync,
                                  keeps_home=vehicle is not None and vehicle.keeps_own_home,
-                                 timeout_s=RESYNC_TIMEOUT_S)
+                                 timeout_s=RESYNC_TIMEOUT_S, has_home_item=vehicle is None or vehicle.has_home_item)
         self.watch.expect(self.link.state.foreign_mission_acks)
         self._mission_current = self.link.latest.get("MISSION_CURRENT")
         self.resyncs += outcome == "uploaded"
@@ -318,7 +337,7 @@ class Companion:
         self._status(out)
 
     def _mode_name(self) -> str:
-        return arduplane_mode_name(self._mode() or 0)
+        return self.control.mode_name(self._mode())
 
     def _status(self, out) -> None:
         now = self.link.now()
@@ -341,7 +360,7 @@ class Companion:
 
     def hand_back(self) -> None:
         """Switch the vehicle to the ``on_exit`` mode (none: leave it as it is); a refusal is logged."""
-        hand_back(self.link, self.options.on_exit)
+        self.control.hand_back(self.link, self.options.on_exit)
 
     def summary(self) -> dict:
         """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""

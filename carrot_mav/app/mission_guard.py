@@ -47,12 +47,13 @@ def other_controller(link, now_s: float, recent_s: float = CONTROLLER_RECENT_S) 
 
 
 def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_home: bool,
-                   timeout_s: float = 30.0) -> str:
+                   timeout_s: float = 30.0, has_home_item: bool = True) -> str:
     """Read the vehicle's mission again after it changed under the companion: "same" (it
     still holds ``items``), "uploaded" (``items`` uploaded again and verified) or "lost" (the
-    flight cannot go on with ``items``; see the module docstring). Never raises for the link."""
+    flight cannot go on with ``items``; see the module docstring). Never raises for the link.
+    ``items`` are home-first; ``has_home_item`` False: the vehicle numbers without home (PX4)."""
     try:
-        held = download_mission(link, timeout_s=timeout_s)
+        held = download_mission(link, timeout_s=timeout_s, home_item=None if has_home_item else items[0])
     except (LinkTimeout, ProtocolError) as exc:
         log.error("could not read the changed mission: %s", exc)
         return "lost"
@@ -64,7 +65,8 @@ def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_hom
     if resync != "upload":
         return "lost"
     try:
-        report = upload_and_verify(link, items, keeps_home=keeps_home, timeout_s=timeout_s)
+        report = upload_and_verify(link, items, keeps_home=keeps_home, has_home_item=has_home_item,
+                                   timeout_s=timeout_s)
     except (LinkTimeout, ProtocolError) as exc:
         log.error("uploading the mission again failed: %s", exc)
         return "lost"

@@ -12,9 +12,13 @@
   course that makes that P law ask for it: ``present course + bank / GUIDED_P``, plus the
   course the commanded rate turns through in half a command period (the target is held
   until the next one). A GUIDED_P other than the default is learnt from the roll that comes
-  back (``HeadingGain``).
+  back (``HeadingGain``);
+- ``course``: SET_POSITION_TARGET_GLOBAL_INT, position only: a point far ahead whose bearing
+  makes the autopilot's own bearing tracking turn at the law's course rate (PX4 in OFFBOARD,
+  which keeps its own altitude and airspeed control; carrot_mav.app.course_profile).
 
-``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat.
+``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat and refuses a
+profile the autopilot is known not to fly (AUTOPILOTS.md), with the reason (exit 2).
 """
 
 from __future__ import annotations
@@ -23,17 +27,33 @@ import logging
 import math
 from dataclasses import dataclass
 
+from carrot_mav.app.course_profile import CourseSender
+from carrot_mav.core.course_setpoint import CourseSetpointParams
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.follower import Sample, StepOutput, TurnRateLoop
+from carrot_mav.core.geo import GeoPoint
 from carrot_mav.mavlink.telemetry import AutopilotKind, VehicleInfo
 
 log = logging.getLogger(__name__)
 
-PROFILES = ("yaw-rate", "attitude", "heading")
+PROFILES = ("yaw-rate", "attitude", "heading", "course")
 _REFRESH_S = 2.0  # altitude and speed targets are re-sent this often (vehicle time)
 GUIDED_P_RAD_PER_RAD = math.radians(50.0)
 """ArduPlane's default GUIDED_P: 5000 centidegrees of bank per radian of course error."""
 _MAX_HOLD_S = 0.5  # a gap longer than this between samples is not a command period
+REFUSED = {
+    (AutopilotKind.PX4, "attitude"): "PX4 takes the thrust from SET_ATTITUDE_TARGET: it would leave altitude "
+    "and airspeed unheld, and THROTTLE_IGNORE means zero thrust on PX4 (48 m lost in 15 s, AUTOPILOTS.md); "
+    "use --output course (the default on PX4)",
+    (AutopilotKind.PX4, "yaw-rate"): "PX4 does not enter OFFBOARD on yaw-rate setpoints (it ACKs the mode "
+    "change and stays where it was); use --output course",
+    (AutopilotKind.PX4, "heading"): "PX4 has no MAV_CMD_GUIDED_CHANGE_HEADING; use --output course",
+    (AutopilotKind.ARDUPILOT, "course"): "ArduPlane reads only the altitude of a position setpoint in GUIDED; "
+    "use --output attitude (the default on ArduPilot)",
+    (AutopilotKind.GENERIC, "course"): "the generic vehicle reads only the altitude of a position setpoint; "
+    "use --output yaw-rate (the default)",
+}
+"""(autopilot, profile) -> why that autopilot cannot be flown with it."""
 
 
 class UnsupportedAutopilot(CarrotMavError):
@@ -45,11 +65,15 @@ def resolve_profile(requested: str, vehicle: VehicleInfo) -> tuple[str, str]:
     if requested != "auto":
         if requested not in PROFILES:
             raise CarrotMavError(f"unknown output profile {requested!r}")
+        why = REFUSED.get((vehicle.autopilot, requested))
+        if why is not None:
+            raise UnsupportedAutopilot(f"--output {requested} cannot fly a {vehicle.autopilot.value} autopilot: {why}")
         return requested, "asked for with --output"
     if vehicle.autopilot is AutopilotKind.PX4:
-        raise UnsupportedAutopilot(
-            "PX4 is not supported yet: its fixed-wing offboard mode takes position setpoints only "
-            "(use --output heading or yaw-rate at your own risk)")
+        if not vehicle.is_fixed_wing:
+            log.warning("PX4 vehicle type %d is not a fixed-wing aircraft", vehicle.mav_type)
+        return "course", ("PX4 fixed-wing OFFBOARD flies to position setpoints with its own altitude and airspeed "
+                          "control: a point moved along the law's course every step")
     if vehicle.autopilot is AutopilotKind.ARDUPILOT:
         if not vehicle.is_fixed_wing:
             log.warning("ArduPilot vehicle type %d is not a fixed-wing aircraft", vehicle.mav_type)
@@ -106,9 +130,13 @@ class ProfileSender:
     """Sends one step's command through a link in one profile."""
 
     def __init__(self, profile: str, link, *, bank_limit_rad: float, accel_limit_m_s2: float,
-                 turn_rate_gain: float, trim_limit: float) -> None:
+                 turn_rate_gain: float, trim_limit: float, origin: GeoPoint | None = None,
+                 course: CourseSetpointParams | None = None) -> None:
         if profile not in PROFILES:
             raise CarrotMavError(f"unknown output profile {profile!r}")
+        if profile == "course" and origin is None:
+            raise CarrotMavError("the course profile needs the local frame's origin")
+        self.course = None if origin is None else CourseSender(link, origin, course or CourseSetpointParams())
         self.profile = profile
         self.link = link
         self.accel_limit_m_s2 = accel_limit_m_s2
@@ -118,7 +146,7 @@ class ProfileSender:
         self._speed_sent: tuple[float | None, float] | None = None
         self._last_sample_s: float | None = None
         self.heading_gain = HeadingGain(bank_limit_rad)
-        self.sent = 0
+        self._sent = 0
 
     def send(self, sample: Sample, out: StepOutput) -> SentCommand:
         """Send the command for one follower step in this profile (plus the altitude and speed
@@ -127,6 +155,10 @@ class ProfileSender:
         if self.profile == "yaw-rate":
             self.link.send_yaw_rate(rate, out.alt_m)
             command = SentCommand(yaw_rate_rad_s=rate)
+        elif self.profile == "course":
+            assert self.course is not None
+            self.course.send(sample, rate, out.alt_m)
+            return SentCommand(yaw_rate_rad_s=rate)
         elif self.profile == "attitude":
             bank = self._bank(sample, rate)
             self.link.send_bank(bank, sample.heading_rad)
@@ -138,8 +170,22 @@ class ProfileSender:
             self._keep_altitude(sample, out)
             command = SentCommand(yaw_rate_rad_s=rate, bank_rad=bank)
         self._keep_speed(sample, out)
-        self.sent += 1
+        self._sent += 1
         return command
+
+    @property
+    def sent(self) -> int:
+        """Setpoints sent so far (the course profile's keep-alive repeats included)."""
+        return self._sent + (self.course.sent if self.course is not None else 0)
+
+    def hold(self, sample: Sample) -> None:
+        """``course``: stream the hold-course point PX4 needs before OFFBOARD (else nothing)."""
+        if self.profile == "course" and self.course is not None:
+            self.course.hold(sample)
+
+    def keep_alive(self) -> bool:
+        """``course``: the last point again if the stream would fall under 10 Hz; True if sent."""
+        return self.profile == "course" and self.course is not None and self.course.keep_alive()
 
     def _bank(self, sample: Sample, rate_rad_s: float) -> float:
         """The bank [rad] that gives the course rate, from the turn-rate loop fed this sample."""

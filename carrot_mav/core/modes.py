@@ -74,3 +74,19 @@ def arduplane_mode_name(custom_mode: int) -> str:
         return ArduPlaneMode(int(custom_mode)).name
     except ValueError:
         return f"MODE_{int(custom_mode)}"
+
+
+def px4_mode_name(custom_mode: int) -> str:
+    """PX4's name of a ``custom_mode``: ``"OFFBOARD"``, ``"AUTO.RTL"``; ``"MAIN_9"`` or
+    ``"AUTO.SUB_9"`` for a number PX4 does not have."""
+    main, sub = px4_modes(custom_mode)
+    try:
+        name = Px4MainMode(main).name
+    except ValueError:
+        return f"MAIN_{main}"
+    if main != Px4MainMode.AUTO:
+        return name
+    try:
+        return f"AUTO.{Px4AutoSubMode(sub).name}"
+    except ValueError:
+        return f"AUTO.SUB_{sub}"

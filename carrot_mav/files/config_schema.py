@@ -188,14 +188,16 @@ class CompanionSection(_Section):
 
     rate_hz: float = _num(20.0, "Hz", "(0, 100]", "control rate: telemetry requested and setpoints sent")
     stale_timeout_s: float = _num(1.0, "s", "> 0", "never command from telemetry older than this")
-    output: str = _word("auto", ("auto", "yaw-rate", "attitude", "heading"),
-                        "output profile: auto, yaw-rate, attitude or heading")
+    output: str = _word("auto", ("auto", "yaw-rate", "attitude", "heading", "course"),
+                        "output profile: auto, yaw-rate, attitude, heading or course")
     resume_after_pilot: bool = _flag(False, "resume following when GUIDED comes back after a pilot's mode change")
     on_exit: str = _word("none", ("none", "loiter", "rtl"), "mode handed back on exit: none, loiter or rtl")
     component_id: int = _num(191, "-", "[1, 255]", "our MAVLink component id")
     heartbeat_timeout_s: float = _num(10.0, "s", "> 0", "give up waiting for the autopilot after this")
-    turn_rate_gain: float = _num(0.5, "1/s", ">= 0", "attitude profile: integral gain on the course-rate error")
-    turn_trim_limit: float = _num(0.6, "-", "[0, 1)", "attitude profile: largest fractional correction of the bank")
+    turn_rate_gain: float = _num(0.5, "1/s", ">= 0", "attitude, course profiles: integral gain on the turn-rate error")
+    turn_trim_limit: float = _num(0.6, "-", "[0, 1)", "attitude, course profiles: largest correction of bank or lead")
+    course_time_constant_s: float = _num(
+        2.0, "s", "> 0", "course profile: the autopilot's bearing loop, course rate = bearing error / this (PX4)")
     planning_turn_efficiency: float | None = _num(
         None, "-", "(0, 1]", "turn rate the law plans with / ideal; null = by autopilot (ArduPilot 0.74, else 1)")
 

@@ -13,7 +13,7 @@ from typing import Any
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import command_name
-from carrot_mav.core.modes import arduplane_mode_name
+from carrot_mav.core.modes import arduplane_mode_name, px4_custom_mode, px4_mode_name
 from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.decoders import CommandAck, decode_command_ack
 from carrot_mav.mavlink.port import MessagePort, VehiclePort, target_of, wait_for
@@ -80,13 +80,25 @@ def set_mode(port: VehiclePort, custom_mode: int, *, timeout_s: float = 3.0) -> 
     Up to 5 tries within ``timeout_s``. On a lossy link the command may get through while
     every ACK is lost: a heartbeat in the new mode, heard after the first try, counts as
     the ACK then (LinkTimeout only when neither came)."""
+    return _set_mode(port, (encode.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode), custom_mode,
+                     arduplane_mode_name(custom_mode), timeout_s)
+
+
+def set_px4_mode(port: VehiclePort, main: int, sub: int = 0, *, timeout_s: float = 3.0) -> CommandAck:
+    """PX4's MAV_CMD_DO_SET_MODE: param1 = 1, param2 = main mode, param3 = sub-mode (for
+    AUTO); as ``set_mode``, the heartbeat's ``custom_mode`` (main in bits 16-23, sub in
+    24-31) standing in for a lost ACK."""
+    custom_mode = px4_custom_mode(main, sub)
+    return _set_mode(port, (encode.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub), custom_mode,
+                     px4_mode_name(custom_mode), timeout_s)
+
+
+def _set_mode(port: VehiclePort, params: tuple[float, ...], custom_mode: int, name: str,
+              timeout_s: float) -> CommandAck:
     started = port.now()
-    name = arduplane_mode_name(custom_mode)
     try:
-        ack = command_long(
-            port, encode.MAV_CMD_DO_SET_MODE, (encode.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode),
-            timeout_s=max(0.2, timeout_s / 5.0), retries=4,
-        )
+        ack = command_long(port, encode.MAV_CMD_DO_SET_MODE, params, timeout_s=max(0.2, timeout_s / 5.0),
+                           retries=4)
     except LinkTimeout:
         beat = port.latest.get("HEARTBEAT")
         if beat is None or beat.custom_mode != custom_mode or port.age_s("HEARTBEAT") > port.now() - started:

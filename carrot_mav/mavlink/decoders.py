@@ -119,10 +119,13 @@ class CommandAck:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class StatusText:
-    """STATUSTEXT: a line of text from the vehicle and its MAV_SEVERITY."""
+    """STATUSTEXT: a line of text from the vehicle and its MAV_SEVERITY; ``chunk_id`` (0 = not
+    chunked) and ``chunk_seq`` place it in a longer text (see carrot_mav.mavlink.texts)."""
 
     severity: int
     text: str
+    chunk_id: int = 0
+    chunk_seq: int = 0
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -219,7 +222,8 @@ def decode_statustext(msg: Any) -> StatusText:
     text = msg.text
     if isinstance(text, (bytes, bytearray)):
         text = text.decode("utf-8", errors="replace")
-    return StatusText(severity=int(msg.severity), text=str(text).rstrip("\x00"))
+    return StatusText(severity=int(msg.severity), text=str(text).rstrip("\x00"),
+                      chunk_id=int(getattr(msg, "id", 0) or 0), chunk_seq=int(getattr(msg, "chunk_seq", 0) or 0))
 
 
 def decode_mission_current(msg: Any) -> MissionCurrent:

@@ -29,6 +29,10 @@ YAW_RATE_TYPE_MASK = 0x5FB
 ALTITUDE_ONLY_TYPE_MASK = 0xDFB
 """SET_POSITION_TARGET_GLOBAL_INT: use the altitude only."""
 
+POSITION_TYPE_MASK = 0xDF8
+"""SET_POSITION_TARGET_GLOBAL_INT: use the position (lat, lon, alt) only: the ``course``
+profile's setpoint, which PX4 flies to with its own lateral, altitude and airspeed control."""
+
 ATTITUDE_TYPE_MASK = 0xC6
 """SET_ATTITUDE_TARGET as ArduPlane reads it (AUTOPILOTS.md): pitch and yaw rate
 ignored (0x02, 0x04), throttle ignored (0x40: a clear bit makes ArduPlane apply the
@@ -147,6 +151,22 @@ def altitude_setpoint(
     return mavlink2.MAVLink_set_position_target_global_int_message(
         time_boot_ms & 0xFFFFFFFF, target.system, target.component, frame,
         ALTITUDE_ONLY_TYPE_MASK, round(lat_deg * 1e7), round(lon_deg * 1e7), alt_m,
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    )
+
+
+def position_setpoint(
+    target: Target, *, time_boot_ms: int, lat_deg: float, lon_deg: float, alt_m: float,
+    frame: int = FRAME_GLOBAL_RELATIVE_ALT_INT,
+) -> mavlink2.MAVLink_set_position_target_global_int_message:
+    """``course`` profile: SET_POSITION_TARGET_GLOBAL_INT with a position only (mask 0xDF8),
+    altitude ``alt_m`` in ``frame`` (default: above home)."""
+    _finite(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=alt_m)
+    if not (abs(lat_deg) <= 90.0 and abs(lon_deg) <= 180.0):
+        raise ValueError(f"not a position: {lat_deg}, {lon_deg}")
+    return mavlink2.MAVLink_set_position_target_global_int_message(
+        time_boot_ms & 0xFFFFFFFF, target.system, target.component, frame,
+        POSITION_TYPE_MASK, round(lat_deg * 1e7), round(lon_deg * 1e7), alt_m,
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     )
 

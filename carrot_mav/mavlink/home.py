@@ -1,5 +1,6 @@
 """Reading the vehicle's home: HOME_POSITION if it has sent one or sends it when asked,
-else the position of mission item 0 (where ArduPilot keeps its home).
+else the position of mission item 0 (where ArduPilot keeps its home; never on PX4, whose
+item 0 is the first mission item). ``home_item`` gives it as a mission's item 0.
 
 A plain function of a port (``carrot_mav.mavlink.port``), bounded by its ``timeout_s``.
 """
@@ -10,6 +11,7 @@ import logging
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.mission import Cmd, Frame, MissionItem
 from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.commands import command_long
 from carrot_mav.mavlink.mission_transfer import download_mission
@@ -38,7 +40,20 @@ def read_home(port: VehiclePort, timeout_s: float = 3.0) -> GeoPoint | None:
     home = _latest_home(port)
     if home is not None:
         return home
+    vehicle = getattr(port, "vehicle", None)
+    if vehicle is not None and not vehicle.has_home_item:
+        log.info("no home: HOME_POSITION not sent (and this vehicle keeps no home in its mission)")
+        return None
     return _home_from_mission(port, max(0.1, deadline - port.now()))
+
+
+def home_item(port: VehiclePort, timeout_s: float = 3.0) -> MissionItem | None:
+    """The vehicle's home (``read_home``) as a mission item 0: a waypoint in frame 0 (AMSL)."""
+    home = read_home(port, timeout_s)
+    if home is None:
+        return None
+    return MissionItem(seq=0, frame=Frame.GLOBAL, command=Cmd.NAV_WAYPOINT, lat_deg=home.lat_deg,
+                       lon_deg=home.lon_deg, alt_m=home.alt_m)
 
 
 def _latest_home(port: VehiclePort) -> GeoPoint | None:

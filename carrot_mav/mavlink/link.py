@@ -43,6 +43,7 @@ from carrot_mav.mavlink.connection import Connection
 from carrot_mav.mavlink.decoders import Attitude, CommandAck, Position
 from carrot_mav.mavlink.endpoints import parse_connect_url
 from carrot_mav.mavlink.link_state import LinkState, LinkStats
+from carrot_mav.mavlink.texts import TimedText
 
 log = logging.getLogger(__name__)
 
@@ -207,6 +208,10 @@ class Link:
         """The latest HOME_POSITION (see ``read_home`` to ask for it)."""
         return self.latest.get("HOME_POSITION")
 
+    def texts_since(self, time_s: float) -> list[TimedText]:
+        """The vehicle's complete STATUSTEXT lines since ``time_s`` (the link's clock), oldest first."""
+        return self.state.texts.since(time_s)
+
     def age_s(self, name: str) -> float:
         """Wall seconds since the latest ``name`` message arrived (inf if never)."""
         return self.state.age_s(name, self._io.now())
@@ -262,6 +267,10 @@ class Link:
         """Switch to ArduPlane mode ``custom_mode`` (see ``commands.set_mode``)."""
         return commands.set_mode(self, custom_mode, timeout_s=timeout_s)
 
+    def set_px4_mode(self, main: int, sub: int = 0, *, timeout_s: float = 3.0) -> CommandAck:
+        """Switch a PX4 autopilot to main mode ``main``, sub-mode ``sub`` (see ``commands.set_px4_mode``)."""
+        return commands.set_px4_mode(self, main, sub, timeout_s=timeout_s)
+
     def request_streams(
         self, rate_hz: float, messages: Iterable[str] = ("GLOBAL_POSITION_INT", "ATTITUDE"), *,
         timeout_s: float = 1.0, measure_s: float = 2.0,
@@ -287,6 +296,11 @@ class Link:
         self.send(encode.attitude_setpoint(
             self.target, time_boot_ms=self.time_boot_ms(), roll_rad=roll_rad, yaw_rad=yaw_rad
         ))
+
+    def send_position(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:
+        """``course`` profile setpoint (SET_POSITION_TARGET_GLOBAL_INT, position only, altitude above home)."""
+        self.send(encode.position_setpoint(self.target, time_boot_ms=self.time_boot_ms(), lat_deg=lat_deg,
+                                           lon_deg=lon_deg, alt_m=alt_m))
 
     def send_altitude(self, alt_m: float, *, frame: int = encode.FRAME_GLOBAL_RELATIVE_ALT_INT) -> None:
         """Altitude target through SET_POSITION_TARGET_GLOBAL_INT (ArduPlane reads only it)."""

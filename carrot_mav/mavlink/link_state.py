@@ -21,7 +21,9 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
   latest HOME_POSITION and HEARTBEAT (its mode is unknown until it says); UDP reordering
   at a fake vehicle's speed-up does not look like one, nor does a jump ahead and back. No
   heartbeat for ``heartbeat_timeout_s`` sets ``vehicle_lost`` until
-  one comes back (``link_losses``).
+  one comes back (``link_losses``);
+- STATUSTEXT chunks are joined and the recent texts kept in ``texts``
+  (carrot_mav.mavlink.texts).
 
 Pymavlink's message objects are read, never changed: ``decoded`` counts the values
 stored in ``latest``, so a caller that compares it before and after ``accept`` knows
@@ -37,6 +39,7 @@ from typing import Any
 from carrot_mav.core.vehicle_clock import Tick, VehicleClock
 from carrot_mav.mavlink import telemetry
 from carrot_mav.mavlink.decoders import StatusText
+from carrot_mav.mavlink.texts import TextLog
 
 log = logging.getLogger("carrot_mav.mavlink.link")
 
@@ -89,6 +92,8 @@ class LinkState:
         self.vehicle_lost = False
         self.latest: dict[str, Any] = {}
         """Message name -> latest typed value (see telemetry.DECODERS)."""
+        self.texts = TextLog()
+        """The vehicle's recent complete STATUSTEXT lines."""
         self.received_at_s: dict[str, float] = {}
         """Message name -> ``now_s`` when its latest value arrived."""
         self.counts = dict.fromkeys(LinkStats.__slots__, 0)
@@ -195,7 +200,9 @@ class LinkState:
                 return False
             self._on_heartbeat(value, now_s)
         elif isinstance(value, StatusText):
-            log.info("vehicle: %s", value.text)
+            done = self.texts.add(value, now_s)
+            if done is not None:
+                log.info("vehicle: %s", done.text)
         boot_s = getattr(value, "time_boot_s", None)
         if boot_s is not None:
             self._track_boot(boot_s, now_s)

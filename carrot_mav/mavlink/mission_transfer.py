@@ -6,6 +6,12 @@ Runs ``carrot_mav.mavlink.mission_client.MissionClient`` over a
 imports the link. ``upload_and_verify`` is what ``carrot-mav upload`` does: the
 upload must end in MISSION_ACK ACCEPTED, then the mission is read back (with its own
 retries) and compared item by item.
+
+Numbering: the caller's items are home-first (item 0 = home, DESIGN.md). A vehicle without
+a home item (PX4, ``has_home_item=False``) gets them without it (carrot_mav.core.numbering:
+items and DO_JUMP targets one lower) and its read-back comes back home-first again. PX4
+checks a mission only after ACKing it: ``vehicle_refusal`` finds its verdict in the
+STATUSTEXT that follows ("Mission rejected: ...").
 """
 
 from __future__ import annotations
@@ -13,13 +19,15 @@ from __future__ import annotations
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import MissionItem
+from carrot_mav.core.numbering import with_home, without_home
 from carrot_mav.mavlink.mission_client import MissionClient
 from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming, wire_form
 from carrot_mav.mavlink.port import MessagePort
+from carrot_mav.mavlink.texts import TimedText
 
 log = logging.getLogger(__name__)
 
@@ -27,6 +35,10 @@ POSITION_TOL_DEG = 1e-7
 """Tolerance on latitude/longitude when comparing missions: one degE7 step."""
 PARAM_TOL = 1e-4
 """Absolute tolerance on params and altitude: float32 rounding, nothing more."""
+REFUSAL_PREFIXES = ("Mission rejected",)
+"""How a vehicle's STATUSTEXT starts when it refuses a mission it has just ACKed (PX4's navigator)."""
+REFUSAL_WAIT_S = 1.0
+"""How long ``vehicle_refusal`` listens for a verdict that has not come yet [s]."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -91,12 +103,16 @@ def upload_mission(
 
 
 def download_mission(
-    link: MessagePort, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING
+    link: MessagePort, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING,
+    home_item: MissionItem | None = None,
 ) -> list[MissionItem]:
-    """The vehicle's mission, item 0 (home) first."""
+    """The vehicle's mission, item 0 (home) first: a vehicle without a home item (PX4) needs
+    ``home_item``, put in as item 0 (the rest renumbered one up)."""
     client = _client(link, timing)
     run_client(link, client, client.start_download(link.now()), timeout_s=timeout_s)
-    return list(client.items)
+    if home_item is None:
+        return list(client.items)
+    return list(with_home(client.items, home_item))
 
 
 def clear_mission(link: MessagePort, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING) -> None:
@@ -135,12 +151,16 @@ def upload_and_verify(
     items: Sequence[MissionItem],
     *,
     keeps_home: bool,
+    has_home_item: bool = True,
     timeout_s: float = 60.0,
     upload_attempts: int = 2,
     read_attempts: int = 3,
     timing: MissionTiming = SPEC_TIMING,
 ) -> UploadReport:
     """Upload, then read back (up to ``read_attempts`` downloads) and compare.
+
+    ``items`` are home-first; without ``has_home_item`` (PX4) the vehicle gets them without
+    home and ``read_back`` has the sent home put back as item 0.
 
     An upload that times out (e.g. its final ACK was lost) is started again, up to
     ``upload_attempts`` in all: the same mission twice is harmless. A rejection
@@ -149,7 +169,8 @@ def upload_and_verify(
     together stays within ``timeout_s``.
     """
     deadline = link.now() + timeout_s
-    _upload_with_retries(link, items, deadline, upload_attempts, timing)
+    wire = list(items) if has_home_item else list(without_home(items))
+    _upload_with_retries(link, wire, deadline, upload_attempts, timing)
     last_error = None
     for attempt in range(1, read_attempts + 1):
         remaining = deadline - link.now()
@@ -161,13 +182,14 @@ def upload_and_verify(
             last_error = str(exc)
             log.warning("read-back %d/%d failed: %s", attempt, read_attempts, exc)
             continue
-        problems = compare_missions(items, got, keeps_home=keeps_home)
+        problems = compare_missions(wire, got, keeps_home=keeps_home)
+        read_back = got if has_home_item else list(with_home(got, items[0]))
         return UploadReport(
-            items=len(items), accepted=True, verified=not problems, mismatches=tuple(problems),
-            read_back=tuple(got), read_attempts=attempt,
+            items=len(wire), accepted=True, verified=not problems, mismatches=tuple(problems),
+            read_back=tuple(read_back), read_attempts=attempt,
         )
     return UploadReport(
-        items=len(items), accepted=True, verified=False, read_attempts=read_attempts,
+        items=len(wire), accepted=True, verified=False, read_attempts=read_attempts,
         error=f"read-back failed: {last_error or 'out of time'}",
     )
 
@@ -187,7 +209,7 @@ def _upload_with_retries(
 
 def resync_mission(
     link: MessagePort, items: Sequence[MissionItem], mode: str, *, keeps_home: bool, timeout_s: float = 30.0,
-    timing: MissionTiming = SPEC_TIMING,
+    timing: MissionTiming = SPEC_TIMING, has_home_item: bool = True,
 ) -> bool:
     """After a vehicle restart, make sure it holds ``items`` again; True when it was re-uploaded.
 
@@ -195,12 +217,14 @@ def resync_mission(
     if it differs, e.g. empty after the restart, upload and verify again), "check" (``items``
     are the vehicle's own mission: only warn if it changed), "none". Never raises for a
     link or protocol failure: it is logged, and the flight goes on with the companion's copy.
+    ``items`` are home-first (see ``upload_and_verify`` for ``has_home_item``).
     """
     if mode == "none":
         return False
     deadline = link.now() + timeout_s
     try:
-        held = download_mission(link, timeout_s=timeout_s, timing=timing)
+        held = download_mission(link, timeout_s=timeout_s, timing=timing,
+                                home_item=None if has_home_item else items[0])
     except (LinkTimeout, ProtocolError) as exc:
         log.warning("could not read the mission back after the restart: %s", exc)
         held = None
@@ -213,7 +237,7 @@ def resync_mission(
         return False
     log.warning("the vehicle does not hold the mission any more: uploading it again")
     try:
-        report = upload_and_verify(link, items, keeps_home=keeps_home, timing=timing,
+        report = upload_and_verify(link, items, keeps_home=keeps_home, has_home_item=has_home_item, timing=timing,
                                    timeout_s=max(1.0, deadline - link.now()))
     except (LinkTimeout, ProtocolError) as exc:
         log.error("mission re-upload failed: %s", exc)
@@ -223,3 +247,25 @@ def resync_mission(
         return False
     log.info("mission uploaded again and verified (%d items)", report.items)
     return True
+
+
+class TextPort(MessagePort, Protocol):
+    """A MessagePort that keeps the vehicle's recent STATUSTEXT lines (the Link does)."""
+
+    def texts_since(self, time_s: float) -> list[TimedText]:
+        """Complete texts since ``time_s`` (the port's clock), oldest first."""
+        ...
+
+
+def vehicle_refusal(link: TextPort, since_s: float, *, wait_s: float = REFUSAL_WAIT_S) -> str | None:
+    """The vehicle's refusal of a mission it ACKed since ``since_s`` (PX4: "Mission rejected:
+    Landing waypoint/pattern required."), or None: what it said since then, else what it says
+    within ``wait_s`` more."""
+    deadline = link.now() + wait_s
+    while True:
+        for said in link.texts_since(since_s):
+            if said.text.startswith(REFUSAL_PREFIXES):
+                return said.text
+        if link.now() >= deadline:
+            return None
+        link.recv(min(0.1, max(0.0, deadline - link.now())))

@@ -118,6 +118,12 @@ class VehicleInfo:
         """ArduPilot discards an uploaded item 0 and reports its own home there."""
         return self.autopilot is AutopilotKind.ARDUPILOT
 
+    @property
+    def has_home_item(self) -> bool:
+        """The vehicle numbers its mission with home as item 0 (PX4 does not: its item 0 is
+        the first mission item, see carrot_mav.core.numbering)."""
+        return self.autopilot is not AutopilotKind.PX4
+
     def as_dict(self) -> dict[str, Any]:
         """A JSON-ready summary."""
         return {

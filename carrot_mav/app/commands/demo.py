@@ -23,17 +23,20 @@ from carrot_mav.files.mission_files import load_mission
 log = logging.getLogger("carrot_mav.demo")
 
 DEFAULT_MISSION = BUNDLED_MISSIONS_DIR / "demo.plan"
+PX4_MISSION = BUNDLED_MISSIONS_DIR / "demo-px4.plan"
+"""The demo mission in PX4's terms: no take-off item, a timed loiter for the loiter turn (PX4
+has no NAV_LOITER_TURNS), 18 m/s within FW_AIRSPD_MAX, the jump target renumbered."""
 _SIM_LIMIT_S = 3600.0  # the fake vehicle stops by itself after this much simulated time
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
     parser = subparsers.add_parser("demo", help="fly a mission against the bundled fake vehicle, end to end")
-    parser.add_argument("--mission", default=str(DEFAULT_MISSION), metavar="F",
-                        help="mission file (default: the bundled demo.plan)")
+    parser.add_argument("--mission", default=None, metavar="F",
+                        help="mission file (default: the bundled demo.plan; demo-px4.plan with --personality px4)")
     parser.add_argument("--speedup", type=float, default=20.0, metavar="X",
                         help="simulated seconds per wall second (default 20)")
-    parser.add_argument("--personality", choices=("generic", "arduplane"), default="generic",
+    parser.add_argument("--personality", choices=("generic", "arduplane", "px4"), default="generic",
                         help="fake vehicle personality (default generic)")
     add_wind_args(parser)
     add_flight_args(parser)
@@ -65,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
     if not 0.1 <= args.speedup <= 100.0:
         raise UsageError(f"--speedup must be in [0.1, 100], got {args.speedup}")
     speed, from_rad = wind_from_args(args)
+    if args.mission is None:
+        args.mission = str(PX4_MISSION if args.personality == "px4" else DEFAULT_MISSION)
     mission = load_mission(args.mission)
     if args.max_jump_repeats is None:
         args.max_jump_repeats = 1

@@ -1,7 +1,9 @@
 """``carrot-mav download --connect URL -o FILE``: save the vehicle's mission to a file.
 
 The format comes from the extension (.plan, .waypoints/.txt, .yaml/.yml); item 0 is
-whatever the vehicle holds there (its home, on ArduPilot). Exit 0 when saved, 1 when
+whatever the vehicle holds there (its home, on ArduPilot), or on PX4, which keeps no home
+item, its HOME_POSITION (the items after it and the DO_JUMP targets numbered one up, as
+the files number them). Exit 0 when saved, 1 when
 the link times out, the vehicle refuses or holds no mission, 2 for a bad flag or
 output name.
 """
@@ -17,6 +19,7 @@ from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.errors import LinkTimeout, MissionFileError, ProtocolError
 from carrot_mav.core.mission import Mission
 from carrot_mav.files.mission_files import save_mission
+from carrot_mav.mavlink.home import home_item
 from carrot_mav.mavlink.mission_transfer import download_mission
 
 EXTENSIONS = (".plan", ".waypoints", ".txt", ".yaml", ".yml")
@@ -40,7 +43,8 @@ def run(args: argparse.Namespace) -> int:
     summary = {"ok": False, "file": str(out), "connect": args.connect, "items": 0, "vehicle": None, "error": None}
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
-        items = _download(link, deadline)
+        home = None if vehicle.has_home_item else _vehicle_home(link, deadline)
+        items = _download(link, deadline, home)
         summary.update(items=len(items), link=link.stats.as_dict())
         if len(items) <= 1:
             return _no_mission(args, summary)
@@ -63,11 +67,20 @@ def _no_mission(args: argparse.Namespace, summary: dict) -> int:
     return EXIT_FAILED
 
 
-def _download(link, deadline: float) -> list:
-    """Up to READ_ATTEMPTS downloads within the deadline (a lossy link may need them)."""
+def _vehicle_home(link, deadline: float):
+    """PX4 keeps no home item: its home (HOME_POSITION) goes in as the file's item 0."""
+    home = home_item(link, timeout_s=max(0.5, min(3.0, deadline - link.now())))
+    if home is None:
+        raise ProtocolError("the vehicle sends no HOME_POSITION: the file's item 0 (home) cannot be written")
+    return home
+
+
+def _download(link, deadline: float, home=None) -> list:
+    """Up to READ_ATTEMPTS downloads within the deadline (a lossy link may need them); a vehicle
+    without a home item (PX4) gets ``home`` put in as item 0."""
     for attempt in range(1, READ_ATTEMPTS + 1):
         try:
-            return download_mission(link, timeout_s=max(0.0, deadline - link.now()))
+            return download_mission(link, timeout_s=max(0.0, deadline - link.now()), home_item=home)
         except (LinkTimeout, ProtocolError):
             if attempt == READ_ATTEMPTS or link.now() >= deadline:
                 raise

@@ -12,6 +12,7 @@ from pathlib import Path
 from carrot_mav.app.commands._common import UsageError, print_summary
 from carrot_mav.app.companion import Companion
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
+from carrot_mav.app.profiles import resolve_profile
 from carrot_mav.app.session import FlyOptions
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.mission import Mission
@@ -25,9 +26,9 @@ log = logging.getLogger("carrot_mav.fly")
 def add_flight_args(parser: argparse.ArgumentParser) -> None:
     """Flags shared by ``fly`` and ``demo``."""
     parser.add_argument("--config", help="YAML config overriding the defaults")
-    parser.add_argument("--output", choices=("auto", "yaw-rate", "attitude", "heading"), default=None,
+    parser.add_argument("--output", choices=("auto", "yaw-rate", "attitude", "heading", "course"), default=None,
                         help="how commands reach the autopilot (default auto: ArduPilot -> attitude, "
-                             "generic -> yaw-rate)")
+                             "PX4 -> course, generic -> yaw-rate)")
     parser.add_argument("--law", choices=LAWS, default=None,
                         help=f"guidance law (default: config, {SCHEMA['guidance.law'].default}); "
                              "l1 = ArduPilot's L1 as a baseline")
@@ -141,7 +142,6 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
                 signing_key: bytes | None = None, ids: dict | None = None) -> dict:
     """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
     from carrot_mav.mavlink.link import Link
-    from carrot_mav.mavlink.mission_transfer import download_mission, upload_and_verify
 
     out_dir = options.out_dir
     if out_dir is not None:
@@ -155,20 +155,12 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         vehicle = link.wait_heartbeat(config.companion.heartbeat_timeout_s)
         log.info("autopilot %s, vehicle type %d, system %d", vehicle.autopilot.value, vehicle.mav_type,
                  vehicle.system_id)
+        resolve_profile(options.output, vehicle)  # a profile this autopilot cannot fly: exit 2 before any upload
         if upload:
-            result = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home)
-            if not result.ok:
-                raise ProtocolError(f"upload not verified: {result.error or '; '.join(result.mismatches)}")
-            log.info("mission uploaded and verified (%d items)", result.items)
+            _upload(link, vehicle, mission)
         resync = "upload" if upload else "check" if mission is None else "none"
         if mission is None:
-            items = download_mission(link)
-            problems = flight_problems(items)
-            if problems:
-                raise ProtocolError(f"the vehicle's mission cannot be flown ({len(problems)} bad item(s)): "
-                                    f"{problems[0]}; nothing was sent, control not taken")
-            mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
-            log.info("flying the vehicle's mission (%d items)", len(items))
+            mission = _vehicle_mission(link, vehicle)
         companion = Companion(link, mission, config, replace(options, resync=resync))
         summary = _fly(companion, vehicle, out_dir)
     finally:
@@ -176,6 +168,42 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         link.close()
     summary["tlog"] = str(out_dir / "flight.tlog") if out_dir is not None else None
     return summary
+
+
+def _upload(link, vehicle, mission: Mission) -> None:
+    """Upload and verify (PX4: without the home row); PX4's refusal to fly it itself (e.g.
+    no landing, MIS_TKO_LAND_REQ) is a warning: the companion flies it in OFFBOARD."""
+    from carrot_mav.mavlink.mission_transfer import upload_and_verify, vehicle_refusal
+
+    since = link.now()
+    result = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home,
+                               has_home_item=vehicle.has_home_item)
+    if not result.ok:
+        raise ProtocolError(f"upload not verified: {result.error or '; '.join(result.mismatches)}")
+    log.info("mission uploaded and verified (%d items)", result.items)
+    refusal = None if vehicle.has_home_item else vehicle_refusal(link, since)
+    if refusal is not None:
+        log.warning("the vehicle holds the mission but will not fly it in its own mission mode (%s); "
+                    "the companion flies it", refusal)
+
+
+def _vehicle_mission(link, vehicle) -> Mission:
+    """The vehicle's mission, home-first (PX4: its home put in as item 0)."""
+    from carrot_mav.mavlink.home import home_item
+    from carrot_mav.mavlink.mission_transfer import download_mission
+
+    home = None
+    if not vehicle.has_home_item:
+        home = home_item(link)
+        if home is None:
+            raise ProtocolError("the vehicle reports no home: cannot number its mission (PX4 has no home item)")
+    items = download_mission(link, home_item=home)
+    problems = flight_problems(items)
+    if problems:
+        raise ProtocolError(f"the vehicle's mission cannot be flown ({len(problems)} bad item(s)): "
+                            f"{problems[0]}; nothing was sent, control not taken")
+    log.info("flying the vehicle's mission (%d items)", len(items))
+    return Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
 
 
 def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:

@@ -4,7 +4,10 @@ Exit 0 exactly when the vehicle ACKed the upload ACCEPTED and the mission read b
 matches (same commands, frames with 6 and 3 as one, params, positions within 1e-7
 degrees; item 0 not compared on ArduPilot, which keeps its own home there); 1 when
 the link times out, the vehicle rejects the mission or the read-back differs; 2 for a
-bad file or flag.
+bad file or flag. PX4 gets the mission without the file's home row (its item 0 is the first
+mission item) and checks it only after ACKing it: its refusal (e.g. "Mission rejected:
+Landing waypoint/pattern required." with MIS_TKO_LAND_REQ 2 and no landing) is reported
+as the vehicle's text in ``refused``, exit 1.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import sys
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.files.mission_files import load_mission
-from carrot_mav.mavlink.mission_transfer import upload_and_verify
+from carrot_mav.mavlink.mission_transfer import upload_and_verify, vehicle_refusal
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,19 +33,22 @@ def run(args: argparse.Namespace) -> int:
     """Upload and verify the mission (exit codes in the module docstring)."""
     mission = load_mission(args.file)
     summary = {"ok": False, "file": args.file, "connect": args.connect, "items": len(mission.items),
-               "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None}
+               "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None,
+               "refused": None}
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
+        since = link.now()
         report = upload_and_verify(link, mission.items, keeps_home=vehicle.keeps_own_home,
-                                   timeout_s=max(0.0, deadline - link.now()))
-        summary.update(ok=report.ok, accepted=report.accepted, verified=report.verified,
+                                   has_home_item=vehicle.has_home_item, timeout_s=max(0.0, deadline - link.now()))
+        refused = None if vehicle.has_home_item or not report.accepted else vehicle_refusal(link, since)
+        summary.update(ok=report.ok and refused is None, accepted=report.accepted, verified=report.verified,
                        mismatches=list(report.mismatches), read_attempts=report.read_attempts,
-                       error=report.error, link=link.stats.as_dict())
+                       error=report.error, refused=refused, items=report.items, link=link.stats.as_dict())
     if args.json:
         args.json_out.emit(summary)
     else:
         _print_human(summary, vehicle.autopilot.value)
-    return EXIT_OK if report.ok else EXIT_FAILED
+    return EXIT_OK if summary["ok"] else EXIT_FAILED
 
 
 def _print_human(summary: dict, autopilot: str) -> None:
@@ -50,6 +56,10 @@ def _print_human(summary: dict, autopilot: str) -> None:
     if summary["ok"]:
         sys.stdout.write(f"{summary['file']}: {summary['items']} items uploaded to {where}, "
                          "accepted and read back identical\n")
+        return
+    if summary["refused"]:
+        sys.stdout.write(f"{summary['file']}: {summary['items']} items uploaded to {where} and stored, but the "
+                         f"vehicle refuses to fly them: {summary['refused']}\n")
         return
     sys.stdout.write(f"{summary['file']}: uploaded to {where} and accepted, but the read-back "
                      f"{'differs' if summary['mismatches'] else 'failed'}\n")

@@ -12,7 +12,7 @@ import pytest
 
 from carrot_mav.files.mission_files import load_mission
 from tests.corpus import CONFORMANCE_LIKE
-from tests.sitl_helpers import GUIDED, running_sitl, stop_process
+from tests.sitl_helpers import GUIDED, ROOT, running_sitl, stop_process
 
 WPL_FILE = CONFORMANCE_LIKE / "ardupilot/home_integer_zeros.txt"
 PLAN_FILE = CONFORMANCE_LIKE / "qgroundcontrol/arduplane_altitude_modes.plan"
@@ -128,3 +128,24 @@ def test_given_mavsdk_4_then_it_connects_reads_position_and_round_trips_a_missio
     assert _matches(items[first:], back[first:])
     if personality == "arduplane":
         assert back[0].lat_deg == pytest.approx(home.latitude * 1e-7, abs=1e-7)
+
+
+def test_given_mavsdk_4_and_the_px4_personality_then_it_round_trips_a_px4_numbered_mission():
+    """PX4 has no home item: MAVSDK's mission_raw sends item 0 as the first waypoint and gets
+    every item back as sent (frames 3 as 6, its _INT twin)."""
+    pytest.importorskip("mavsdk")
+    from mavsdk.logging import log_subscribe
+
+    from carrot_mav.core.numbering import without_home
+
+    logs = []
+    log_subscribe(lambda level, message, file, line: logs.append(message) or True)  # keep stdout clean
+    port = _free_udp_port()
+    items = list(without_home(load_mission(ROOT / "carrot_mav/app/missions/demo-px4.plan").items))
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "MIS_TKO_LAND_REQ=0",
+                      personality="px4", speedup=5.0) as (gcs, _):
+        position, back = asyncio.run(asyncio.wait_for(_mavsdk_session(port, items), 45.0))
+        home = gcs.wait("HOME_POSITION")
+    assert abs(position.latitude_deg - home.latitude * 1e-7) < 0.01
+    assert back[0].command == 16 and back[0].seq == 0
+    assert _matches(items, back)

@@ -226,8 +226,10 @@ ASK_AGAIN_S = 0.5
 
 
 def stream_while(link, feed: Callable[[], None], until: Callable[[], bool], timeout_s: float) -> bool:
-    """Call ``feed()`` every STREAM_PERIOD_S while reading the link, until ``until()`` (True)
-    or ``timeout_s`` (False)."""
+    """Call ``feed()`` on every new GLOBAL_POSITION_INT, and at least every STREAM_PERIOD_S of
+    wall time, while reading the link, until ``until()`` (True) or ``timeout_s`` (False).
+    (Position-driven, as the control loop: at a fake vehicle's speed-up the stream keeps its
+    rate in the vehicle's time.)"""
     deadline = link.now() + timeout_s
     next_feed = link.now()
     while not until():
@@ -237,7 +239,9 @@ def stream_while(link, feed: Callable[[], None], until: Callable[[], bool], time
         if now >= next_feed:
             feed()
             next_feed = now + STREAM_PERIOD_S
-        link.recv(max(0.0, min(next_feed, deadline) - link.now()))
+        msg = link.recv(max(0.0, min(next_feed, deadline) - link.now()))
+        if msg is not None and msg.get_type() == "GLOBAL_POSITION_INT":
+            next_feed = link.now()
     return True
 
 

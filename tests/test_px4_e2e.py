@@ -160,3 +160,14 @@ def test_output_attitude_on_px4_exits_2_with_the_reason(tmp_path):
     last = done.stderr.strip().splitlines()[-1]
     assert "attitude" in last and "thrust" in last and "Traceback" not in done.stderr
     assert "mission of" not in done.stderr  # refused before anything was uploaded
+
+
+def test_the_demo_with_the_px4_personality_runs_to_completion(tmp_path):
+    code, summary, err = _cli("demo", "--personality", "px4", "--speedup", "40", "--out", str(tmp_path),
+                              timeout_s=240.0)
+    assert code == 0 and summary["completed"] is True and summary["profile"] == "course", err[-2000:]
+    assert summary["personality"] == "px4"
+    assert summary["path_rms_m"] < PATH_RMS_BOUND_M
+    assert "Mission rejected: Landing waypoint/pattern required." in err  # PX4's default refuses it; fly flies on
+    for name in ("flight.csv", "flight.tlog", "track.png"):
+        assert (tmp_path / name).stat().st_size > 1000

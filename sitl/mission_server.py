@@ -19,7 +19,9 @@ Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT -> MISSION_
 MISSION_REQUEST -> MISSION_ITEM (with a warning in the arduplane personality).
 Only MAV_MISSION_TYPE_MISSION is stored; fence and rally lists are always empty.
 In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploaded
-item 0 is discarded, and frames 5 / 6 / 11 are stored as 0 / 3 / 10. In the px4
+item 0 is discarded, frames 5 / 6 / 11 are stored as 0 / 3 / 10, and a command ArduPilot
+stores without a location (everything but ``STORED_IN_LOCATION``: DO_JUMP,
+DO_CHANGE_SPEED, DO_SET_SERVO, ...) is read back in frame 0 (AUTOPILOTS.md). In the px4
 personality items are checked and stored by PX4's rules (sitl/px4_mission.py): item 0 is
 the first mission item, and an item PX4 refuses ends the upload with its error ACK.
 
@@ -43,6 +45,10 @@ from sitl.personality import Personality
 
 log = logging.getLogger(__name__)
 
+STORED_IN_LOCATION = frozenset({16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 84, 85, 92, 94, 179, 188, 189, 191,
+                                195, 201})
+"""Commands ArduPilot stores with a location (AP_Mission::stored_in_location, plus RTL and
+DO_SET_ROI_LOCATION): the others keep no frame."""
 REQUEST_TIMEOUT_S = 1.0
 UPLOAD_TIMEOUT_S = 8.0
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
@@ -100,8 +106,8 @@ class MissionServer:
         return True
 
     def _store(self, items: list[MissionItem]) -> None:
-        if self.personality.home_is_item0:
-            items = [replace(item, frame=FRAME_CANONICAL.get(item.frame, item.frame)) for item in items]
+        if self.personality.frameless_commands:
+            items = [replace(item, frame=_stored_frame(item)) for item in items]
         elif self.personality.is_px4:
             items = [px4_mission.stored_item(item) for item in items]
         self._items = tuple(replace(item, current=False) for item in items)
@@ -253,6 +259,13 @@ class MissionServer:
             log.info("mission upload from %s ended by the client (result %d)", partner, int(msg.type))
             self._upload = None
         return []
+
+
+def _stored_frame(item: MissionItem) -> int:
+    """The frame ArduPilot gives the item back in."""
+    if item.command not in STORED_IN_LOCATION:
+        return Frame.GLOBAL
+    return FRAME_CANONICAL.get(item.frame, item.frame)
 
 
 def _text(severity: int, text: str):

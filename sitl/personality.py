@@ -5,9 +5,10 @@
 ``arduplane`` behaves as a real ArduPlane was measured to behave (AUTOPILOTS.md): it
 ignores yaw-rate setpoints (frame 7 only moves the altitude target), turns at about
 74 % of g tan(bank) / V, caps telemetry at 40 Hz, asks for mission items with the
-legacy MISSION_REQUEST, keeps its own home as mission item 0, refuses MISSION_CLEAR_ALL
-while AUTO is flying the mission (AP_Mission::clear), and holds GUIDED_CHANGE_HEADING with
-ArduPlane's own heading controller (the ``GUIDED_P`` PID, ModeGuided::update). ``px4``
+legacy MISSION_REQUEST, keeps its own home as mission item 0, stores commands without a
+location without their frame (read back in frame 0), refuses MISSION_CLEAR_ALL while AUTO
+is flying the mission (AP_Mission::clear), and holds GUIDED_CHANGE_HEADING with ArduPlane's
+own heading controller (the ``GUIDED_P`` PID, ModeGuided::update). ``px4``
 behaves as a measured PX4 fixed-wing (AUTOPILOTS.md): PX4's modes and parameters, OFFBOARD
 instead of GUIDED (sitl/px4.py), mission item 0 = the first mission item (no home item) and
 AUTO flown with an NPFG-like follower.
@@ -27,6 +28,8 @@ class Personality:
     obeys_yaw_rate: SET_POSITION_TARGET_LOCAL_NED yaw rate (frame 1) turns the aircraft
     legacy_mission_requests: upload asks with MISSION_REQUEST instead of MISSION_REQUEST_INT
     home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
+    frameless_commands: commands ArduPilot stores without a location lose their frame
+        (read back in frame 0, AUTOPILOTS.md); the _INT frames are stored as their twins
     auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
         navigation (L1 with its waypoint switching), "npfg" as PX4's, "carrot" for the
         generic vehicle
@@ -48,6 +51,7 @@ class Personality:
     obeys_yaw_rate: bool
     legacy_mission_requests: bool
     home_is_item0: bool
+    frameless_commands: bool = False
     auto_law: str = "carrot"
     wp_radius_m: float = 30.0
     clear_refused_while_running: bool = False
@@ -86,6 +90,7 @@ ARDUPLANE = Personality(
     obeys_yaw_rate=False,
     legacy_mission_requests=True,
     home_is_item0=True,
+    frameless_commands=True,
     auto_law="l1",
     wp_radius_m=90.0,
     clear_refused_while_running=True,

@@ -5,7 +5,8 @@ Runs ``carrot_mav.mavlink.mission_client.MissionClient`` over a
 ``target_system``, ``target_component``): a Link, or a test's fake; this module never
 imports the link. ``upload_and_verify`` is what ``carrot-mav upload`` does: the
 upload must end in MISSION_ACK ACCEPTED, then the mission is read back (with its own
-retries) and compared item by item.
+retries) and compared item by item, by meaning (``mission_compare``: ArduPlane reads
+commands without a location back in frame 0).
 
 Numbering: the caller's items are home-first (item 0 = home, DESIGN.md). A vehicle without
 a home item (PX4, ``has_home_item=False``) gets them without it (carrot_mav.core.numbering:
@@ -25,16 +26,16 @@ from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import MissionItem
 from carrot_mav.core.numbering import with_home, without_home
 from carrot_mav.mavlink.mission_client import MissionClient
-from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming, wire_form
+from carrot_mav.mavlink.mission_compare import PARAM_TOL, POSITION_TOL_DEG, compare_missions
+from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming
 from carrot_mav.mavlink.port import MessagePort
 from carrot_mav.mavlink.texts import TimedText
 
+__all__ = ["PARAM_TOL", "POSITION_TOL_DEG", "UploadReport", "clear_mission", "compare_missions",
+           "download_mission", "resync_mission", "run_client", "upload_and_verify", "upload_mission"]
+
 log = logging.getLogger(__name__)
 
-POSITION_TOL_DEG = 1e-7
-"""Tolerance on latitude/longitude when comparing missions: one degE7 step."""
-PARAM_TOL = 1e-4
-"""Absolute tolerance on params and altitude: float32 rounding, nothing more."""
 REFUSAL_PREFIXES = ("Mission rejected",)
 """How a vehicle's STATUSTEXT starts when it refuses a mission it has just ACKed (PX4's navigator)."""
 REFUSAL_WAIT_S = 1.0
@@ -119,31 +120,6 @@ def clear_mission(link: MessagePort, *, timeout_s: float = 10.0, timing: Mission
     """Clear the vehicle's mission; returns when it ACKed ACCEPTED (else LinkTimeout or ProtocolError)."""
     client = _client(link, timing)
     run_client(link, client, client.start_clear(link.now()), timeout_s=timeout_s)
-
-
-def compare_missions(
-    sent: Sequence[MissionItem], got: Sequence[MissionItem], *, keeps_home: bool
-) -> list[str]:
-    """Differences between what was sent and what the vehicle holds ([] = they match).
-
-    Same commands, frames (6 and 3 count as one), params and positions within 1e-7
-    degrees; item 0 is not compared when the vehicle keeps its own home (ArduPilot).
-    """
-    problems = []
-    if len(sent) != len(got):
-        problems.append(f"vehicle holds {len(got)} items, {len(sent)} were sent")
-    for mine, theirs in zip(sent, got):
-        if mine.seq == 0 and keeps_home:
-            continue
-        expected = wire_form(mine)
-        if not expected.matches(theirs, position_tol_deg=POSITION_TOL_DEG, tol=PARAM_TOL):
-            problems.append(
-                f"item {mine.seq}: sent {expected.name} frame {expected.frame} "
-                f"params {expected.params} at ({expected.lat_deg:.7f}, {expected.lon_deg:.7f}, "
-                f"{expected.alt_m:g}); vehicle has {theirs.name} frame {theirs.frame} params "
-                f"{theirs.params} at ({theirs.lat_deg:.7f}, {theirs.lon_deg:.7f}, {theirs.alt_m:g})"
-            )
-    return problems
 
 
 def upload_and_verify(

@@ -1,8 +1,10 @@
 """``carrot-mav upload --connect URL FILE``: upload a mission and verify it by read-back.
 
 Exit 0 exactly when the vehicle ACKed the upload ACCEPTED and the mission read back
-matches (same commands, frames with 6 and 3 as one, params, positions within 1e-7
-degrees; item 0 not compared on ArduPilot, which keeps its own home there); 1 when
+means the same (carrot_mav.mavlink.mission_compare: same commands and params; for items
+with a location, positions within 1e-7 degrees, altitude and its reference, 6 and 3 as
+one; no frame for commands without a location, which ArduPilot reads back in frame 0;
+item 0 not compared on ArduPilot, which keeps its own home there); 1 when
 the link times out, the vehicle rejects the mission or the read-back differs; 2 for a
 bad file or flag. PX4 gets the mission without the file's home row (its item 0 is the first
 mission item) and checks it only after ACKing it: its refusal (e.g. "Mission rejected:

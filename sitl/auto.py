@@ -116,7 +116,7 @@ class MissionRunner:
                 bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s,
                 turn_anticipation=False, max_jump_repeats=None, alt_tolerance_m=5.0, orbit_entry_anticipation=False,
                 loiter_exit_alignment=False, anticipation_max_turn_rad=math.radians(170.0), anticipation_wind=False,
-                anticipation_lead_s=0.0)
+                anticipation_lead_s=0.0, hand_over_landing=False)
             bank = min(tuning.bank_limit_rad, 1.4)
             choice = LawChoice(law=self.law, gains=_gains(tuning), settings=settings,
                                l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping, xtrack_i_gain=0.02,

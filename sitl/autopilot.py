@@ -5,10 +5,10 @@ returns what to send; ``Autopilot.step()`` advances the vehicle one physics step
 returns the telemetry, mission re-requests and notices that are due. Links are small
 integers owned by the caller (sitl/server.py); ``Outgoing.link is None`` means every link.
 Replies go back on the link the request came from; STATUSTEXT, PARAM_VALUE after a
-PARAM_SET and MISSION_ITEM_REACHED go to every link (as ArduPilot). A telemetry message
-that cannot be built is dropped and counted in ``stats.unsent``, never fatal: the other
-streams keep flowing. In the ``px4`` personality, modes, offboard setpoints and the
-mission's numbering and feasibility go through sitl/px4*.py.
+PARAM_SET, MISSION_ITEM_REACHED and CAMERA_FEEDBACK go to every link (as ArduPilot). A
+telemetry message that cannot be built is dropped and counted in ``stats.unsent``, never
+fatal: the other streams keep flowing. In the ``px4`` personality, modes, offboard setpoints
+and the mission's numbering and feasibility go through sitl/px4*.py.
 """
 
 from __future__ import annotations
@@ -67,6 +67,7 @@ class Autopilot:
         self.stats = LinkStats()
         self.encoder = Encoder(vehicle, identity_for(personality.name, sysid), self.stats, seed)
         self.encoder.mission_total = lambda: len(self.mission.items)
+        self.payload = self.encoder.payload  # servos, relays, camera (sitl/payload.py)
         self._schedules: dict[int, StreamSchedule] = {}
         self._mission_link: int | None = None
         self._mission_revision = self.mission.revision
@@ -238,6 +239,8 @@ class Autopilot:
         now = v.time_s
         self.mission.current_seq = max(v.runner.current_seq - v.mission_seq_offset, 0) if self.mission.items else 0
         out: list[Outgoing] = []
+        for picture in self.payload.step(now, v.position):
+            out.append(Outgoing(None, self.encoder.camera_feedback(picture)))
         for event in v.take_events():
             if isinstance(event, StatusText):
                 out.append(self.text(event.severity, event.text))

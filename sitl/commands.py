@@ -7,6 +7,8 @@ DO_REPOSITION only as COMMAND_INT, anything not in the table UNSUPPORTED. The ``
 personality answers DO_SET_MODE in PX4's encoding (param2 main mode, param3 sub-mode,
 sitl/px4.py) and UNSUPPORTED for ArduPilot's GUIDED_CHANGE_* (PX4 has none) and for
 DO_REPOSITION (PX4's, a move of its Hold position, is not modelled).
+The payload commands (servos, relays, camera, gripper, region of interest) act on
+``ap.payload`` (sitl/payload.py) in any mode, as a companion sends them in GUIDED.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl.mission_codec import GLOBAL_FRAMES
+from sitl.payload import Payload
 from sitl.personality import Personality
 from sitl.px4 import Px4Vehicle
 from sitl.setpoints import alt_above_home
@@ -55,6 +58,7 @@ class CommandHost(Protocol):
 
     vehicle: Vehicle
     personality: Personality
+    payload: Payload
 
     def schedule(self, link: int) -> StreamSchedule:
         """The stream rates of ``link``."""
@@ -235,9 +239,71 @@ def do_reposition(ap: CommandHost, a: CommandArgs) -> Result:
 def do_change_speed(ap: CommandHost, a: CommandArgs) -> Result:
     """MAV_CMD_DO_CHANGE_SPEED: new airspeed for the rest of the flight, within the airspeed range."""
     kind, speed = a.p[0], a.p[1]
-    if kind not in (M.SPEED_TYPE_AIRSPEED, M.SPEED_TYPE_GROUNDSPEED) or not _airspeed_ok(ap, speed):
+    if kind not in (M.SPEED_TYPE_AIRSPEED, M.SPEED_TYPE_GROUNDSPEED):
+        return DENIED, []
+    if speed in (-1.0, 0.0) and math.isfinite(a.p[2]):
+        return ACCEPTED, []  # "no change" of speed (ArduPlane takes only the throttle then)
+    if not _airspeed_ok(ap, speed):
         return DENIED, []
     ap.vehicle.set_speed(speed)  # ground speed is taken as airspeed (no wind estimator here)
+    return ACCEPTED, []
+
+
+def do_set_servo(ap: CommandHost, a: CommandArgs) -> Result:
+    return (ACCEPTED if ap.payload.set_servo(_int(a.p[0]), _int(a.p[1])) else FAILED), []
+
+
+def do_repeat_servo(ap: CommandHost, a: CommandArgs) -> Result:
+    ok = ap.payload.repeat_servo(_int(a.p[0]), _int(a.p[1]), _int(a.p[2]), a.p[3], ap.vehicle.time_s)
+    return (ACCEPTED if ok else DENIED), []
+
+
+def do_set_relay(ap: CommandHost, a: CommandArgs) -> Result:
+    return (ACCEPTED if ap.payload.set_relay(_int(a.p[0]), _int(a.p[1])) else DENIED), []
+
+
+def do_repeat_relay(ap: CommandHost, a: CommandArgs) -> Result:
+    ok = ap.payload.repeat_relay(_int(a.p[0]), _int(a.p[1]), a.p[2], ap.vehicle.time_s)
+    return (ACCEPTED if ok else DENIED), []
+
+
+def do_gripper(ap: CommandHost, a: CommandArgs) -> Result:
+    action = _int(a.p[1])
+    if action not in (M.GRIPPER_ACTION_RELEASE, M.GRIPPER_ACTION_GRAB):
+        return DENIED, []
+    ap.payload.gripper(grab=action == M.GRIPPER_ACTION_GRAB)
+    return ACCEPTED, []
+
+
+def do_set_cam_trigg_dist(ap: CommandHost, a: CommandArgs) -> Result:
+    return (ACCEPTED if ap.payload.set_trigger_distance(a.p[0], a.p[2] == 1.0) else DENIED), []
+
+
+def do_digicam_control(ap: CommandHost, a: CommandArgs) -> Result:
+    if a.p[4] == 1.0:  # param5: shoot
+        ap.payload.shoot()
+    return ACCEPTED, []
+
+
+def image_start_capture(ap: CommandHost, a: CommandArgs) -> Result:
+    return (ACCEPTED if ap.payload.start_capture(a.p[1], _int(a.p[2], 0), ap.vehicle.time_s) else DENIED), []
+
+
+def image_stop_capture(ap: CommandHost, a: CommandArgs) -> Result:
+    ap.payload.stop_capture()
+    return ACCEPTED, []
+
+
+def do_set_roi_location(ap: CommandHost, a: CommandArgs) -> Result:
+    lat, lon, alt = a.p[4], a.p[5], a.p[6]
+    if a.frame not in GLOBAL_FRAMES or not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt)):
+        return DENIED, []
+    ap.payload.roi = (lat, lon, alt)
+    return ACCEPTED, []
+
+
+def do_set_roi_none(ap: CommandHost, a: CommandArgs) -> Result:
+    ap.payload.roi = None
     return ACCEPTED, []
 
 
@@ -260,8 +326,19 @@ COMMANDS: dict[int, Handler] = {
     M.MAV_CMD_GUIDED_CHANGE_ALTITUDE: guided_change_altitude,
     M.MAV_CMD_DO_REPOSITION: do_reposition,
     M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
+    M.MAV_CMD_DO_SET_SERVO: do_set_servo,
+    M.MAV_CMD_DO_REPEAT_SERVO: do_repeat_servo,
+    M.MAV_CMD_DO_SET_RELAY: do_set_relay,
+    M.MAV_CMD_DO_REPEAT_RELAY: do_repeat_relay,
+    M.MAV_CMD_DO_GRIPPER: do_gripper,
+    M.MAV_CMD_DO_SET_CAM_TRIGG_DIST: do_set_cam_trigg_dist,
+    M.MAV_CMD_DO_DIGICAM_CONTROL: do_digicam_control,
+    M.MAV_CMD_IMAGE_START_CAPTURE: image_start_capture,
+    M.MAV_CMD_IMAGE_STOP_CAPTURE: image_stop_capture,
+    M.MAV_CMD_DO_SET_ROI_LOCATION: do_set_roi_location,
+    M.MAV_CMD_DO_SET_ROI_NONE: do_set_roi_none,
 }
-INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION})
+INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_ROI_LOCATION})
 NOT_ON_PX4 = frozenset({M.MAV_CMD_GUIDED_CHANGE_HEADING, M.MAV_CMD_GUIDED_CHANGE_SPEED,
                         M.MAV_CMD_GUIDED_CHANGE_ALTITUDE, M.MAV_CMD_DO_REPOSITION})
 """ArduPilot's guided commands PX4 does not have, and DO_REPOSITION, which is not modelled for PX4."""

@@ -1,6 +1,8 @@
 """Outgoing telemetry: one encoder per MAVLink message type, and per-link stream rates.
 
 Units are converted here and nowhere else in sitl (degE7, mm, cm/s, centidegrees).
+The payload (sitl/payload.py) is reported in SERVO_OUTPUT_RAW and RELAY_STATUS, and each
+picture as CAMERA_FEEDBACK.
 Every timestamp is simulated time since boot. Default rates are 1 Hz for every stream
 (as a freshly booted ArduPlane); SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM change them
 per link.
@@ -21,6 +23,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl import px4_mission
+from sitl.control import CRUISE_THROTTLE
+from sitl.localgeo import ne_to_latlon
+from sitl.payload import Payload, Picture
 from sitl.px4 import Px4Vehicle
 from sitl.vehicle import Vehicle
 
@@ -112,6 +117,7 @@ class Encoder:
         self._noise: tuple[int, float, float] = (-1, 0.0, 0.0)
         self.mission_total: Callable[[], int] = lambda: 0
         self._text_id = 0
+        self.payload = Payload()
 
     def _ms(self) -> int:
         return round(self.vehicle.time_s * 1000.0) & 0xFFFFFFFF
@@ -228,6 +234,24 @@ class Encoder:
         return M.MAVLink_autopilot_version_message(ident.capabilities, ident.flight_sw_version, 0, 0, 0,
                                                    [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5349, ident.uid)
 
+    def servo_output_raw(self):
+        servos = list(self.payload.servos)
+        servos[2] = round(1100 + 800 * min(max(self.vehicle.throttle / (2 * CRUISE_THROTTLE), 0.0), 1.0))
+        return M.MAVLink_servo_output_raw_message(self._us() & 0xFFFFFFFF, 0, *servos)
+
+    def relay_status(self):
+        present = (1 << len(self.payload.relays)) - 1
+        return M.MAVLink_relay_status_message(self._ms(), self.payload.relay_bits, present)
+
+    def camera_feedback(self, picture: Picture):
+        v = self.vehicle
+        lat, lon = ne_to_latlon(picture.position.north_m, picture.position.east_m, v.home, v.home.alt_m)
+        s = v.state
+        return M.MAVLink_camera_feedback_message(
+            round(picture.time_s * 1e6), 0, 0, picture.index,
+            round(lat * 1e7), round(lon * 1e7), v.alt_amsl_m, s.alt_m, math.degrees(s.bank_rad), 0.0,
+            math.degrees(s.heading_rad) % 360.0, 0.0, M.CAMERA_FEEDBACK_PHOTO, picture.index)
+
     def statustext(self, severity: int, text: str):
         """STATUSTEXT of at most 50 ASCII characters."""
         return M.MAVLink_statustext_message(severity, text.encode("ascii", "replace")[:50])
@@ -248,6 +272,8 @@ STREAMS: dict[int, str] = {
     M.MAVLINK_MSG_ID_HOME_POSITION: "home_position",
     M.MAVLINK_MSG_ID_MISSION_CURRENT: "mission_current",
     M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: "nav_controller_output",
+    M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: "servo_output_raw",
+    M.MAVLINK_MSG_ID_RELAY_STATUS: "relay_status",
 }
 """Messages that stream (message id -> Encoder method)."""
 
@@ -257,7 +283,8 @@ ON_REQUEST: dict[int, str] = {**STREAMS, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: "au
 DATA_STREAM_GROUPS: dict[int, tuple[int, ...]] = {
     M.MAV_DATA_STREAM_EXTENDED_STATUS: (M.MAVLINK_MSG_ID_SYS_STATUS, M.MAVLINK_MSG_ID_GPS_RAW_INT,
                                         M.MAVLINK_MSG_ID_MISSION_CURRENT,
-                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT),
+                                        M.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT, M.MAVLINK_MSG_ID_RELAY_STATUS),
+    M.MAV_DATA_STREAM_RC_CHANNELS: (M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW,),
     M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,),
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
     M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),

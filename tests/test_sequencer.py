@@ -20,7 +20,7 @@ def _settings(**given) -> SequencerSettings:
                              bank_limit_rad=math.radians(45.0), cruise_speed_m_s=22.0, max_jump_repeats=None,
                              alt_tolerance_m=5.0, orbit_entry_anticipation=False, loiter_exit_alignment=False,
                              anticipation_max_turn_rad=math.radians(170.0), anticipation_wind=False,
-                             anticipation_lead_s=0.0)
+                             anticipation_lead_s=0.0, hand_over_landing=True)
     return replace(bare, **given)
 
 

@@ -67,6 +67,7 @@ from carrot_mav.core.mission_watch import MissionWatch
 from carrot_mav.files.config import Config, law_choice
 from carrot_mav.files.flightlog import FlightLogWriter
 from carrot_mav.mavlink import telemetry
+from carrot_mav.mavlink.do_commands import CommandQueue
 from carrot_mav.mavlink.mission_transfer import resync_mission
 
 log = logging.getLogger(__name__)
@@ -112,6 +113,7 @@ class Companion:
         self._mode_lost_since: float | None = None
         self.resyncs = 0
         self._last_status = -math.inf
+        self.commands = CommandQueue(link)  # DO commands executed in place
 
     # -- set-up -------------------------------------------------------------------------
 
@@ -180,6 +182,7 @@ class Companion:
                     self.record.stop_reason = "time limit"
                     return
                 msg = self._newest(self.link.recv(0.05))
+                self.commands.service()
                 self._watch_reboot()
                 self.trusted.update(self.link)
                 fresh = self.trusted.newest_fresh
@@ -208,8 +211,16 @@ class Companion:
                     return
         finally:
             self._resume_bookkeeping()
+            self._finish_commands()
             if writer is not None:
                 writer.close()
+
+    def _finish_commands(self, timeout_s: float = 5.0) -> None:
+        """Let the DO commands already due go out and be ACKed (bounded), before the flight ends."""
+        deadline = self.link.now() + timeout_s
+        while self.commands.busy and self.link.now() < deadline:
+            self.link.recv(0.05)
+            self.commands.service()
 
     def _newest(self, msg):
         """Read whatever else is already queued: if the companion has fallen behind (a
@@ -325,6 +336,8 @@ class Companion:
             self.record.tracking = RunningTracking(self.outline.shapes)
             log.info("following from (%.1f, %.1f) m", sample.position.north_m, sample.position.east_m)
         out = self.follower.step(sample)
+        for action in out.actions:
+            self.commands.submit(action)
         sent = self.sender.send(sample, out)
         self._record(sample, out, sent, writer)
         return out.complete
@@ -373,4 +386,5 @@ class Companion:
         state = self.link.state
         summary.update(rejected_samples=self.trusted.rejected, mission_changes=self.watch.changes,
                        other_autopilots=[f"{s}/{c}" for s, c in sorted(state.other_autopilots)])
+        summary["commands"] = [result.as_dict() for result in self.commands.results]
         return summary

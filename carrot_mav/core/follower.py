@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from carrot_mav.core.actions import DoCommand, HandOver
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
@@ -60,7 +61,9 @@ class Sample:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class StepOutput:
-    """What one control step decided."""
+    """What one control step decided: the active leg, the law's output, the altitude and
+    speed to hold, whether the mission is complete, the DO commands to execute now (of the
+    legs entered in this step) and, when the active leg hands over, where to."""
 
     leg: Leg
     guidance: Guidance
@@ -69,6 +72,12 @@ class StepOutput:
     complete: bool
     """The mission is over (the final leg entered), whether or not every waypoint was
     reached: ``Follower.sequencer.complete`` says that."""
+    actions: tuple[DoCommand, ...] = ()
+
+    @property
+    def hand_over(self) -> HandOver | None:
+        """The hand-over of the active leg (the autopilot flies from there), or None."""
+        return self.leg.hand_over
 
 
 class Follower:
@@ -90,7 +99,7 @@ class Follower:
                        airspeed_m_s=sample.airspeed_or_ground_m_s, wind_m_s=wind)
         guidance = self._steer(nav, leg, sample.time_s)
         return StepOutput(leg=leg, guidance=guidance, alt_m=leg.alt_m, speed_m_s=leg.speed_m_s,
-                          complete=self.sequencer.finished)
+                          complete=self.sequencer.finished, actions=tuple(self.sequencer.take_actions()))
 
     def wind_summary(self) -> dict[str, Any]:
         """The flight's wind keys for the summary (carrot_mav.core.strong_wind.WindRecord.summary)."""

@@ -6,10 +6,18 @@ Rules (DESIGN.md, ArduPilot's meaning of each command):
   leg with an exit condition; the signed radius gives the direction (negative =
   counter-clockwise), 0 = the default radius;
 - DO_JUMP param1 = target seq, param2 = repeats (the jump is taken N times; -1 = forever,
-  capped by ``max_jump_repeats`` when that is set); DO_CHANGE_SPEED sets the speed;
+  capped by ``max_jump_repeats`` when that is set); DO_JUMP_TAG jumps to the first
+  JUMP_TAG with its tag in the same way; DO_CHANGE_SPEED of the airspeed type sets the speed;
+- the DO commands the companion executes (carrot_mav.core.actions) ride on the leg that
+  begins when the autopilot would run them (after the navigation item before them);
 - RTL = a line home, then an endless orbit around home;
-- take-off, landing and other commands the companion does not fly are passed over with
-  a recorded note (the autopilot flies those);
+- landing: with ``hand_over_landing`` (the companion), DO_LAND_START or NAV_LAND ends the
+  legs with a ``HandOver``: an endless line toward the next navigation point (DO_LAND_START)
+  or the landing point (NAV_LAND), which the autopilot flies; without it (an autopilot
+  flying its own mission), DO_LAND_START is only a marker and NAV_LAND is the endless
+  ``landing`` line to the touchdown point;
+- take-off is passed over with a note (the autopilot flies it before the companion
+  starts); other commands are unsupported and noted as such;
 - after the last item, an endless orbit around the last point (unless the mission holds
   its last line leg forever, the paper's "follow the line"), or, with the mission's
   ``end_of_mission`` "rtl", the autopilot's RTL: a line home and an endless orbit round it
@@ -23,91 +31,26 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, field, replace
-from typing import Protocol
+from dataclasses import dataclass, replace
 
+from carrot_mav.core.actions import (
+    DO_JUMP_TAG,
+    EXECUTED,
+    HAND_OVER,
+    JUMP_TAG,
+    HandOver,
+    airspeed_change_m_s,
+    do_command,
+    jump_tag_target,
+)
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.mission import LOITER_COMMANDS, Cmd, Frame, Mission, MissionItem
+from carrot_mav.core.leg import Leg, LegCursor, LegDefaults
+from carrot_mav.core.mission import LOITER_COMMANDS, NAV_POSITION_COMMANDS, Cmd, Frame, Mission, MissionItem
 from carrot_mav.core.shapes import Line, Orbit
 
-_SKIPPED_NAV = {
-    Cmd.NAV_TAKEOFF: "take-off is flown by the autopilot",
-    Cmd.NAV_VTOL_TAKEOFF: "VTOL take-off is flown by the autopilot",
-    Cmd.NAV_LAND: "landing is flown by the autopilot",
-    Cmd.NAV_VTOL_LAND: "VTOL landing is flown by the autopilot",
-}
+__all__ = ["Leg", "LegBuilder", "LegDefaults", "Plan", "plan_legs"]
 
-
-class LegDefaults(Protocol):
-    """The settings leg generation reads (``SequencerSettings`` provides them)."""
-
-    @property
-    def acceptance_radius_m(self) -> float:
-        """Waypoint acceptance radius when the item gives none [m], > 0."""
-        ...
-
-    @property
-    def loiter_radius_m(self) -> float:
-        """Radius of loiters given radius 0, and of the final orbit [m], > 0."""
-        ...
-
-    @property
-    def max_jump_repeats(self) -> int | None:
-        """Cap on DO_JUMP "repeat forever" (None = no cap)."""
-        ...
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class Leg:
-    """One leg to fly.
-
-    kind: "line" or "orbit"; exactly one of ``line`` / ``orbit`` is set.
-    item_seq: the mission item this leg flies to (or around).
-    alt_m: altitude above the origin (home) [m]; speed_m_s: speed setpoint or None (cruise).
-    exit: "end" (line end), "turns", "time", "alt", "never".
-    exit_value: turns [-], seconds [s] or altitude [m] for the orbit exits.
-    acceptance_radius_m: line legs end inside this distance of their end.
-    reaches_item: finishing this leg reaches ``item_seq`` (False for the line into a loiter).
-    end: the leg flies the end of the mission after the last item (``Mission.end_of_mission``
-        "rtl": the autopilot's RTL, a line home and the orbit round it)
-    """
-
-    index: int
-    kind: str
-    item_seq: int
-    alt_m: float
-    line: Line | None = None
-    orbit: Orbit | None = None
-    speed_m_s: float | None = None
-    exit: str = "end"
-    exit_value: float = 0.0
-    acceptance_radius_m: float = 30.0
-    reaches_item: bool = True
-    end: bool = False
-
-    @property
-    def endless(self) -> bool:
-        """The leg never ends (exit "never"): the mission's last leg."""
-        return self.exit == "never"
-
-    @property
-    def end_point(self) -> PointNE:
-        """Where the leg leads: a line's end, an orbit's centre (local metres)."""
-        if self.line is not None:
-            return self.line.end
-        assert self.orbit is not None
-        return self.orbit.centre
-
-
-@dataclass(slots=True)
-class _Cursor:
-    """Where leg generation stands: previous point, speed, jump counters."""
-
-    point: PointNE
-    alt_m: float
-    speed_m_s: float | None = None
-    jumps_done: dict[int, int] = field(default_factory=dict)
-    capped: bool = False
+_UNSUPPORTED = "unsupported: the companion does not execute it, and an autopilot in GUIDED runs no mission items"
 
 
 class LegBuilder:
@@ -145,7 +88,7 @@ class LegBuilder:
 
     def legs(self, start: PointNE, start_alt_m: float, first_seq: int = 1) -> Iterator[Leg]:
         """Every leg in flying order, from ``start``; the last one is endless."""
-        cursor = _Cursor(point=start, alt_m=start_alt_m)
+        cursor = LegCursor(point=start, alt_m=start_alt_m)
         items = self.mission.items
         index = 0
         seq = max(1, first_seq)  # DO_SET_MISSION_CURRENT: fly from that item
@@ -161,6 +104,7 @@ class LegBuilder:
                 break
             item = items[seq]
             seq, produced = self._item_legs(item, cursor, index)
+            produced = [cursor.attach(leg) for leg in produced]
             for leg in produced:
                 if self.mission.hold_last_leg and leg.kind == "line":
                     last_line = leg
@@ -175,13 +119,13 @@ class LegBuilder:
         last_seq = items[-1].seq if items else 0
         radius = self.settings.loiter_radius_m
         if self.mission.end_of_mission == "rtl":
-            yield from self._rtl_end(cursor, index, last_seq + 1)
+            yield from (cursor.attach(leg) for leg in self._rtl_end(cursor, index, last_seq + 1))
             return
-        yield Leg(index=index, kind="orbit", item_seq=last_seq, alt_m=cursor.alt_m,
-                  orbit=Orbit(centre=cursor.point, radius_m=radius, clockwise=True),
-                  speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False)
+        yield cursor.attach(Leg(index=index, kind="orbit", item_seq=last_seq, alt_m=cursor.alt_m,
+                                orbit=Orbit(centre=cursor.point, radius_m=radius, clockwise=True),
+                                speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False))
 
-    def _rtl_end(self, cursor: _Cursor, index: int, seq: int) -> Iterator[Leg]:
+    def _rtl_end(self, cursor: LegCursor, index: int, seq: int) -> Iterator[Leg]:
         """The end as ArduPlane's AUTO has it: RTL, a line home, then its loiter."""
         home = self.home()
         yield Leg(index=index, kind="line", item_seq=seq, alt_m=cursor.alt_m, line=Line(start=cursor.point, end=home),
@@ -191,18 +135,18 @@ class LegBuilder:
                   orbit=Orbit(centre=home, radius_m=self.settings.loiter_radius_m, clockwise=True),
                   speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False, end=True)
 
-    def _item_legs(self, item: MissionItem, cursor: _Cursor, index: int) -> tuple[int, list[Leg]]:
+    def _item_legs(self, item: MissionItem, cursor: LegCursor, index: int) -> tuple[int, list[Leg]]:
         """Legs for one item and the seq of the next item to read."""
-        command = item.command
-        if command == Cmd.DO_JUMP:
+        command = int(item.command)
+        if command in (Cmd.DO_JUMP, DO_JUMP_TAG):
             return self._jump(item, cursor), []
-        if command == Cmd.DO_CHANGE_SPEED:
-            if item.param2 > 0:
-                cursor.speed_m_s = item.param2
+        if command in EXECUTED:
+            cursor.actions.append(do_command(item))
+            if command == Cmd.DO_CHANGE_SPEED:
+                cursor.speed_m_s = airspeed_change_m_s(item) or cursor.speed_m_s
             return item.seq + 1, []
-        if command in _SKIPPED_NAV:
-            self._note(item, "passed over: " + _SKIPPED_NAV[Cmd(command)])
-            return item.seq + 1, []
+        if command in HAND_OVER:
+            return self._landing(item, cursor, index)
         if command == Cmd.NAV_RETURN_TO_LAUNCH:
             home = self.home()
             line = self._line(item, cursor, home, cursor.alt_m, index, self.settings.acceptance_radius_m)
@@ -219,13 +163,39 @@ class LegBuilder:
             radius = item.param2 if item.param2 > 0 else self.settings.acceptance_radius_m
             return item.seq + 1, [self._line(item, cursor, self.local(item),
                                              self.alt_above_origin(item), index, radius)]
-        if item.command >= 176 or command == Cmd.NAV_CONTINUE_AND_CHANGE_ALT:
-            self._note(item, "passed over: left to the autopilot")
-        else:
-            self._note(item, "passed over: not a command the companion flies")
+        if command == Cmd.NAV_TAKEOFF:
+            self._note(item, "passed over: take-off is flown by the autopilot, before the companion takes over")
+        elif command != JUMP_TAG:
+            self._note(item, _UNSUPPORTED)
         return item.seq + 1, []
 
-    def _line(self, item: MissionItem, cursor: _Cursor, end: PointNE, alt_m: float, index: int,
+    def _landing(self, item: MissionItem, cursor: LegCursor, index: int) -> tuple[int, list[Leg]]:
+        """DO_LAND_START / NAV_LAND: the endless last leg, handed over or flown as the landing."""
+        end = len(self.mission.items)
+        hand_over = self.settings.hand_over_landing
+        if item.command == Cmd.DO_LAND_START and not hand_over:
+            return item.seq + 1, []  # a marker for the autopilot's own mission
+        target = item if item.command == Cmd.NAV_LAND else self._next_point(item.seq)
+        marker = HandOver(seq=item.seq, command=int(item.command), reason="landing") if hand_over else None
+        if hand_over:
+            self._note(item, "handed to the autopilot: it flies the landing from here")
+        if target is None or not target.has_position:
+            leg = Leg(index=index, kind="orbit", item_seq=item.seq, alt_m=cursor.alt_m, speed_m_s=cursor.speed_m_s,
+                      orbit=Orbit(centre=cursor.point, radius_m=self.settings.loiter_radius_m), exit="never",
+                      reaches_item=False, hand_over=marker)
+            return end, [leg]
+        alt = cursor.alt_m if hand_over else self.alt_above_origin(target)  # the autopilot descends, not us
+        leg = self._line(target, cursor, self.local(target), alt, index, self.settings.acceptance_radius_m)
+        return end, [replace(leg, exit="never", hand_over=marker, landing=target.command == Cmd.NAV_LAND)]
+
+    def _next_point(self, seq: int) -> MissionItem | None:
+        """The first navigation item after ``seq`` that has a position (the approach's start)."""
+        for item in self.mission.items[seq + 1:]:
+            if item.command in NAV_POSITION_COMMANDS or item.command == Cmd.NAV_LAND:
+                return item
+        return None
+
+    def _line(self, item: MissionItem, cursor: LegCursor, end: PointNE, alt_m: float, index: int,
               radius_m: float, *, reaches_item: bool = True) -> Leg:
         leg = Leg(index=index, kind="line", item_seq=item.seq, alt_m=alt_m,
                   line=Line(start=cursor.point, end=end), speed_m_s=cursor.speed_m_s,
@@ -234,7 +204,7 @@ class LegBuilder:
         cursor.alt_m = alt_m
         return leg
 
-    def _loiter(self, item: MissionItem, cursor: _Cursor, index: int) -> list[Leg]:
+    def _loiter(self, item: MissionItem, cursor: LegCursor, index: int) -> list[Leg]:
         command = item.command
         signed_radius = item.param2 if command == Cmd.NAV_LOITER_TO_ALT else item.param3
         radius = abs(signed_radius) or self.settings.loiter_radius_m
@@ -261,8 +231,10 @@ class LegBuilder:
         cursor.alt_m = alt
         return legs
 
-    def _jump(self, item: MissionItem, cursor: _Cursor) -> int:
-        target = int(item.param1)
+    def _jump(self, item: MissionItem, cursor: LegCursor) -> int:
+        target: int | None = int(item.param1)
+        if item.command == DO_JUMP_TAG:
+            target = jump_tag_target(self.mission, item.param1)
         repeats = int(item.param2)
         cap = self.settings.max_jump_repeats
         if repeats < 0 and cap is not None:
@@ -273,8 +245,9 @@ class LegBuilder:
         done = cursor.jumps_done.get(item.seq, 0)
         if repeats < 0 or done < repeats:
             cursor.jumps_done[item.seq] = done + 1
-            if not 1 <= target < len(self.mission.items):
-                self._note(item, f"jump target {target} does not exist; ignored")
+            if target is None or not 1 <= target < len(self.mission.items):
+                what = f"tag {item.param1:g}" if item.command == DO_JUMP_TAG else f"target {target}"
+                self._note(item, f"jump {what} does not exist; ignored")
                 return item.seq + 1
             return target
         return item.seq + 1

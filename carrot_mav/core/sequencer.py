@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
+from carrot_mav.core.actions import DoCommand
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import Completion
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
@@ -67,6 +68,8 @@ class SequencerSettings:
         from the present ground speed; the same in calm air
     anticipation_lead_s: start anticipated turns this much earlier, in seconds of the
         present ground speed (the time the aircraft takes to roll into the turn) [s]
+    hand_over_landing: True for the companion, which hands the landing (DO_LAND_START,
+        NAV_LAND) to the autopilot; False for an autopilot flying its own mission
     """
 
     acceptance_radius_m: float
@@ -81,6 +84,7 @@ class SequencerSettings:
     anticipation_max_turn_rad: float
     anticipation_wind: bool
     anticipation_lead_s: float
+    hand_over_landing: bool
 
 
 class LineSwitching(Protocol):
@@ -187,6 +191,8 @@ class Sequencer:
     (carrot_mav.core.completion): ``reached``, ``missed``, ``legs_completed`` come from it.
     ``finished``: the final, endless leg has been entered; ``complete``: finished with
     no leg missed.
+    The DO commands of every leg entered wait in ``take_actions()``, in order, so none is
+    lost when several legs end in one update.
     """
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *,
@@ -203,6 +209,7 @@ class Sequencer:
         self._next: Leg | None = None
         self.leg = next(self._legs)
         self.completion = Completion(settings.bank_limit_rad)
+        self._actions: list[DoCommand] = list(self.leg.actions)
         self._leg_start_s: float | None = None
         self._orbit_phi: float | None = None
         self._orbit_turned_rad = 0.0
@@ -244,6 +251,11 @@ class Sequencer:
     def capped(self) -> bool:
         """A DO_JUMP "repeat forever" was capped by ``max_jump_repeats``."""
         return self.builder.capped
+
+    def take_actions(self) -> list[DoCommand]:
+        """The DO commands of the legs entered since the last call, in mission order."""
+        taken, self._actions = self._actions, []
+        return taken
 
     def peek_next(self) -> Leg | None:
         """The leg after the active one (built on first call); None after an endless leg."""
@@ -288,6 +300,7 @@ class Sequencer:
         self._next = None
         assert following is not None
         self.leg = following
+        self._actions.extend(following.actions)
         self._leg_start_s = None
         self._orbit_phi = None
         self._orbit_turned_rad = 0.0

@@ -216,6 +216,10 @@ class Link:
         """Wall seconds since the latest ``name`` message arrived (inf if never)."""
         return self.state.age_s(name, self._io.now())
 
+    def acks_since(self, mark: int) -> tuple[list[CommandAck], int]:
+        """Every COMMAND_ACK heard after number ``mark``, and the new mark (see LinkState)."""
+        return self.state.acks_since(mark)
+
     # -- sending and receiving ----------------------------------------------------------
 
     def send(self, msg: Any) -> None:

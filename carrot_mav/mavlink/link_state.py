@@ -25,6 +25,10 @@ Pure bookkeeping (no sockets, no clock: ``now_s`` is an argument), used by
 - STATUSTEXT chunks are joined and the recent texts kept in ``texts``
   (carrot_mav.mavlink.texts).
 
+Every COMMAND_ACK is also kept, in order, in ``acks`` (the last ``ACK_HISTORY``, numbered
+by ``acks_total``), so that a caller that does not wait for an ACK (carrot_mav.mavlink.
+do_commands) still sees each one, however many other messages came since.
+
 Pymavlink's message objects are read, never changed: ``decoded`` counts the values
 stored in ``latest``, so a caller that compares it before and after ``accept`` knows
 whether that message was decoded.
@@ -33,12 +37,13 @@ whether that message was decoded.
 from __future__ import annotations
 
 import logging
+from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
 from carrot_mav.core.vehicle_clock import Tick, VehicleClock
 from carrot_mav.mavlink import telemetry
-from carrot_mav.mavlink.decoders import StatusText
+from carrot_mav.mavlink.decoders import CommandAck, StatusText
 from carrot_mav.mavlink.texts import TextLog
 
 log = logging.getLogger("carrot_mav.mavlink.link")
@@ -47,6 +52,8 @@ SETPOINT_MESSAGES = frozenset({"SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TA
                                "SET_ATTITUDE_TARGET"})
 """Messages that only a controller sends: seen from someone else, they are another controller's."""
 MAV_MISSION_ACCEPTED = 0
+ACK_HISTORY = 64
+"""COMMAND_ACKs kept in ``LinkState.acks``."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -106,11 +113,19 @@ class LinkState:
         self.foreign_mission_acks = 0
         """Accepting MISSION_ACKs the vehicle sent to someone else (an upload not ours)."""
         self.clock = VehicleClock()
+        self.acks: deque[CommandAck] = deque(maxlen=ACK_HISTORY)
+        self.acks_total = 0
+        """COMMAND_ACKs decoded so far (the newest in ``acks`` is number ``acks_total``)."""
 
     @property
     def stats(self) -> LinkStats:
         """A snapshot of the counters."""
         return LinkStats(**self.counts)
+
+    def acks_since(self, mark: int) -> tuple[list[CommandAck], int]:
+        """The COMMAND_ACKs decoded after number ``mark`` (as many as are still kept) and the new mark."""
+        new = min(self.acks_total - mark, len(self.acks))
+        return (list(self.acks)[len(self.acks) - new:] if new > 0 else []), self.acks_total
 
     def count(self, name: str) -> None:
         """Add one to the counter ``name`` (a LinkStats field)."""
@@ -203,6 +218,9 @@ class LinkState:
             done = self.texts.add(value, now_s)
             if done is not None:
                 log.info("vehicle: %s", done.text)
+        elif isinstance(value, CommandAck):
+            self.acks.append(value)
+            self.acks_total += 1
         boot_s = getattr(value, "time_boot_s", None)
         if boot_s is not None:
             self._track_boot(boot_s, now_s)

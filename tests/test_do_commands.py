@@ -7,7 +7,13 @@ import math
 
 import pytest
 
-from carrot_mav.core.actions import DO_JUMP_TAG, DO_SET_CAM_TRIGG_DIST, DO_SET_SERVO, JUMP_TAG, unsupported_items
+from carrot_mav.core.actions import (
+    DO_JUMP_TAG,
+    DO_SET_CAM_TRIGG_DIST,
+    DO_SET_SERVO,
+    JUMP_TAG,
+    unsupported_items,
+)
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.legs import plan_legs
 from carrot_mav.core.mission import Cmd
@@ -146,7 +152,7 @@ def test_the_camera_takes_a_picture_every_n_metres_from_where_it_starts():
     payload = Payload()
     assert payload.set_trigger_distance(40.0, shoot_now=False)
     shots = []
-    for k in range(0, 1001):  # 1 m steps north
+    for k in range(1001):  # 1 m steps north
         shots += payload.step(k * 0.05, PointNE(north_m=float(k), east_m=0.0))
     assert [s.position.north_m for s in shots] == [40.0 * i for i in range(26)]
     payload.set_trigger_distance(0.0, shoot_now=False)
@@ -162,7 +168,7 @@ def test_servo_relay_and_repeat_servo_change_the_outputs():
     assert payload.set_relay(1, 1) and payload.relay_bits == 0b10
     assert payload.repeat_servo(11, 1800, 2, 1.0, now_s=0.0)
     seen = []
-    for k in range(0, 50):
+    for k in range(50):
         payload.step(k * 0.1, PointNE(north_m=0.0, east_m=0.0))
         seen.append(payload.servos[10])
     assert seen[0] == 1800 and seen[6] == 1500 and seen[11] == 1800 and seen[-1] == 1500
@@ -176,12 +182,12 @@ def test_servo_relay_and_repeat_servo_change_the_outputs():
 def test_the_fake_vehicle_answers_payload_commands_as_arduplane(command, params, result):
     from pymavlink.dialects.v20 import ardupilotmega as M
 
-    from tests.sitl_helpers import threaded_sitl  # noqa: F401 (the vehicle set-up it uses)
     from carrot_mav.core.geo import GeoPoint
     from sitl.autopilot import Autopilot
     from sitl.params import ParamStore, Tuning
     from sitl.personality import ARDUPLANE
     from sitl.vehicle import Vehicle
+    from tests.sitl_helpers import threaded_sitl  # noqa: F401 (the vehicle set-up it uses)
 
     store = ParamStore()
     home = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)

@@ -187,7 +187,6 @@ def test_the_fake_vehicle_answers_payload_commands_as_arduplane(command, params,
     from sitl.params import ParamStore, Tuning
     from sitl.personality import ARDUPLANE
     from sitl.vehicle import Vehicle
-    from tests.sitl_helpers import threaded_sitl  # noqa: F401 (the vehicle set-up it uses)
 
     store = ParamStore()
     home = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)

@@ -1,8 +1,10 @@
 """``python -m sitl``: the fake vehicle, a MAVLink point-mass fixed-wing aircraft.
 
 Starts airborne and armed, 100 m above home, in LOITER (80 m radius; AUTO.LOITER in the
-``px4`` personality), so a companion can take over at once. Runs until SIGINT / SIGTERM,
-or for ``--duration-s`` simulated seconds. Exit codes: 0 clean stop, 2 bad arguments.
+``px4`` personality), so a companion can take over at once; with ``--on-ground``, at rest
+on the runway at home (heading ``--heading-deg``), disarmed, in MANUAL, for a mission that
+begins with NAV_TAKEOFF. Runs until SIGINT / SIGTERM, or for ``--duration-s`` simulated
+seconds. Exit codes: 0 clean stop, 2 bad arguments.
 """
 
 from __future__ import annotations
@@ -79,6 +81,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"home position, degrees and metres AMSL (default {DEFAULT_HOME}); "
                         "a negative latitude may follow --home directly")
     p.add_argument("--heading-deg", type=_finite_float, default=0.0, help="initial heading [deg] (default 0)")
+    p.add_argument("--on-ground", action="store_true",
+                   help="start at rest on the runway at home, disarmed, in MANUAL (default: airborne in LOITER)")
     p.add_argument("--airspeed-m-s", type=_finite_float, default=None,
                    help="cruise airspeed [m/s] (default: AIRSPEED_CRUISE, 22; px4: FW_AIRSPD_TRIM, 15)")
     p.add_argument("--speedup", type=_finite_float, default=1.0, help="simulated seconds per wall second (default 1)")
@@ -158,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
 
     pers = personality(args.personality)
     kind = Px4Vehicle if pers.is_px4 else Vehicle
-    vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg))
+    vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg),
+                   on_ground=args.on_ground)
     sysid = int(params[param_table(pers.name).roles["sysid"]])
     autopilot = Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
     try:

@@ -4,8 +4,12 @@ personality flies it as ArduPlane does, with L1 and ArduPlane's waypoint switchi
 the generic vehicle with the carrot chaser.
 
 The vehicle's AUTO is the autopilot's own, tuned independently of the companion's
-config (gains below). After the last item it orbits the last point, as the sequencer
-says, and reports "Mission complete" once. Pure: time comes in as an argument.
+config (gains below). A NAV_TAKEOFF where AUTO starts is flown by the vehicle itself
+(``taking_off``, sitl/ground.py) before the sequencer begins at the next item; a NAV_LAND
+is the sequencer's endless landing leg, which the vehicle flies as its approach until
+the wheels touch (``finish_landing``). After the last item it orbits the last point, as
+the sequencer says (the vehicle's personality may then change to RTL), and reports
+"Mission complete" once. Pure: time comes in as an argument.
 """
 
 from __future__ import annotations
@@ -16,7 +20,7 @@ from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.guidance import CarrotGains, Guidance, NavState
 from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.legs import Leg
-from carrot_mav.core.mission import Mission, MissionItem
+from carrot_mav.core.mission import Cmd, Mission, MissionItem
 from carrot_mav.core.model import AircraftState
 from carrot_mav.core.pilot import LawChoice, make_pilot
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
@@ -38,6 +42,8 @@ class MissionRunner:
         self._complete_reported = False
         self._flying = False
         self.started = False  # flown since the mission was loaded (PAUSED once AUTO is left)
+        self._reached_extra: list[int] = []  # items done outside the sequencer (take-off, landing)
+        self._landed = False
 
     @property
     def has_mission(self) -> bool:
@@ -56,10 +62,35 @@ class MissionRunner:
 
     @property
     def complete(self) -> bool:
-        """The sequencer has run out of items (the final, endless leg is entered), as an
-        autopilot's AUTO ends a mission: whether every waypoint was passed closely is the
-        companion's measure (``Sequencer.complete``), not the autopilot's."""
-        return self.sequencer is not None and self.sequencer.finished
+        """The mission is over, as an autopilot's AUTO ends it: landed, or the sequencer has run out
+        of items (the final, endless leg entered, not a landing approach), whether or not every
+        waypoint was passed closely (that is the companion's measure, ``Sequencer.complete``).
+        Stays true when AUTO is left afterwards, until the mission is started or loaded again."""
+        if self._landed or self._complete_reported:
+            return True
+        return self.sequencer is not None and self.sequencer.finished and not self.sequencer.leg.landing
+
+    @property
+    def taking_off(self) -> MissionItem | None:
+        """The NAV_TAKEOFF item AUTO is flying now (before the sequencer starts), or None."""
+        if not self._flying or self.sequencer is not None or self.mission is None:
+            return None
+        item = self.mission.items[self._start_seq]
+        return item if item.command == Cmd.NAV_TAKEOFF else None
+
+    def finish_takeoff(self) -> None:
+        """The take-off item is complete: the mission goes on from the item after it."""
+        assert self.mission is not None
+        self._reached_extra.append(self._start_seq)
+        self._start_seq = min(self._start_seq + 1, len(self.mission.items) - 1)
+        self.current_seq = self._start_seq
+
+    def finish_landing(self) -> None:
+        """The wheels touched at the end of the landing leg: its item is reached, the mission is over."""
+        leg = self.leg
+        if leg is not None and leg.landing:
+            self._reached_extra.append(leg.item_seq)
+        self._landed = True
 
     def local(self, lat_deg: float, lon_deg: float) -> PointNE:
         """A geodetic point as local north / east of home [m]."""
@@ -70,6 +101,8 @@ class MissionRunner:
         """A new stored mission (item 0 = home). Restarts the sequencer if flying it."""
         self.mission = Mission(items=tuple(items), source="<vehicle>") if items else None
         self.started = self.active
+        self._complete_reported = False
+        self._landed = False
         if self.current_seq >= self.count or self.current_seq < 1:
             self.current_seq = 1
         if self.active:
@@ -93,6 +126,8 @@ class MissionRunner:
         self.speed_m_s = None
         self._reached_reported = 0
         self._complete_reported = False
+        self._landed = False
+        self._reached_extra = []
         self._mission_from_current()
 
     def _mission_from_current(self) -> None:
@@ -159,16 +194,21 @@ class MissionRunner:
         return math.hypot(end.east_m - position.east_m, end.north_m - position.north_m)
 
     def take_reached(self) -> list[int]:
-        """Seqs of the items reached since the last call."""
+        """Seqs of the items reached since the last call (the take-off and the landing too)."""
+        extra, self._reached_extra = self._reached_extra, []
         if self.sequencer is None:
-            return []
+            return extra
         new = self.sequencer.reached[self._reached_reported:]
         self._reached_reported = len(self.sequencer.reached)
-        return list(new)
+        return [*new, *extra]
+
+    def take_actions(self) -> list:
+        """The DO commands of the legs entered since the last call (the vehicle runs them)."""
+        return [] if self.sequencer is None else self.sequencer.take_actions()
 
     def just_completed(self) -> bool:
         """True once, at the first call after the mission completed."""
-        if self.complete and not self._complete_reported:
+        if not self._complete_reported and self.complete:
             self._complete_reported = True
             return True
         return False

@@ -239,6 +239,10 @@ class Autopilot:
         now = v.time_s
         self.mission.current_seq = max(v.runner.current_seq - v.mission_seq_offset, 0) if self.mission.items else 0
         out: list[Outgoing] = []
+        for action in v.runner.take_actions():  # AUTO runs its mission's DO commands itself
+            args = commands.CommandArgs(command=action.command, p=action.params, frame=action.frame,
+                                        is_int=action.located, link=0, source=(self.sysid, self.compid))
+            commands.run_command(self, args)
         for picture in self.payload.step(now, v.position):
             out.append(Outgoing(None, self.encoder.camera_feedback(picture)))
         for event in v.take_events():

@@ -30,6 +30,8 @@ class Personality:
     home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
     frameless_commands: commands ArduPilot stores without a location lose their frame
         (read back in frame 0, AUTOPILOTS.md); the _INT frames are stored as their twins
+    rtl_at_mission_end: AUTO changes to RTL after the last item ("Mission complete"), as
+        ArduPlane does; otherwise it orbits the last point
     auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
         navigation (L1 with its waypoint switching), "npfg" as PX4's, "carrot" for the
         generic vehicle
@@ -52,6 +54,7 @@ class Personality:
     legacy_mission_requests: bool
     home_is_item0: bool
     frameless_commands: bool = False
+    rtl_at_mission_end: bool = False
     auto_law: str = "carrot"
     wp_radius_m: float = 30.0
     clear_refused_while_running: bool = False
@@ -91,6 +94,7 @@ ARDUPLANE = Personality(
     legacy_mission_requests=True,
     home_is_item0=True,
     frameless_commands=True,
+    rtl_at_mission_end=True,
     auto_law="l1",
     wp_radius_m=90.0,
     clear_refused_while_running=True,

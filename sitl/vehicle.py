@@ -6,7 +6,9 @@ calls below and reads the state back for telemetry. What the vehicle wants to sa
 (STATUSTEXT, MISSION_ITEM_REACHED) is queued in ``events``.
 
 Modes use ArduPlane's numbers (``carrot_mav.core.modes.ArduPlaneMode``). Start state:
-airborne, armed, ``alt_m`` above home, LOITER around home. Guided control follows
+airborne, armed, ``alt_m`` above home, LOITER around home; or (``on_ground``) at rest on the
+runway at home, disarmed, in MANUAL. AUTO flies a NAV_TAKEOFF and a NAV_LAND itself
+(sitl/ground.py); the wheels hold the aircraft on the ground. Guided control follows
 ArduPlane's priority (mode_guided.cpp): a fresh attitude setpoint (3 s), then (generic only)
 a fresh yaw-rate setpoint (GUID_TIMEOUT), then a heading hold, else a loiter around the
 guided point. The control in each mode is in sitl/control.py; AUTO in sitl/auto.py.
@@ -27,7 +29,7 @@ from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.mission import MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, step
 from carrot_mav.core.modes import ArduPlaneMode as Mode
-from sitl import control
+from sitl import control, ground
 from sitl.auto import MissionRunner
 from sitl.localgeo import ne_to_latlon
 from sitl.params import Tuning
@@ -63,17 +65,21 @@ class Vehicle:
     mission_seq_offset = 0  # seq of an item in AUTO minus its seq on the wire (1 if the wire has no home item)
 
     def __init__(self, *, home: GeoPoint, personality: Personality, tuning: Tuning,
-                 heading_rad: float = 0.0, alt_m: float = 100.0) -> None:
+                 heading_rad: float = 0.0, alt_m: float = 100.0, on_ground: bool = False) -> None:
         self.home = home
         self.personality = personality
         self.tuning = tuning
         self.time_s = 0.0
         self.steps = 0
-        self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=alt_m, heading_rad=heading_rad,
-                                   airspeed_m_s=tuning.cruise_airspeed_m_s)
-        self.armed = True
-        self.mode = Mode.LOITER
-        self.alt_target_m = alt_m
+        self.on_ground = on_ground
+        self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=0.0 if on_ground else alt_m,
+                                   heading_rad=heading_rad,
+                                   airspeed_m_s=0.0 if on_ground else tuning.cruise_airspeed_m_s)
+        self.armed = not on_ground
+        self.mode = Mode.MANUAL if on_ground else Mode.LOITER
+        self.alt_target_m = self.state.alt_m
+        self.takeoff: ground.Takeoff | None = None
+        self.landing: ground.Landing | None = None
         self.centre = PointNE(north_m=0.0, east_m=0.0)  # loiter centre / guided point
         self.events: list[VehicleEvent] = []
         self.nav = NavOutput()
@@ -201,20 +207,8 @@ class Vehicle:
     def step(self) -> None:
         """Advance one physics step (PHYSICS_DT_S of simulated time)."""
         self._expire_setpoints()
-        command, speed = self._lateral_command(), self._airspeed_target()
-        attitude = self.attitude_setpoint if self.mode == Mode.GUIDED else None
-        alt_target, throttle = control.vertical(self.state, armed=self.armed, attitude=attitude,
-                                                alt_target_m=self.alt_target_m, airspeed_target_m_s=speed)
-        self.throttle = throttle
-        params = ModelParams(bank_limit_rad=min(self.tuning.bank_limit_rad, 1.4),
-                             turn_efficiency=self.tuning.turn_efficiency)
-        if throttle < control.CRUISE_THROTTLE:  # less power: the nose goes down to keep speed, and some speed goes
-            speed *= 1.0 - 0.3 * (control.CRUISE_THROTTLE - throttle)
-        new = step(self.state, command, params, self.tuning.wind, PHYSICS_DT_S,
-                   alt_target_m=alt_target, airspeed_target_m_s=speed)
-        if new.alt_m < 0.0:  # on the ground: stop there
-            new = replace(new, alt_m=0.0, climb_rate_m_s=0.0, airspeed_m_s=0.0 if not self.armed else new.airspeed_m_s)
-        self.state = new
+        self._mission_phase()
+        self.state = self._ground_step() if self.on_ground else self._flight_step()
         self.time_s += PHYSICS_DT_S
         self.steps += 1
         if self.mode == Mode.AUTO:
@@ -223,6 +217,69 @@ class Vehicle:
                 self._say(SEVERITY_INFO, f"Reached waypoint #{seq}")
             if self.runner.just_completed():
                 self._say(SEVERITY_INFO, "Mission complete")
+                if self.personality.rtl_at_mission_end and not self.on_ground:
+                    self.set_mode(Mode.RTL)
+
+    def _flight_step(self) -> AircraftState:
+        command, speed = self._lateral_command(), self._airspeed_target()
+        alt_target, throttle = self._vertical(speed)
+        self.throttle = throttle
+        params = ModelParams(bank_limit_rad=min(self.tuning.bank_limit_rad, 1.4),
+                             turn_efficiency=self.tuning.turn_efficiency)
+        if throttle < control.CRUISE_THROTTLE:  # less power: the nose goes down to keep speed, and some speed goes
+            speed *= 1.0 - 0.3 * (control.CRUISE_THROTTLE - throttle)
+        new = step(self.state, command, params, self.tuning.wind, PHYSICS_DT_S,
+                   alt_target_m=alt_target, airspeed_target_m_s=speed)
+        if new.alt_m <= 0.0 and (self.landing is not None or not self.armed):  # the wheels touch
+            new = replace(new, alt_m=0.0, climb_rate_m_s=0.0, bank_rad=0.0, turn_rate_rad_s=0.0)
+            self._touch_down()
+        elif new.alt_m < 0.0:  # flown into the ground by a mode's target: held at it, still flying
+            new = replace(new, alt_m=0.0, climb_rate_m_s=0.0)
+        return new
+
+    def _vertical(self, speed_m_s: float) -> tuple[float, float]:
+        """Altitude target and throttle: AUTO's take-off and landing, else the mode's control."""
+        if self.armed and self.takeoff is not None:
+            return self.takeoff.alt_m, 1.0
+        if self.armed and self.landing is not None:
+            target = self.landing.alt_target_m(self.state, ModelParams().alt_tau_s,
+                                               self.state.ground_speed_m_s(self.tuning.wind))
+            return target, 0.0 if self.landing.flaring(self.state) else 0.35
+        attitude = self.attitude_setpoint if self.mode == Mode.GUIDED else None
+        return control.vertical(self.state, armed=self.armed, attitude=attitude, alt_target_m=self.alt_target_m,
+                                airspeed_target_m_s=speed_m_s)
+
+    def _ground_step(self) -> AircraftState:
+        """On the wheels: the take-off roll (AUTO, armed), else braking to a stop."""
+        rolling = self.takeoff is not None and self.armed and self.mode == Mode.AUTO
+        self.throttle = 1.0 if rolling else 0.0
+        _, self.nav = control.external(Command(bank_rad=0.0), self.state, self.state.heading_rad)
+        new = ground.roll_on_ground(self.state, ground.TAKEOFF_ACCEL_M_S2 if rolling else -ground.BRAKE_M_S2,
+                                    PHYSICS_DT_S)
+        if rolling and new.airspeed_m_s >= self.tuning.airspeed_min_m_s:
+            self.on_ground = False
+            self._say(SEVERITY_INFO, "Takeoff: airborne")
+        elif not rolling and ground.stopped(new) and self.armed and self.runner.complete:
+            self.armed = False
+            self._say(SEVERITY_INFO, "Landed: disarmed")
+        return new
+
+    def _touch_down(self) -> None:
+        self.on_ground = True
+        if self.landing is not None:
+            self.runner.finish_landing()
+            self._say(SEVERITY_INFO, "Touchdown")
+            self.landing = None
+
+    def _mission_phase(self) -> None:
+        """AUTO's own take-off and landing: begin them, and end the take-off at its altitude."""
+        if self.mode != Mode.AUTO:
+            self.takeoff = self.landing = None
+            return
+        self.takeoff, self.landing, said = ground.next_phase(self.takeoff, self.landing, self.runner, self.state,
+                                                             home_alt_m=self.home.alt_m, on_ground=self.on_ground)
+        for text in said:
+            self._say(SEVERITY_INFO, text)
 
     def _expire_setpoints(self) -> None:
         now = self.time_s
@@ -257,6 +314,10 @@ class Vehicle:
         return control.loiter(state, self.tuning, self.centre, clockwise)
 
     def _auto_command(self) -> Command:
+        if self.takeoff is not None:  # wings level on the runway heading
+            command = Command(bank_rad=self.takeoff.bank_rad(self.state, self.tuning.bank_limit_rad))
+            command, self.nav = control.external(command, self.state, self.takeoff.heading_rad)
+            return command
         try:
             guidance = self.runner.update(self.state, self.tuning, self.time_s)
         except (ValueError, ArithmeticError) as exc:  # an item the core cannot fly: never fatal
@@ -275,6 +336,8 @@ class Vehicle:
         self._say(SEVERITY_WARNING, f"{reason}: loitering")
 
     def _airspeed_target(self) -> float:
+        if self.landing is not None:  # the approach speed (TECS_LAND_ARSPD unset: between min and cruise)
+            return 0.5 * (self.tuning.airspeed_min_m_s + self.tuning.cruise_airspeed_m_s)
         commanded = self.speed_override_m_s
         if self.mode == Mode.GUIDED and self.guided_speed_m_s is not None:
             commanded = self.guided_speed_m_s

@@ -7,7 +7,7 @@ import pytest
 
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne, ne_to_geodetic
 from carrot_mav.core.mission import Cmd, MissionItem
-from tests.sitl_helpers import AUTO, LOITER, M, running_sitl
+from tests.sitl_helpers import AUTO, LOITER, RTL, M, running_sitl
 
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 
@@ -36,13 +36,15 @@ def test_given_an_uploaded_mission_when_auto_then_it_is_flown_to_its_end(persona
         assert gcs.set_rate(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 5.0) == M.MAV_RESULT_ACCEPTED
         assert gcs.upload(MISSION) == M.MAV_MISSION_ACCEPTED
         gcs.set_mode(AUTO)
-        reached, currents, track = [], [], []
+        reached, currents, track, airspeed = [], [], [], None
         deadline_sim = gcs.sim_time_s + 400.0
         while "Mission complete" not in gcs.texts[-3:]:
             assert gcs.sim_time_s < deadline_sim, f"not complete; reached {reached}"
-            msg = gcs.wait(["MISSION_ITEM_REACHED", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "STATUSTEXT"],
-                           timeout_s=10.0)
-            if msg.get_type() == "MISSION_ITEM_REACHED":
+            msg = gcs.wait(["MISSION_ITEM_REACHED", "MISSION_CURRENT", "GLOBAL_POSITION_INT", "STATUSTEXT",
+                            "VFR_HUD"], timeout_s=10.0)
+            if msg.get_type() == "VFR_HUD":
+                airspeed = msg.airspeed
+            elif msg.get_type() == "MISSION_ITEM_REACHED":
                 reached.append(msg.seq)
             elif msg.get_type() == "MISSION_CURRENT" and (not currents or currents[-1] != msg.seq):
                 currents.append(msg.seq)
@@ -56,9 +58,11 @@ def test_given_an_uploaded_mission_when_auto_then_it_is_flown_to_its_end(persona
             closest = min(math.hypot(float(north) - n, float(east) - e) for n, e in _local(track))
             assert closest < 35.0, (seq, closest)
         assert track[-1].relative_alt / 1000.0 == pytest.approx(120.0, abs=2.0)
-        assert gcs.wait("VFR_HUD").airspeed == pytest.approx(25.0, abs=0.5)  # DO_CHANGE_SPEED
+        assert airspeed == pytest.approx(25.0, abs=0.5)  # DO_CHANGE_SPEED, up to the mission's end
         status = gcs.wait("MISSION_CURRENT")
         assert status.mission_state == M.MISSION_STATE_COMPLETE and status.total == len(MISSION) - 1
+        if personality == "arduplane":  # then, as ArduPlane, RTL
+            gcs.wait("HEARTBEAT", lambda m: m.custom_mode == RTL, timeout_s=5.0)
 
 
 def _local(track):

@@ -11,6 +11,7 @@ import time
 import pytest
 
 from carrot_mav.files.mission_files import load_mission
+from carrot_mav.mavlink.mission_compare import same_meaning
 from tests.corpus import CONFORMANCE_LIKE
 from tests.sitl_helpers import GUIDED, ROOT, running_sitl, stop_process
 
@@ -26,8 +27,8 @@ def _free_udp_port() -> int:
 
 
 def _matches(sent, got) -> bool:
-    return len(sent) == len(got) and all(
-        a.matches(b, position_tol_deg=1.01e-7, tol=1e-4) for a, b in zip(sent, got))
+    """Same items by meaning (ArduPlane reads commands without a location back in frame 0)."""
+    return len(sent) == len(got) and all(same_meaning(a, b) for a, b in zip(sent, got))
 
 
 def _download_or_none(gcs) -> list:

@@ -11,6 +11,7 @@ import pytest
 
 from carrot_mav.core.mission import FRAME_CANONICAL
 from carrot_mav.files.mission_files import load_mission
+from sitl.mission_server import STORED_IN_LOCATION
 from tests.corpus import own_files, own_name
 from tests.sitl_helpers import M, running_sitl
 
@@ -34,6 +35,8 @@ def assert_carried(sent, got, *, legacy_up: bool, legacy_down: bool, canonical_f
     assert len(got) == len(sent)
     for s, g in zip(sent, got):
         frame = FRAME_CANONICAL.get(s.frame, s.frame) if canonical_frames else s.frame
+        if canonical_frames and s.command not in STORED_IN_LOCATION:
+            frame = 0  # ArduPlane keeps no frame for a command without a location
         where = f"item {s.seq}"
         assert (g.seq, g.command, g.frame, g.autocontinue) == (s.seq, s.command, frame, s.autocontinue), where
         for a, b in zip(s.params, g.params):

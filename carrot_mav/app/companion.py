@@ -56,12 +56,14 @@ from carrot_mav.app.session import (
     wait_for_control,
     wait_until,
 )
+from carrot_mav.app.takeover import hand_over_step, hands_over, take_off_first
 from carrot_mav.app.trusted import TrustedTelemetry, trusted_origin
 from carrot_mav.core.course_setpoint import CourseSetpointParams
 from carrot_mav.core.errors import CarrotMavError, ProtocolError
 from carrot_mav.core.flight_metrics import PlanOutline, RunningTracking, plan_outline
 from carrot_mav.core.follower import Follower
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.core.lifecycle import mission_end
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.mission_watch import MissionWatch
 from carrot_mav.files.config import Config, law_choice
@@ -114,6 +116,9 @@ class Companion:
         self.resyncs = 0
         self._last_status = -math.inf
         self.commands = CommandQueue(link)  # DO commands executed in place
+        self.handed_over: dict | None = None  # where the aircraft went back to the autopilot
+        self._start_seq = 1  # after an autopilot take-off: the item it was heading for
+        self._end = "orbit"  # after the last item (carrot_mav.core.lifecycle.mission_end)
 
     # -- set-up -------------------------------------------------------------------------
 
@@ -123,6 +128,8 @@ class Companion:
         log.info("output profile %s: %s", self.profile, why)
         self.control = control_mode_for(vehicle)
         self.choice = planning_choice(self.config, vehicle)
+        self._end = mission_end(self.config.companion.mission_end,
+                                autopilot_rtl_at_end=vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT)
         request_streams(self.link, self.config.companion.rate_hz)
         self.state = "waiting for position"
         wait_until(self.link, lambda: self.trusted.update(self.link) or self.trusted.position is not None,
@@ -151,6 +158,10 @@ class Companion:
         if self.options.take_control and self._in_control() and other is not None:
             raise ProtocolError(f"refusing to take control: the vehicle is already in {name} and another "
                                  f"controller is there ({other})")
+        if self.options.take_control and not self.control.needs_stream:  # ArduPilot: a take-off first
+            start = take_off_first(self.link, self.mission, safe_alt_m=self.config.companion.takeoff_safe_alt_m,
+                                   timeout_s=self.options.wait_guided_s)  # is the autopilot's (app/takeover.py)
+            self._start_seq = start or 1
         self.control_taken = self.options.take_control and not self._in_control()
         wait_for_control(self.link, self.control, take=self.options.take_control, feed=self._hold,
                          timeout_s=self.options.wait_guided_s)
@@ -206,8 +217,8 @@ class Companion:
                     if self.control.needs_stream:
                         self.sender.keep_alive()
                     continue
-                if self._step(writer) and self.options.exit_on_complete:
-                    self.record.stop_reason = "complete"
+                if self._step(writer) and (self.options.exit_on_complete or self.handed_over is not None):
+                    self.record.stop_reason = self.record.stop_reason or "complete"
                     return
         finally:
             self._resume_bookkeeping()
@@ -329,15 +340,20 @@ class Companion:
         self._last_sample_boot_s = sample.time_s
         self._resume_bookkeeping()
         if self.follower is None:
-            self.follower = Follower(self.mission, self.origin, self.choice,
-                                     start=sample.position, start_alt_m=sample.alt_m)
+            self.follower = Follower(self.mission, self.origin, self.choice, start=sample.position,
+                                     start_alt_m=sample.alt_m, start_seq=self._start_seq)
             self.outline = plan_outline(self.mission, self.origin, self.choice.settings, sample.position,
-                                        sample.alt_m)
+                                        sample.alt_m, first_seq=self._start_seq)
             self.record.tracking = RunningTracking(self.outline.shapes)
             log.info("following from (%.1f, %.1f) m", sample.position.north_m, sample.position.east_m)
         out = self.follower.step(sample)
         for action in out.actions:
             self.commands.submit(action)
+        if not self.control.needs_stream and hands_over(out, self._end):  # ArduPilot's landing or RTL from here
+            self._finish_commands()
+            self.handed_over = hand_over_step(self.link, out, self.mission)
+            self.record.stop_reason = "hand-over failed" if "error" in self.handed_over else "handed-over"
+            return True
         sent = self.sender.send(sample, out)
         self._record(sample, out, sent, writer)
         return out.complete
@@ -372,8 +388,10 @@ class Companion:
     # -- the end ------------------------------------------------------------------------
 
     def hand_back(self) -> None:
-        """Switch the vehicle to the ``on_exit`` mode (none: leave it as it is); a refusal is logged."""
-        self.control.hand_back(self.link, self.options.on_exit)
+        """Switch the vehicle to the ``on_exit`` mode (none: leave it as it is); a refusal is logged.
+        Not after a hand-over: the autopilot flies its mission then."""
+        if self.handed_over is None:
+            self.control.hand_back(self.link, self.options.on_exit)
 
     def summary(self) -> dict:
         """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""
@@ -387,4 +405,6 @@ class Companion:
         summary.update(rejected_samples=self.trusted.rejected, mission_changes=self.watch.changes,
                        other_autopilots=[f"{s}/{c}" for s, c in sorted(state.other_autopilots)])
         summary["commands"] = [result.as_dict() for result in self.commands.results]
+        summary["handed_over"] = self.handed_over
+        summary["completed"] = summary["completed"] and not (self.handed_over or {}).get("error")
         return summary

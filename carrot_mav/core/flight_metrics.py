@@ -43,9 +43,9 @@ class PlanOutline:
 
 
 def plan_outline(mission: Mission, origin: GeoPoint, settings: LegDefaults, start: PointNE,
-                 start_alt_m: float, *, max_legs: int = OUTLINE_MAX_LEGS) -> PlanOutline:
-    """Dry-run at most ``max_legs`` legs of ``mission`` from ``start`` [m]."""
-    legs = list(islice(LegBuilder(mission, origin, settings).legs(start, start_alt_m), max_legs + 1))
+                 start_alt_m: float, *, max_legs: int = OUTLINE_MAX_LEGS, first_seq: int = 1) -> PlanOutline:
+    """Dry-run at most ``max_legs`` legs of ``mission`` from ``start`` [m], flying from item ``first_seq``."""
+    legs = list(islice(LegBuilder(mission, origin, settings).legs(start, start_alt_m, first_seq), max_legs + 1))
     bounded = len(legs) > max_legs
     legs = legs[:max_legs]
     return PlanOutline(legs_total=len(legs), bounded=bounded, shapes=tuple(planned_shapes(legs)))

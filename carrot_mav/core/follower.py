@@ -81,11 +81,14 @@ class StepOutput:
 
 
 class Follower:
-    """Sequencer + law for a mission (any law of ``carrot_mav.core.pilot``), fed samples in time order."""
+    """Sequencer + law for a mission (any law of ``carrot_mav.core.pilot``), fed samples in time
+    order; the legs start at item ``start_seq`` (after an autopilot's take-off, the item it was
+    heading for)."""
 
     def __init__(self, mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE,
-                 start_alt_m: float) -> None:
-        self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m)
+                 start_alt_m: float, start_seq: int = 1) -> None:
+        self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m,
+                                                 start_seq=start_seq)
         self.wind = WindRecord()
 
     def step(self, sample: Sample) -> StepOutput:

@@ -268,12 +268,12 @@ class Plan:
 
 
 def plan_legs(mission: Mission, origin: GeoPoint, settings: LegDefaults, start: PointNE,
-              start_alt_m: float) -> Plan:
-    """Dry-run the mission from ``start`` and collect its legs."""
+              start_alt_m: float, first_seq: int = 1) -> Plan:
+    """Dry-run the mission from ``start`` (flying from item ``first_seq``) and collect its legs."""
     builder = LegBuilder(mission, origin, settings)
     legs: list[Leg] = []
     finite = True
-    for leg in builder.legs(start, start_alt_m):
+    for leg in builder.legs(start, start_alt_m, first_seq):
         legs.append(leg)
         if len(legs) >= _MAX_DRY_RUN_LEGS:
             finite = False

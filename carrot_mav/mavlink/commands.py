@@ -109,3 +109,17 @@ def _set_mode(port: VehiclePort, params: tuple[float, ...], custom_mode: int, na
         raise ProtocolError(f"DO_SET_MODE {name} refused: MAV_RESULT_{ack.result_name}")
     log.info("mode %s accepted", name)
     return ack
+
+
+MAV_CMD_DO_SET_MISSION_CURRENT = 224
+
+
+def set_mission_current(port: MessagePort, seq: int, *, timeout_s: float = 3.0) -> CommandAck:
+    """MAV_CMD_DO_SET_MISSION_CURRENT (param1 = seq): the autopilot's mission continues from
+    item ``seq`` when its mission mode runs. ProtocolError unless ACCEPTED."""
+    ack = command_long(port, MAV_CMD_DO_SET_MISSION_CURRENT, (float(seq),), timeout_s=max(0.2, timeout_s / 3.0),
+                       retries=2)
+    if not ack.accepted:
+        raise ProtocolError(f"DO_SET_MISSION_CURRENT {seq} refused: MAV_RESULT_{ack.result_name}")
+    log.info("mission current item set to %d", seq)
+    return ack

@@ -275,6 +275,10 @@ class Link:
         """Switch a PX4 autopilot to main mode ``main``, sub-mode ``sub`` (see ``commands.set_px4_mode``)."""
         return commands.set_px4_mode(self, main, sub, timeout_s=timeout_s)
 
+    def set_mission_current(self, seq: int, *, timeout_s: float = 3.0) -> CommandAck:
+        """Make item ``seq`` the autopilot's current mission item (see ``commands.set_mission_current``)."""
+        return commands.set_mission_current(self, seq, timeout_s=timeout_s)
+
     def request_streams(
         self, rate_hz: float, messages: Iterable[str] = ("GLOBAL_POSITION_INT", "ATTITUDE"), *,
         timeout_s: float = 1.0, measure_s: float = 2.0,

@@ -14,12 +14,14 @@ and the mission's numbering and feasibility go through sitl/px4*.py.
 from __future__ import annotations
 
 import logging
+import math
 import struct
 from collections import Counter
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from carrot_mav.core.actions import DoCommand
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl import commands, px4_mission, px4_setpoints, setpoints
 from sitl.mission_server import MissionServer
@@ -240,10 +242,8 @@ class Autopilot:
         self.mission.current_seq = max(v.runner.current_seq - v.mission_seq_offset, 0) if self.mission.items else 0
         out: list[Outgoing] = []
         for action in v.runner.take_actions():  # AUTO runs its mission's DO commands itself
-            args = commands.CommandArgs(command=action.command, p=action.params, frame=action.frame,
-                                        is_int=action.located, link=0, source=(self.sysid, self.compid))
-            commands.run_command(self, args)
-        for picture in self.payload.step(now, v.position):
+            self._run_mission_command(action)
+        for picture in self.payload.step(now, v.position, v.state.alt_m):
             out.append(Outgoing(None, self.encoder.camera_feedback(picture)))
         for event in v.take_events():
             if isinstance(event, StatusText):
@@ -274,6 +274,18 @@ class Autopilot:
             if self.stats.unsent == 1 or self.stats.unsent % 1000 == 0:
                 log.warning("telemetry %s not sent (%d so far): %s", ON_REQUEST[msg_id], self.stats.unsent, exc)
             return None
+
+    def _run_mission_command(self, action: DoCommand) -> None:
+        """A DO command of the mission AUTO flies, run as the autopilot runs it: a mission's
+        speed is kept for the rest of the flight (held within the airframe's range when flown),
+        the payload's commands act on the payload."""
+        if action.command == M.MAV_CMD_DO_CHANGE_SPEED:
+            if math.isfinite(action.params[1]) and action.params[1] > 0:
+                self.vehicle.set_speed(action.params[1])
+            return
+        args = commands.CommandArgs(command=action.command, p=action.params, frame=action.frame,
+                                    is_int=action.located, link=0, source=(self.sysid, self.compid))
+        commands.run_command(self, args)
 
     def _link_report(self) -> list[Outgoing]:
         counts = (self.stats.malformed, self.stats.signing_rejected)

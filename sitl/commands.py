@@ -22,6 +22,7 @@ from typing import Protocol
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
+from sitl import payload_io
 from sitl.mission_codec import GLOBAL_FRAMES
 from sitl.payload import Payload
 from sitl.personality import Personality
@@ -249,62 +250,9 @@ def do_change_speed(ap: CommandHost, a: CommandArgs) -> Result:
     return ACCEPTED, []
 
 
-def do_set_servo(ap: CommandHost, a: CommandArgs) -> Result:
-    return (ACCEPTED if ap.payload.set_servo(_int(a.p[0]), _int(a.p[1])) else FAILED), []
-
-
-def do_repeat_servo(ap: CommandHost, a: CommandArgs) -> Result:
-    ok = ap.payload.repeat_servo(_int(a.p[0]), _int(a.p[1]), _int(a.p[2]), a.p[3], ap.vehicle.time_s)
-    return (ACCEPTED if ok else DENIED), []
-
-
-def do_set_relay(ap: CommandHost, a: CommandArgs) -> Result:
-    return (ACCEPTED if ap.payload.set_relay(_int(a.p[0]), _int(a.p[1])) else DENIED), []
-
-
-def do_repeat_relay(ap: CommandHost, a: CommandArgs) -> Result:
-    ok = ap.payload.repeat_relay(_int(a.p[0]), _int(a.p[1]), a.p[2], ap.vehicle.time_s)
-    return (ACCEPTED if ok else DENIED), []
-
-
-def do_gripper(ap: CommandHost, a: CommandArgs) -> Result:
-    action = _int(a.p[1])
-    if action not in (M.GRIPPER_ACTION_RELEASE, M.GRIPPER_ACTION_GRAB):
-        return DENIED, []
-    ap.payload.gripper(grab=action == M.GRIPPER_ACTION_GRAB)
-    return ACCEPTED, []
-
-
-def do_set_cam_trigg_dist(ap: CommandHost, a: CommandArgs) -> Result:
-    return (ACCEPTED if ap.payload.set_trigger_distance(a.p[0], a.p[2] == 1.0) else DENIED), []
-
-
-def do_digicam_control(ap: CommandHost, a: CommandArgs) -> Result:
-    if a.p[4] == 1.0:  # param5: shoot
-        ap.payload.shoot()
-    return ACCEPTED, []
-
-
-def image_start_capture(ap: CommandHost, a: CommandArgs) -> Result:
-    return (ACCEPTED if ap.payload.start_capture(a.p[1], _int(a.p[2], 0), ap.vehicle.time_s) else DENIED), []
-
-
-def image_stop_capture(ap: CommandHost, a: CommandArgs) -> Result:
-    ap.payload.stop_capture()
-    return ACCEPTED, []
-
-
-def do_set_roi_location(ap: CommandHost, a: CommandArgs) -> Result:
-    lat, lon, alt = a.p[4], a.p[5], a.p[6]
-    if a.frame not in GLOBAL_FRAMES or not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt)):
-        return DENIED, []
-    ap.payload.roi = (lat, lon, alt)
-    return ACCEPTED, []
-
-
-def do_set_roi_none(ap: CommandHost, a: CommandArgs) -> Result:
-    ap.payload.roi = None
-    return ACCEPTED, []
+def payload_command(ap: CommandHost, a: CommandArgs) -> Result:
+    """A payload command (servos, relays, camera, gripper, region of interest): sitl/payload_io.py."""
+    return payload_io.PAYLOAD_COMMANDS[a.command](ap.payload, a.p, a.frame, ap.vehicle.time_s), []
 
 
 def _airspeed_ok(ap: CommandHost, speed: float) -> bool:
@@ -326,17 +274,7 @@ COMMANDS: dict[int, Handler] = {
     M.MAV_CMD_GUIDED_CHANGE_ALTITUDE: guided_change_altitude,
     M.MAV_CMD_DO_REPOSITION: do_reposition,
     M.MAV_CMD_DO_CHANGE_SPEED: do_change_speed,
-    M.MAV_CMD_DO_SET_SERVO: do_set_servo,
-    M.MAV_CMD_DO_REPEAT_SERVO: do_repeat_servo,
-    M.MAV_CMD_DO_SET_RELAY: do_set_relay,
-    M.MAV_CMD_DO_REPEAT_RELAY: do_repeat_relay,
-    M.MAV_CMD_DO_GRIPPER: do_gripper,
-    M.MAV_CMD_DO_SET_CAM_TRIGG_DIST: do_set_cam_trigg_dist,
-    M.MAV_CMD_DO_DIGICAM_CONTROL: do_digicam_control,
-    M.MAV_CMD_IMAGE_START_CAPTURE: image_start_capture,
-    M.MAV_CMD_IMAGE_STOP_CAPTURE: image_stop_capture,
-    M.MAV_CMD_DO_SET_ROI_LOCATION: do_set_roi_location,
-    M.MAV_CMD_DO_SET_ROI_NONE: do_set_roi_none,
+    **dict.fromkeys(payload_io.PAYLOAD_COMMANDS, payload_command),
 }
 INT_ONLY = frozenset({M.MAV_CMD_DO_REPOSITION, M.MAV_CMD_DO_SET_ROI_LOCATION})
 NOT_ON_PX4 = frozenset({M.MAV_CMD_GUIDED_CHANGE_HEADING, M.MAV_CMD_GUIDED_CHANGE_SPEED,

@@ -25,7 +25,7 @@ from typing import Protocol
 
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.mission import MissionItem
-from carrot_mav.core.model import AircraftState
+from carrot_mav.core.model import AircraftState, Command, Wind
 from carrot_mav.core.shapes import Line
 
 TAKEOFF_ACCEL_M_S2 = 3.0
@@ -113,8 +113,17 @@ class AutoMission(Protocol):
         """The active leg."""
         ...
 
+    @property
+    def complete(self) -> bool:
+        """The mission is over (landed, or its final leg entered)."""
+        ...
+
     def finish_takeoff(self) -> None:
         """The take-off item is complete."""
+        ...
+
+    def finish_landing(self) -> None:
+        """The wheels touched at the end of the landing leg."""
         ...
 
 
@@ -138,3 +147,59 @@ def next_phase(takeoff: Takeoff | None, landing: Landing | None, runner: AutoMis
         landing = Landing(seq=leg.item_seq, line=leg.line, start_alt_m=state.alt_m)
         said.append("Landing approach")
     return takeoff, landing, said
+
+
+class Airfield:
+    """AUTO's own take-off and landing for one vehicle: whether it is on the wheels, the
+    take-off or landing in progress, and what each step of them asks of the vehicle."""
+
+    def __init__(self, *, on_ground: bool) -> None:
+        self.on_ground = on_ground
+        self.takeoff: Takeoff | None = None
+        self.landing: Landing | None = None
+
+    def update(self, runner: AutoMission, state: AircraftState, *, in_auto: bool, home_alt_m: float) -> list[str]:
+        """Begin or end the take-off and the landing for this step (nothing outside AUTO); what to say."""
+        if not in_auto:
+            self.takeoff = self.landing = None
+            return []
+        self.takeoff, self.landing, said = next_phase(self.takeoff, self.landing, runner, state,
+                                                      home_alt_m=home_alt_m, on_ground=self.on_ground)
+        return said
+
+    def bank_command(self, state: AircraftState, bank_limit_rad: float) -> Command | None:
+        """The take-off's wings-level command on the runway heading, None when not taking off."""
+        if self.takeoff is None:
+            return None
+        return Command(bank_rad=self.takeoff.bank_rad(state, bank_limit_rad))
+
+    def vertical(self, state: AircraftState, wind: Wind, alt_tau_s: float) -> tuple[float, float] | None:
+        """(altitude target [m], throttle) of the take-off or the landing, None otherwise."""
+        if self.takeoff is not None:
+            return self.takeoff.alt_m, 1.0
+        if self.landing is not None:
+            target = self.landing.alt_target_m(state, alt_tau_s, state.ground_speed_m_s(wind))
+            return target, 0.0 if self.landing.flaring(state) else 0.35
+        return None
+
+    def approach_speed_m_s(self, airspeed_min_m_s: float, cruise_m_s: float) -> float | None:
+        """The landing's airspeed (TECS_LAND_ARSPD unset: between the minimum and cruise), else None."""
+        return None if self.landing is None else 0.5 * (airspeed_min_m_s + cruise_m_s)
+
+    def touch_down(self, runner: AutoMission) -> list[str]:
+        """The wheels touched: on the ground; a landing in progress is complete. What to say."""
+        self.on_ground = True
+        if self.landing is None:
+            return []
+        runner.finish_landing()
+        self.landing = None
+        return ["Touchdown"]
+
+    def roll(self, state: AircraftState, *, rolling: bool, rotate_m_s: float, dt_s: float) -> tuple[AircraftState, str]:
+        """One step on the wheels: the take-off roll (``rolling``) or braking. The new state and
+        what happened: "airborne" (the rotate speed reached), "stopped" or ""."""
+        new = roll_on_ground(state, TAKEOFF_ACCEL_M_S2 if rolling else -BRAKE_M_S2, dt_s)
+        if rolling and new.airspeed_m_s >= rotate_m_s:
+            self.on_ground = False
+            return new, "airborne"
+        return new, "stopped" if not rolling and stopped(new) else ""

@@ -31,11 +31,13 @@ GRIP_RELEASE_PWM, GRIP_GRAB_PWM = 1100, 1900
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Picture:
-    """One picture: its number (1, 2, ...), simulated time [s] and where (local metres)."""
+    """One picture: its number (1, 2, ...), simulated time [s], where (local metres) and the
+    height above home [m]."""
 
     index: int
     time_s: float
     position: PointNE
+    alt_m: float = 0.0
 
 
 @dataclass(slots=True)
@@ -69,6 +71,7 @@ class Payload:
 
     # ---- commands (True = accepted) ----------------------------------------------------
     def set_servo(self, number: int, pwm: int) -> bool:
+        """DO_SET_SERVO: output ``number`` (5-16) to ``pwm`` [us] (800-2200); ends a repeat on it."""
         if not FIRST_FREE_SERVO <= number <= SERVO_COUNT or not 800 <= pwm <= 2200:
             return False
         self._repeats = [(kind, r) for kind, r in self._repeats if not (kind == "servo" and r.number == number)]
@@ -76,6 +79,8 @@ class Payload:
         return True
 
     def repeat_servo(self, number: int, pwm: int, count: int, cycle_s: float, now_s: float) -> bool:
+        """DO_REPEAT_SERVO: toggle output ``number`` between ``pwm`` and the trim ``count`` times,
+        one cycle every ``cycle_s`` [s], starting at ``now_s``."""
         if not self.set_servo(number, TRIM_PWM) or count < 1 or not cycle_s > 0:
             return False
         job = _Repeat(number=number, on=pwm, off=TRIM_PWM, switches_left=2 * count, half_cycle_s=cycle_s / 2,
@@ -84,6 +89,7 @@ class Payload:
         return True
 
     def set_relay(self, number: int, setting: int) -> bool:
+        """DO_SET_RELAY: relay ``number`` (0-5) off (0), on (1) or toggled (2); ends a repeat on it."""
         if not 0 <= number < RELAY_COUNT or setting not in (0, 1, 2):
             return False
         self._repeats = [(kind, r) for kind, r in self._repeats if not (kind == "relay" and r.number == number)]
@@ -91,6 +97,7 @@ class Payload:
         return True
 
     def repeat_relay(self, number: int, count: int, cycle_s: float, now_s: float) -> bool:
+        """DO_REPEAT_RELAY: toggle relay ``number`` ``count`` times, one cycle every ``cycle_s`` [s]."""
         if not 0 <= number < RELAY_COUNT or count < 1 or not cycle_s > 0:
             return False
         job = _Repeat(number=number, on=1, off=0, switches_left=2 * count, half_cycle_s=cycle_s / 2, next_s=now_s,
@@ -99,9 +106,12 @@ class Payload:
         return True
 
     def gripper(self, grab: bool) -> None:
+        """DO_GRIPPER: grab (True) or release the load (output 9)."""
         self.servos[GRIPPER_SERVO - 1] = GRIP_GRAB_PWM if grab else GRIP_RELEASE_PWM
 
     def set_trigger_distance(self, distance_m: float, shoot_now: bool) -> bool:
+        """DO_SET_CAM_TRIGG_DIST: a picture every ``distance_m`` [m] (0 = stop), the first where it
+        starts; ``shoot_now`` takes one at once even when stopping."""
         if not (math.isfinite(distance_m) and distance_m >= 0.0):
             return False
         self.trigger_distance_m = distance_m
@@ -110,9 +120,12 @@ class Payload:
         return True
 
     def shoot(self) -> None:
+        """DO_DIGICAM_CONTROL shoot: one picture at the next step."""
         self._shutter_pending = True
 
     def start_capture(self, interval_s: float, total: int, now_s: float) -> bool:
+        """IMAGE_START_CAPTURE: ``total`` pictures (0 = until stopped) every ``interval_s`` [s];
+        interval 0 = one picture now."""
         if not (math.isfinite(interval_s) and interval_s >= 0.0 and total >= 0):
             return False
         if interval_s == 0.0:
@@ -122,10 +135,11 @@ class Payload:
         return True
 
     def stop_capture(self) -> None:
+        """IMAGE_STOP_CAPTURE: no more pictures at the interval."""
         self.interval_left = 0
 
     # ---- time ---------------------------------------------------------------------------
-    def step(self, now_s: float, position: PointNE) -> list[Picture]:
+    def step(self, now_s: float, position: PointNE, alt_m: float = 0.0) -> list[Picture]:
         """Advance the repeats and the camera to ``now_s``; the pictures taken."""
         self._run_repeats(now_s)
         shoot = self._shutter_pending
@@ -142,7 +156,7 @@ class Payload:
             return []
         self.pictures += 1
         self._last_shot = position
-        return [Picture(index=self.pictures, time_s=now_s, position=position)]
+        return [Picture(index=self.pictures, time_s=now_s, position=position, alt_m=alt_m)]
 
     def _run_repeats(self, now_s: float) -> None:
         for kind, job in self._repeats:

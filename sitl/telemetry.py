@@ -22,9 +22,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
-from sitl import px4_mission
+from sitl import payload_io, px4_mission
 from sitl.control import CRUISE_THROTTLE
-from sitl.localgeo import ne_to_latlon
 from sitl.payload import Payload, Picture
 from sitl.px4 import Px4Vehicle
 from sitl.vehicle import Vehicle
@@ -235,22 +234,18 @@ class Encoder:
                                                    [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5349, ident.uid)
 
     def servo_output_raw(self):
-        servos = list(self.payload.servos)
-        servos[2] = round(1100 + 800 * min(max(self.vehicle.throttle / (2 * CRUISE_THROTTLE), 0.0), 1.0))
-        return M.MAVLink_servo_output_raw_message(self._us() & 0xFFFFFFFF, 0, *servos)
+        """SERVO_OUTPUT_RAW: the payload's outputs and the throttle (sitl/payload_io.py)."""
+        return payload_io.servo_output_raw(self.payload, self.vehicle.throttle / (2 * CRUISE_THROTTLE), self._us())
 
     def relay_status(self):
-        present = (1 << len(self.payload.relays)) - 1
-        return M.MAVLink_relay_status_message(self._ms(), self.payload.relay_bits, present)
+        """RELAY_STATUS: the payload's relays."""
+        return payload_io.relay_status(self.payload, self._ms())
 
     def camera_feedback(self, picture: Picture):
-        v = self.vehicle
-        lat, lon = ne_to_latlon(picture.position.north_m, picture.position.east_m, v.home, v.home.alt_m)
-        s = v.state
-        return M.MAVLink_camera_feedback_message(
-            round(picture.time_s * 1e6), 0, 0, picture.index,
-            round(lat * 1e7), round(lon * 1e7), v.alt_amsl_m, s.alt_m, math.degrees(s.bank_rad), 0.0,
-            math.degrees(s.heading_rad) % 360.0, 0.0, M.CAMERA_FEEDBACK_PHOTO, picture.index)
+        """CAMERA_FEEDBACK: one picture, where it was taken."""
+        s = self.vehicle.state
+        return payload_io.camera_feedback(picture, self.vehicle.home, alt_rel_m=picture.alt_m,
+                                          roll_rad=s.bank_rad, yaw_rad=s.heading_rad)
 
     def statustext(self, severity: int, text: str):
         """STATUSTEXT of at most 50 ASCII characters."""

@@ -31,12 +31,14 @@ from carrot_mav.core.model import AircraftState, Command, ModelParams, step
 from carrot_mav.core.modes import ArduPlaneMode as Mode
 from sitl import control, ground
 from sitl.auto import MissionRunner
+from sitl.guided import ALT_TARGET_MAX_M as ALT_TARGET_MAX_M  # re-exported: the target range
+from sitl.guided import ALT_TARGET_MIN_M as ALT_TARGET_MIN_M
+from sitl.guided import GuidedInputs
 from sitl.localgeo import ne_to_latlon
 from sitl.params import Tuning
 from sitl.personality import Personality
 from sitl.vehicle_values import (
     SEVERITY_INFO,
-    SEVERITY_NOTICE,
     SEVERITY_WARNING,
     AttitudeSetpoint,
     HeadingHold,
@@ -50,16 +52,11 @@ FLOWN_MODES = frozenset({Mode.MANUAL, Mode.CIRCLE, Mode.FBWA, Mode.AUTO, Mode.RT
 """The ArduPlane modes this vehicle flies; any other mode number is refused."""
 PHYSICS_DT_S = 0.02
 """Simulated time of one physics step [s] (50 Hz)."""
-ATTITUDE_TIMEOUT_S = 3.0
-"""An attitude setpoint older than this [s] is dropped (as ArduPlane)."""
-ALT_TARGET_MIN_M = -1_000.0
-"""Lowest altitude target above home [m]: below home is the ground (the model stops there)."""
-ALT_TARGET_MAX_M = 10_000.0
-"""Highest altitude target above home [m]: above a small fixed-wing aircraft's ceiling."""
 
 
-class Vehicle:
-    """One simulated fixed-wing aircraft and its autopilot's flight modes (see the module doc)."""
+class Vehicle(GuidedInputs):
+    """One simulated fixed-wing aircraft and its autopilot's flight modes (see the module doc);
+    the guided setpoints it is given are ``GuidedInputs``' (sitl/guided.py)."""
 
     announces_modes = True  # a "Mode NAME" STATUSTEXT at each mode change (ArduPilot does, PX4 does not)
     mission_seq_offset = 0  # seq of an item in AUTO minus its seq on the wire (1 if the wire has no home item)
@@ -71,15 +68,13 @@ class Vehicle:
         self.tuning = tuning
         self.time_s = 0.0
         self.steps = 0
-        self.on_ground = on_ground
+        self.field = ground.Airfield(on_ground=on_ground)  # AUTO's own take-off and landing
         self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=0.0 if on_ground else alt_m,
                                    heading_rad=heading_rad,
                                    airspeed_m_s=0.0 if on_ground else tuning.cruise_airspeed_m_s)
         self.armed = not on_ground
         self.mode = Mode.MANUAL if on_ground else Mode.LOITER
         self.alt_target_m = self.state.alt_m
-        self.takeoff: ground.Takeoff | None = None
-        self.landing: ground.Landing | None = None
         self.centre = PointNE(north_m=0.0, east_m=0.0)  # loiter centre / guided point
         self.events: list[VehicleEvent] = []
         self.nav = NavOutput()
@@ -156,33 +151,7 @@ class Vehicle:
         """Arm or disarm (disarmed: throttle 0, it glides down)."""
         self.armed = armed
 
-    # ---- guided setpoints (the caller checks the mode) -------------------------------
-    def set_yaw_rate(self, rate_rad_s: float) -> None:
-        """A yaw-rate setpoint [rad/s, + right], flown until GUID_TIMEOUT."""
-        self.yaw_rate_setpoint = (rate_rad_s, self.time_s)
-
-    def set_attitude(self, roll_rad: float, pitch_rad: float | None, thrust: float | None) -> None:
-        """An attitude setpoint (see ``AttitudeSetpoint``), flown for ATTITUDE_TIMEOUT_S."""
-        self.attitude_setpoint = AttitudeSetpoint(roll_rad=roll_rad, pitch_rad=pitch_rad,
-                                                  thrust=thrust, time_s=self.time_s)
-
-    def set_heading_hold(self, hold: HeadingHold | None) -> None:
-        """Hold a course or heading; None cancels the hold."""
-        self.heading_hold = hold
-
-    def set_alt_target(self, alt_m: float) -> None:
-        """New altitude target above home [m], held within the airframe's range (NaN: ignored)."""
-        if not math.isnan(alt_m):
-            self.alt_target_m = min(max(alt_m, ALT_TARGET_MIN_M), ALT_TARGET_MAX_M)
-
-    def set_guided_speed(self, airspeed_m_s: float) -> None:
-        """GUIDED_CHANGE_SPEED: airspeed [m/s] while in GUIDED."""
-        self.guided_speed_m_s = airspeed_m_s
-
-    def set_speed(self, airspeed_m_s: float) -> None:
-        """DO_CHANGE_SPEED: new airspeed for the rest of the flight."""
-        self.speed_override_m_s = airspeed_m_s
-
+    # ---- guided (the setpoints themselves: sitl/guided.py) ----------------------------
     def reposition(self, point: PointNE, alt_m: float | None) -> None:
         """DO_REPOSITION: enter GUIDED if needed and loiter around ``point``."""
         if self.mode != Mode.GUIDED:
@@ -207,8 +176,10 @@ class Vehicle:
     def step(self) -> None:
         """Advance one physics step (PHYSICS_DT_S of simulated time)."""
         self._expire_setpoints()
-        self._mission_phase()
-        self.state = self._ground_step() if self.on_ground else self._flight_step()
+        for text in self.field.update(self.runner, self.state, in_auto=self.mode == Mode.AUTO,
+                                      home_alt_m=self.home.alt_m):
+            self._say(SEVERITY_INFO, text)
+        self.state = self._ground_step() if self.field.on_ground else self._flight_step()
         self.time_s += PHYSICS_DT_S
         self.steps += 1
         if self.mode == Mode.AUTO:
@@ -217,12 +188,15 @@ class Vehicle:
                 self._say(SEVERITY_INFO, f"Reached waypoint #{seq}")
             if self.runner.just_completed():
                 self._say(SEVERITY_INFO, "Mission complete")
-                if self.personality.rtl_at_mission_end and not self.on_ground:
+                if self.personality.rtl_at_mission_end and not self.field.on_ground:
                     self.set_mode(Mode.RTL)
 
     def _flight_step(self) -> AircraftState:
         command, speed = self._lateral_command(), self._airspeed_target()
-        alt_target, throttle = self._vertical(speed)
+        attitude = self.attitude_setpoint if self.mode == Mode.GUIDED else None
+        alt_target, throttle = (self.armed and self.field.vertical(self.state, self.tuning.wind,
+                                                                   ModelParams().alt_tau_s)) or control.vertical(
+            self.state, armed=self.armed, attitude=attitude, alt_target_m=self.alt_target_m, airspeed_target_m_s=speed)
         self.throttle = throttle
         params = ModelParams(bank_limit_rad=min(self.tuning.bank_limit_rad, 1.4),
                              turn_efficiency=self.tuning.turn_efficiency)
@@ -230,69 +204,26 @@ class Vehicle:
             speed *= 1.0 - 0.3 * (control.CRUISE_THROTTLE - throttle)
         new = step(self.state, command, params, self.tuning.wind, PHYSICS_DT_S,
                    alt_target_m=alt_target, airspeed_target_m_s=speed)
-        if new.alt_m <= 0.0 and (self.landing is not None or not self.armed):  # the wheels touch
-            new = replace(new, alt_m=0.0, climb_rate_m_s=0.0, bank_rad=0.0, turn_rate_rad_s=0.0)
-            self._touch_down()
-        elif new.alt_m < 0.0:  # flown into the ground by a mode's target: held at it, still flying
-            new = replace(new, alt_m=0.0, climb_rate_m_s=0.0)
-        return new
-
-    def _vertical(self, speed_m_s: float) -> tuple[float, float]:
-        """Altitude target and throttle: AUTO's take-off and landing, else the mode's control."""
-        if self.armed and self.takeoff is not None:
-            return self.takeoff.alt_m, 1.0
-        if self.armed and self.landing is not None:
-            target = self.landing.alt_target_m(self.state, ModelParams().alt_tau_s,
-                                               self.state.ground_speed_m_s(self.tuning.wind))
-            return target, 0.0 if self.landing.flaring(self.state) else 0.35
-        attitude = self.attitude_setpoint if self.mode == Mode.GUIDED else None
-        return control.vertical(self.state, armed=self.armed, attitude=attitude, alt_target_m=self.alt_target_m,
-                                airspeed_target_m_s=speed_m_s)
+        if new.alt_m <= 0.0 and (self.field.landing is not None or not self.armed):  # the wheels touch
+            for text in self.field.touch_down(self.runner):
+                self._say(SEVERITY_INFO, text)
+            return replace(new, alt_m=0.0, climb_rate_m_s=0.0, bank_rad=0.0, turn_rate_rad_s=0.0)
+        return replace(new, alt_m=0.0, climb_rate_m_s=0.0) if new.alt_m < 0.0 else new  # held at the ground
 
     def _ground_step(self) -> AircraftState:
-        """On the wheels: the take-off roll (AUTO, armed), else braking to a stop."""
-        rolling = self.takeoff is not None and self.armed and self.mode == Mode.AUTO
+        """On the wheels: the take-off roll (AUTO, armed), else braking to a stop (then disarmed
+        once the mission is over)."""
+        rolling = self.field.takeoff is not None and self.armed and self.mode == Mode.AUTO
         self.throttle = 1.0 if rolling else 0.0
         _, self.nav = control.external(Command(bank_rad=0.0), self.state, self.state.heading_rad)
-        new = ground.roll_on_ground(self.state, ground.TAKEOFF_ACCEL_M_S2 if rolling else -ground.BRAKE_M_S2,
-                                    PHYSICS_DT_S)
-        if rolling and new.airspeed_m_s >= self.tuning.airspeed_min_m_s:
-            self.on_ground = False
+        new, event = self.field.roll(self.state, rolling=rolling, rotate_m_s=self.tuning.airspeed_min_m_s,
+                                     dt_s=PHYSICS_DT_S)
+        if event == "airborne":
             self._say(SEVERITY_INFO, "Takeoff: airborne")
-        elif not rolling and ground.stopped(new) and self.armed and self.runner.complete:
+        elif event == "stopped" and self.armed and self.runner.complete:
             self.armed = False
             self._say(SEVERITY_INFO, "Landed: disarmed")
         return new
-
-    def _touch_down(self) -> None:
-        self.on_ground = True
-        if self.landing is not None:
-            self.runner.finish_landing()
-            self._say(SEVERITY_INFO, "Touchdown")
-            self.landing = None
-
-    def _mission_phase(self) -> None:
-        """AUTO's own take-off and landing: begin them, and end the take-off at its altitude."""
-        if self.mode != Mode.AUTO:
-            self.takeoff = self.landing = None
-            return
-        self.takeoff, self.landing, said = ground.next_phase(self.takeoff, self.landing, self.runner, self.state,
-                                                             home_alt_m=self.home.alt_m, on_ground=self.on_ground)
-        for text in said:
-            self._say(SEVERITY_INFO, text)
-
-    def _expire_setpoints(self) -> None:
-        now = self.time_s
-        att = self.attitude_setpoint
-        if att is not None and now - att.time_s > ATTITUDE_TIMEOUT_S:
-            self.attitude_setpoint = None
-            self._say(SEVERITY_NOTICE, "Guided: attitude setpoint timeout, " + self._fallback_name())
-        if self.yaw_rate_setpoint is not None and now - self.yaw_rate_setpoint[1] > self.tuning.yaw_rate_timeout_s:
-            self.yaw_rate_setpoint = None
-            self._say(SEVERITY_NOTICE, "Guided: yaw rate setpoint timeout, " + self._fallback_name())
-
-    def _fallback_name(self) -> str:
-        return "holding heading" if self.heading_hold is not None else "loitering"
 
     def _lateral_command(self) -> Command:
         if self.mode == Mode.AUTO:
@@ -314,9 +245,9 @@ class Vehicle:
         return control.loiter(state, self.tuning, self.centre, clockwise)
 
     def _auto_command(self) -> Command:
-        if self.takeoff is not None:  # wings level on the runway heading
-            command = Command(bank_rad=self.takeoff.bank_rad(self.state, self.tuning.bank_limit_rad))
-            command, self.nav = control.external(command, self.state, self.takeoff.heading_rad)
+        takeoff = self.field.bank_command(self.state, self.tuning.bank_limit_rad)
+        if takeoff is not None:  # wings level on the runway heading
+            command, self.nav = control.external(takeoff, self.state, self.state.heading_rad)
             return command
         try:
             guidance = self.runner.update(self.state, self.tuning, self.time_s)
@@ -336,8 +267,9 @@ class Vehicle:
         self._say(SEVERITY_WARNING, f"{reason}: loitering")
 
     def _airspeed_target(self) -> float:
-        if self.landing is not None:  # the approach speed (TECS_LAND_ARSPD unset: between min and cruise)
-            return 0.5 * (self.tuning.airspeed_min_m_s + self.tuning.cruise_airspeed_m_s)
+        approach = self.field.approach_speed_m_s(self.tuning.airspeed_min_m_s, self.tuning.cruise_airspeed_m_s)
+        if approach is not None:
+            return approach
         commanded = self.speed_override_m_s
         if self.mode == Mode.GUIDED and self.guided_speed_m_s is not None:
             commanded = self.guided_speed_m_s
@@ -346,12 +278,6 @@ class Vehicle:
         if not commanded or math.isnan(commanded):
             return self.tuning.cruise_airspeed_m_s
         return min(max(commanded, self.tuning.airspeed_min_m_s), self.tuning.airspeed_max_m_s)
-
-    def _clear_guided(self) -> None:
-        self.yaw_rate_setpoint = None
-        self.attitude_setpoint = None
-        self.heading_hold = None
-        self.guided_speed_m_s = None
 
     def _say(self, severity: int, text: str) -> None:
         self.events.append(StatusText(severity=severity, text=text))

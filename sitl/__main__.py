@@ -21,6 +21,7 @@ from carrot_mav.core.geo import GeoPoint
 from sitl.params import ARDUPILOT_TABLE, ParamStore, ParamTable
 from sitl.personality import PERSONALITIES, personality
 from sitl.px4_params import PX4_TABLE
+from sitl.terrain import load_terrain
 
 log = logging.getLogger("sitl")
 DEFAULT_HOME = "-35.363261,149.165230,584"  # ArduPilot SITL's CMAC field
@@ -81,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"home position, degrees and metres AMSL (default {DEFAULT_HOME}); "
                         "a negative latitude may follow --home directly")
     p.add_argument("--heading-deg", type=_finite_float, default=0.0, help="initial heading [deg] (default 0)")
+    p.add_argument("--terrain", type=Path, default=None, metavar="FILE",
+                   help="a grid of ground heights for altitudes above terrain (sitl/terrain.py; default flat "
+                        "at home's altitude)")
     p.add_argument("--on-ground", action="store_true",
                    help="start at rest on the runway at home, disarmed, in MANUAL (default: airborne in LOITER)")
     p.add_argument("--airspeed-m-s", type=_finite_float, default=None,
@@ -152,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError("--speedup must be > 0")
         params = build_params(args)
         key = read_signing_key(args.signing_key_file) if args.signing_key_file else None
+        terrain = load_terrain(args.terrain, args.home.alt_m) if args.terrain else None
     except (ValueError, OSError) as exc:
         print(f"python -m sitl: error: {exc}", file=sys.stderr)
         return 2
@@ -163,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
     pers = personality(args.personality)
     kind = Px4Vehicle if pers.is_px4 else Vehicle
     vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg),
-                   on_ground=args.on_ground)
+                   on_ground=args.on_ground, terrain=terrain)
     sysid = int(params[param_table(pers.name).roles["sysid"]])
     autopilot = Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
     try:

@@ -27,7 +27,7 @@ from sitl.mission_codec import GLOBAL_FRAMES
 from sitl.payload import Payload
 from sitl.personality import Personality
 from sitl.px4 import Px4Vehicle
-from sitl.setpoints import alt_above_home
+from sitl.setpoints import alt_above_home, set_alt_in_frame
 from sitl.telemetry import ON_REQUEST, STREAMS, StreamSchedule
 from sitl.vehicle import Vehicle
 from sitl.vehicle_values import SEVERITY_WARNING, HeadingHold
@@ -220,7 +220,7 @@ def guided_change_altitude(ap: CommandHost, a: CommandArgs) -> Result:
         return FAILED, []
     if not math.isfinite(a.p[6]):
         return DENIED, []
-    v.set_alt_target(alt_above_home(v, a.p[6], a.frame))
+    set_alt_in_frame(v, a.p[6], a.frame)
     return ACCEPTED, []
 
 

@@ -3,8 +3,9 @@
 ``GuidedInputs`` is the part of ``sitl.vehicle.Vehicle`` that the MAVLink face feeds with
 setpoints (the caller checks the mode): a yaw rate (until GUID_TIMEOUT), an attitude
 (ATTITUDE_TIMEOUT_S, as ArduPlane), a heading hold, an altitude target (held within the
-airframe's range), a guided speed and DO_CHANGE_SPEED's speed. Expired setpoints are
-dropped with a STATUSTEXT. Pure: time is the vehicle's ``time_s``.
+airframe's range; above terrain, it follows the ground below the aircraft), a guided speed
+and DO_CHANGE_SPEED's speed. Expired setpoints are dropped with a STATUSTEXT. Pure: time is
+the vehicle's ``time_s``.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ class GuidedInputs:
     heading_hold: HeadingHold | None
     guided_speed_m_s: float | None
     speed_override_m_s: float | None
+    terrain_alt_m: float | None = None  # an altitude target above terrain, followed as the aircraft flies
 
     def set_yaw_rate(self, rate_rad_s: float) -> None:
         """A yaw-rate setpoint [rad/s, + right], flown until GUID_TIMEOUT."""
@@ -50,7 +52,26 @@ class GuidedInputs:
     def set_alt_target(self, alt_m: float) -> None:
         """New altitude target above home [m], held within the airframe's range (NaN: ignored)."""
         if not math.isnan(alt_m):
-            self.alt_target_m = min(max(alt_m, ALT_TARGET_MIN_M), ALT_TARGET_MAX_M)
+            self.terrain_alt_m = None
+            self._hold_alt(alt_m)
+
+    def set_terrain_alt_target(self, alt_m: float) -> None:
+        """New altitude target above the terrain [m], followed over the ground (NaN: ignored)."""
+        if not math.isnan(alt_m):
+            self.terrain_alt_m = alt_m
+            self.follow_terrain()
+
+    def follow_terrain(self) -> None:
+        """Move a terrain-relative altitude target to the ground under the aircraft now."""
+        if self.terrain_alt_m is not None:
+            self._hold_alt(self.ground_above_home_m() + self.terrain_alt_m)
+
+    def _hold_alt(self, alt_m: float) -> None:
+        self.alt_target_m = min(max(alt_m, ALT_TARGET_MIN_M), ALT_TARGET_MAX_M)
+
+    def ground_above_home_m(self) -> float:
+        """The ground's height above home under the aircraft [m] (the vehicle's terrain)."""
+        raise NotImplementedError
 
     def set_guided_speed(self, airspeed_m_s: float) -> None:
         """GUIDED_CHANGE_SPEED: airspeed [m/s] while in GUIDED."""

@@ -24,6 +24,7 @@ _IGNORE_YAW_RATE = M.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 _IGNORE_THROTTLE = M.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE
 _IGNORE_ATTITUDE = M.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
 _AMSL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
+_TERRAIN_FRAMES = (M.MAV_FRAME_GLOBAL_TERRAIN_ALT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
 
 
 def _finite(*values: float) -> bool:
@@ -31,8 +32,19 @@ def _finite(*values: float) -> bool:
 
 
 def alt_above_home(vehicle: Vehicle, alt_m: float, frame: int) -> float:
-    """An altitude in a MAVLink frame, as metres above home (terrain frames taken as relative)."""
+    """An altitude in a MAVLink frame, as metres above home (terrain frames: above the ground
+    under the aircraft now, sitl/terrain.py)."""
+    if frame in _TERRAIN_FRAMES:
+        return vehicle.ground_above_home_m() + alt_m
     return alt_m - vehicle.home.alt_m if frame in _AMSL_FRAMES else alt_m
+
+
+def set_alt_in_frame(vehicle: Vehicle, alt_m: float, frame: int) -> None:
+    """A new altitude target in a MAVLink frame: one above terrain follows the ground."""
+    if frame in _TERRAIN_FRAMES:
+        vehicle.set_terrain_alt_target(alt_m)
+    else:
+        vehicle.set_alt_target(alt_above_home(vehicle, alt_m, frame))
 
 
 def local_ned(vehicle: Vehicle, msg, obeys_yaw_rate: bool) -> str | None:
@@ -58,7 +70,7 @@ def global_int(vehicle: Vehicle, msg) -> None:
     """SET_POSITION_TARGET_GLOBAL_INT: only the altitude is used."""
     if vehicle.mode != ArduPlaneMode.GUIDED or int(msg.type_mask) & _IGNORE_Z or not _finite(msg.alt):
         return
-    vehicle.set_alt_target(alt_above_home(vehicle, float(msg.alt), int(msg.coordinate_frame)))
+    set_alt_in_frame(vehicle, float(msg.alt), int(msg.coordinate_frame))
 
 
 def quaternion_roll_pitch(q) -> tuple[float, float] | None:

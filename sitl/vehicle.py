@@ -37,6 +37,7 @@ from sitl.guided import GuidedInputs
 from sitl.localgeo import ne_to_latlon
 from sitl.params import Tuning
 from sitl.personality import Personality
+from sitl.terrain import Terrain
 from sitl.vehicle_values import (
     SEVERITY_INFO,
     SEVERITY_WARNING,
@@ -62,13 +63,15 @@ class Vehicle(GuidedInputs):
     mission_seq_offset = 0  # seq of an item in AUTO minus its seq on the wire (1 if the wire has no home item)
 
     def __init__(self, *, home: GeoPoint, personality: Personality, tuning: Tuning,
-                 heading_rad: float = 0.0, alt_m: float = 100.0, on_ground: bool = False) -> None:
+                 heading_rad: float = 0.0, alt_m: float = 100.0, on_ground: bool = False,
+                 terrain: Terrain | None = None) -> None:
         self.home = home
         self.personality = personality
         self.tuning = tuning
         self.time_s = 0.0
         self.steps = 0
         self.field = ground.Airfield(on_ground=on_ground)  # AUTO's own take-off and landing
+        self.terrain = terrain or Terrain(flat_alt_m=home.alt_m)
         self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=0.0 if on_ground else alt_m,
                                    heading_rad=heading_rad,
                                    airspeed_m_s=0.0 if on_ground else tuning.cruise_airspeed_m_s)
@@ -114,6 +117,10 @@ class Vehicle(GuidedInputs):
         """Velocity over ground, north and east [m/s], in the present wind."""
         return self.state.ground_velocity(self.tuning.wind)
 
+    def ground_above_home_m(self) -> float:
+        """The ground's height above home under the aircraft [m] (flat at 0 without a terrain grid)."""
+        return self.terrain.height_amsl_m(self.state.north_m, self.state.east_m) - self.home.alt_m
+
     def local(self, lat_deg: float, lon_deg: float) -> PointNE:
         """A geodetic point as local north / east of home [m]."""
         return self.runner.local(lat_deg, lon_deg)
@@ -130,6 +137,7 @@ class Vehicle(GuidedInputs):
         previous = self.mode
         self.mode = mode
         self._clear_guided()
+        self.terrain_alt_m = None
         if previous == Mode.AUTO:
             self.runner.stop()
         if mode in (Mode.LOITER, Mode.CIRCLE, Mode.GUIDED):
@@ -192,6 +200,7 @@ class Vehicle(GuidedInputs):
                     self.set_mode(Mode.RTL)
 
     def _flight_step(self) -> AircraftState:
+        self.follow_terrain()
         command, speed = self._lateral_command(), self._airspeed_target()
         attitude = self.attitude_setpoint if self.mode == Mode.GUIDED else None
         alt_target, throttle = (self.armed and self.field.vertical(self.state, self.tuning.wind,
@@ -254,7 +263,11 @@ class Vehicle(GuidedInputs):
         except (ValueError, ArithmeticError) as exc:  # an item the core cannot fly: never fatal
             self._leave_auto(f"Mission item {self.runner.current_seq} not flyable ({type(exc).__name__})")
             return self._lateral_command()
-        self.set_alt_target(self.runner.alt_m(self.alt_target_m))
+        altitude = self.runner.leg.altitude if self.runner.leg is not None else None
+        if altitude is not None and altitude.reference == "terrain":
+            self.set_terrain_alt_target(altitude.value_m)
+        else:
+            self.set_alt_target(self.runner.alt_m(self.alt_target_m))
         bank = control.autopilot_bank(guidance.lateral_accel_m_s2, self.tuning)
         here = self.position
         self.nav = NavOutput(bank_rad=bank, desired_course_rad=guidance.desired_course_rad,

@@ -43,7 +43,7 @@ from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
 from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission
-from carrot_mav.app.profiles import ProfileSender, resolve_profile
+from carrot_mav.app.profiles import ProfileSender, check_altitude_references, resolve_profile
 from carrot_mav.app.session import (
     RESYNC_TIMEOUT_S,
     ControlMode,
@@ -127,6 +127,7 @@ class Companion:
         self.profile, why = resolve_profile(self.options.output, vehicle)
         log.info("output profile %s: %s", self.profile, why)
         self.control = control_mode_for(vehicle)
+        check_altitude_references(self.profile, self.mission)
         self.choice = planning_choice(self.config, vehicle)
         self._end = mission_end(self.config.companion.mission_end,
                                 autopilot_rtl_at_end=vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT)

@@ -19,6 +19,13 @@
 
 ``resolve_profile`` picks one for ``auto`` from the autopilot's heartbeat and refuses a
 profile the autopilot is known not to fly (AUTOPILOTS.md), with the reason (exit 2).
+
+Altitude references travel to the autopilot: the attitude and heading profiles send each
+leg's altitude as its item gives it, in SET_POSITION_TARGET_GLOBAL_INT frame 6 (above home),
+5 (AMSL) or 11 (above terrain: ArduPlane follows the ground with its terrain data). The
+yaw-rate profile's SET_POSITION_TARGET_LOCAL_NED carries a height above the origin, which
+holds AMSL altitudes but not terrain ones: ``check_altitude_references`` refuses a mission
+with terrain-relative items there (exit 2).
 """
 
 from __future__ import annotations
@@ -32,6 +39,9 @@ from carrot_mav.core.course_setpoint import CourseSetpointParams
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.follower import Sample, StepOutput, TurnRateLoop
 from carrot_mav.core.geo import GeoPoint
+from carrot_mav.core.leg import Leg
+from carrot_mav.core.mission import TERRAIN_FRAMES, Mission
+from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.telemetry import AutopilotKind, VehicleInfo
 
 log = logging.getLogger(__name__)
@@ -56,8 +66,38 @@ REFUSED = {
 """(autopilot, profile) -> why that autopilot cannot be flown with it."""
 
 
+WIRE_FRAMES = {"home": encode.FRAME_GLOBAL_RELATIVE_ALT_INT, "amsl": encode.FRAME_GLOBAL_INT,
+               "terrain": encode.FRAME_GLOBAL_TERRAIN_ALT_INT}
+"""Altitude reference -> the SET_POSITION_TARGET_GLOBAL_INT frame that carries it."""
+
+
 class UnsupportedAutopilot(CarrotMavError):
     """The autopilot cannot be flown by any profile yet (exit 2)."""
+
+
+class UnsupportedAltitude(CarrotMavError):
+    """The mission's altitude references cannot travel in the chosen profile (exit 2)."""
+
+
+def check_altitude_references(profile: str, mission: Mission) -> None:
+    """UnsupportedAltitude when ``profile`` cannot carry an item's altitude reference."""
+    if profile != "yaw-rate":
+        return
+    terrain = [item for item in mission.items[1:] if item.frame in TERRAIN_FRAMES and item.has_position]
+    if terrain:
+        first = terrain[0]
+        raise UnsupportedAltitude(
+            f"item {first.seq} {first.name} is {first.alt_m:g} m above terrain (frame {first.frame}), and "
+            f"{len(terrain) - 1} more: the yaw-rate profile sends heights above home in "
+            "SET_POSITION_TARGET_LOCAL_NED, which has no terrain frame; fly with --output attitude or heading "
+            "(SET_POSITION_TARGET_GLOBAL_INT frame 11), or give the items heights above home")
+
+
+def wire_altitude(leg: Leg) -> tuple[float, int]:
+    """(altitude [m], SET_POSITION_TARGET_GLOBAL_INT frame) of a leg, in its item's reference."""
+    if leg.altitude is None:
+        return leg.alt_m, encode.FRAME_GLOBAL_RELATIVE_ALT_INT
+    return leg.altitude.value_m, WIRE_FRAMES[leg.altitude.reference]
 
 
 def resolve_profile(requested: str, vehicle: VehicleInfo) -> tuple[str, str]:
@@ -142,7 +182,7 @@ class ProfileSender:
         self.accel_limit_m_s2 = accel_limit_m_s2
         self.turn_loop = TurnRateLoop(gain_per_s=turn_rate_gain, trim_limit=trim_limit,
                                       bank_limit_rad=bank_limit_rad)
-        self._alt_sent: tuple[float, float] | None = None  # (alt, vehicle time)
+        self._alt_sent: tuple[tuple[float, int], float] | None = None  # ((alt, frame), vehicle time)
         self._speed_sent: tuple[float | None, float] | None = None
         self._last_sample_s: float | None = None
         self.heading_gain = HeadingGain(bank_limit_rad)
@@ -208,10 +248,11 @@ class ProfileSender:
         self._speed_sent = None
 
     def _keep_altitude(self, sample: Sample, out: StepOutput) -> None:
+        alt_m, frame = wire_altitude(out.leg)
         last = self._alt_sent
-        if last is None or last[0] != out.alt_m or sample.time_s - last[1] >= _REFRESH_S:
-            self.link.send_altitude(out.alt_m)
-            self._alt_sent = (out.alt_m, sample.time_s)
+        if last is None or last[0] != (alt_m, frame) or sample.time_s - last[1] >= _REFRESH_S:
+            self.link.send_altitude(alt_m, frame=frame)
+            self._alt_sent = ((alt_m, frame), sample.time_s)
 
     def _keep_speed(self, sample: Sample, out: StepOutput) -> None:
         if out.speed_m_s is None:

@@ -40,6 +40,19 @@ class LegDefaults(Protocol):
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
+class AltitudeTarget:
+    """A leg's altitude as the mission item gives it: ``value_m`` [m] above ``reference``:
+    "home", "amsl" (mean sea level) or "terrain" (the ground below the aircraft)."""
+
+    reference: str
+    value_m: float
+
+    def __post_init__(self) -> None:
+        if self.reference not in ("home", "amsl", "terrain"):
+            raise ValueError(f"reference must be home, amsl or terrain, got {self.reference!r}")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
 class Leg:
     """One leg to fly.
 
@@ -55,6 +68,8 @@ class Leg:
     landing: the line to a NAV_LAND point, flown by an autopilot as its approach (endless).
     end: the leg flies the end of the mission after the last item (``Mission.end_of_mission``
         "rtl": the autopilot's RTL, a line home and the orbit round it)
+    altitude: the altitude as its item gives it, in its own reference, for the autopilot
+        (None: ``alt_m`` above home, the start's); ``alt_m`` takes terrain as flat at home.
     """
 
     index: int
@@ -72,6 +87,7 @@ class Leg:
     actions: tuple[DoCommand, ...] = ()
     hand_over: HandOver | None = None
     landing: bool = False
+    altitude: AltitudeTarget | None = None
 
     @property
     def endless(self) -> bool:
@@ -94,13 +110,16 @@ class LegCursor:
 
     point: PointNE
     alt_m: float
+    altitude: AltitudeTarget | None = None
     speed_m_s: float | None = None
     jumps_done: dict[int, int] = field(default_factory=dict)
     capped: bool = False
     actions: list[DoCommand] = field(default_factory=list)
 
     def attach(self, leg: Leg) -> Leg:
-        """``leg`` carrying the DO commands met since the last leg."""
+        """``leg`` carrying the DO commands met since the last leg, and the altitude target."""
+        if leg.altitude is None and self.altitude is not None:
+            leg = replace(leg, altitude=self.altitude)
         if not self.actions:
             return leg
         leg = replace(leg, actions=tuple(self.actions))

@@ -44,8 +44,16 @@ from carrot_mav.core.actions import (
     jump_tag_target,
 )
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.leg import Leg, LegCursor, LegDefaults
-from carrot_mav.core.mission import LOITER_COMMANDS, NAV_POSITION_COMMANDS, Cmd, Frame, Mission, MissionItem
+from carrot_mav.core.leg import AltitudeTarget, Leg, LegCursor, LegDefaults
+from carrot_mav.core.mission import (
+    LOITER_COMMANDS,
+    NAV_POSITION_COMMANDS,
+    Cmd,
+    Frame,
+    Mission,
+    MissionItem,
+    altitude_reference,
+)
 from carrot_mav.core.shapes import Line, Orbit
 
 __all__ = ["Leg", "LegBuilder", "LegDefaults", "Plan", "plan_legs"]
@@ -74,6 +82,10 @@ class LegBuilder:
             return item.alt_m - self.origin.alt_m
         return item.alt_m
 
+    def altitude_of(self, item: MissionItem) -> AltitudeTarget:
+        """The item's altitude in its own reference (home, mean sea level or terrain)."""
+        return AltitudeTarget(reference=altitude_reference(item.frame) or "home", value_m=item.alt_m)
+
     def home(self) -> PointNE:
         """Home in the local plane (the origin when the mission has no home position)."""
         home = self.mission.home
@@ -96,6 +108,7 @@ class LegBuilder:
         if self.mission.first_item_is_leg_start and seq == 1 and len(items) > 1 and items[1].has_position:
             cursor.point = self.local(items[1])
             cursor.alt_m = self.alt_above_origin(items[1])
+            cursor.altitude = self.altitude_of(items[1])
             seq = 2
         last_line: Leg | None = None
         while seq < len(items):
@@ -162,7 +175,7 @@ class LegBuilder:
                 return item.seq + 1, self._loiter(item, cursor, index)
             radius = item.param2 if item.param2 > 0 else self.settings.acceptance_radius_m
             return item.seq + 1, [self._line(item, cursor, self.local(item),
-                                             self.alt_above_origin(item), index, radius)]
+                                             self.alt_above_origin(item), index, radius, source=item)]
         if command == Cmd.NAV_TAKEOFF:
             self._note(item, "passed over: take-off is flown by the autopilot, before the companion takes over")
         elif command != JUMP_TAG:
@@ -185,7 +198,8 @@ class LegBuilder:
                       reaches_item=False, hand_over=marker)
             return end, [leg]
         alt = cursor.alt_m if hand_over else self.alt_above_origin(target)  # the autopilot descends, not us
-        leg = self._line(target, cursor, self.local(target), alt, index, self.settings.acceptance_radius_m)
+        leg = self._line(target, cursor, self.local(target), alt, index, self.settings.acceptance_radius_m,
+                         source=None if hand_over else target)
         return end, [replace(leg, exit="never", hand_over=marker, landing=target.command == Cmd.NAV_LAND)]
 
     def _next_point(self, seq: int) -> MissionItem | None:
@@ -196,12 +210,16 @@ class LegBuilder:
         return None
 
     def _line(self, item: MissionItem, cursor: LegCursor, end: PointNE, alt_m: float, index: int,
-              radius_m: float, *, reaches_item: bool = True) -> Leg:
+              radius_m: float, *, reaches_item: bool = True, source: MissionItem | None = None) -> Leg:
+        """A line leg from the cursor to ``end`` at ``alt_m``; ``source``: the item whose altitude
+        (and reference) it flies at, None to keep the cursor's."""
         leg = Leg(index=index, kind="line", item_seq=item.seq, alt_m=alt_m,
                   line=Line(start=cursor.point, end=end), speed_m_s=cursor.speed_m_s,
                   acceptance_radius_m=radius_m, reaches_item=reaches_item)
         cursor.point = end
         cursor.alt_m = alt_m
+        if source is not None:
+            cursor.altitude = self.altitude_of(source)
         return leg
 
     def _loiter(self, item: MissionItem, cursor: LegCursor, index: int) -> list[Leg]:
@@ -223,12 +241,13 @@ class LegBuilder:
         if dist > radius:
             entry = PointNE(north_m=centre.north_m - dn / dist * radius,
                             east_m=centre.east_m - de / dist * radius)
-            legs.append(self._line(item, cursor, entry, alt, index, 1.0, reaches_item=False))
+            legs.append(self._line(item, cursor, entry, alt, index, 1.0, reaches_item=False, source=item))
         legs.append(Leg(index=index + len(legs), kind="orbit", item_seq=item.seq, alt_m=alt,
                         orbit=Orbit(centre=centre, radius_m=radius, clockwise=clockwise),
                         speed_m_s=cursor.speed_m_s, exit=exit_kind, exit_value=value))
         cursor.point = centre
         cursor.alt_m = alt
+        cursor.altitude = self.altitude_of(item)
         return legs
 
     def _jump(self, item: MissionItem, cursor: LegCursor) -> int:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from carrot_mav.core.mission import MissionItem
+from carrot_mav.core.mission import MissionItem, altitude_reference
 from carrot_mav.mavlink.mission_wire import GLOBAL_FRAMES, wire_form
 
 POSITION_TOL_DEG = 1e-7
@@ -29,8 +29,6 @@ POSITION_TOL_DEG = 1e-7
 PARAM_TOL = 1e-4
 """Absolute tolerance on params and altitude: float32 rounding, nothing more."""
 
-ALTITUDE_REFERENCE = {0: "amsl", 5: "amsl", 3: "home", 6: "home", 10: "terrain", 11: "terrain"}
-"""What the altitude of each global frame is measured from."""
 
 
 def has_location(item: MissionItem) -> bool:
@@ -61,7 +59,7 @@ def same_meaning(sent: MissionItem, held: MissionItem) -> bool:
     if not has_location(sent):
         return (_close(sent.lat_deg, held.lat_deg, PARAM_TOL) and _close(sent.lon_deg, held.lon_deg, PARAM_TOL)
                 and _close(sent.alt_m, held.alt_m, _float32_tol(sent.alt_m)))
-    if ALTITUDE_REFERENCE.get(sent.frame) != ALTITUDE_REFERENCE.get(held.frame):
+    if altitude_reference(sent.frame) != altitude_reference(held.frame):
         return False
     return (_close(sent.lat_deg, held.lat_deg, POSITION_TOL_DEG)
             and _close(sent.lon_deg, held.lon_deg, POSITION_TOL_DEG)

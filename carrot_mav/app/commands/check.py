@@ -1,10 +1,13 @@
 """``carrot-mav check MISSION``: validate a mission file, list its items and legs.
 
 Each item shows its altitude reference (``home``, ``amsl`` or ``terrain``; none for an
-item without a position); terrain-relative items are flagged, because the companion
-flies their altitude as height above home. The notes say what the loader settled (a
-value not given, rows renumbered) and what the sequencer passes over; the warnings say
-where a leg leaves an inclusion fence or enters an exclusion one (a `.plan` geoFence).
+item without a position); terrain-relative items are flagged: the companion sends them to
+the autopilot above terrain (the yaw-rate profile refuses them), but its own sums and the
+offline simulation take the ground as flat at home's height. The notes say what the loader
+settled (a value not given, rows renumbered) and what the sequencer passes over or hands
+over; ``unsupported`` lists the items the companion neither flies nor executes (an
+autopilot in GUIDED would not run them either); the warnings say where a leg leaves an
+inclusion fence or enters an exclusion one (a `.plan` geoFence).
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import argparse
 import math
 import sys
 
+from carrot_mav.core.actions import unsupported_items
 from carrot_mav.core.fence import leg_breaches, zones_on_plane
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.legs import plan_legs
@@ -49,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         args.json_out.emit({"mission": args.mission, "valid": True, "items": items, "legs": leg_rows,
                    "legs_total": len(legs), "legs_finite": plan.finite, "notes": notes, "warnings": warnings,
                    "fence": _fence_summary(mission), "rally_points": len(mission.rally_points),
+                   "unsupported": [{"seq": i.seq, "command": i.name} for i in unsupported_items(mission)],
                    "origin": {"lat_deg": origin.lat_deg, "lon_deg": origin.lon_deg, "alt_m": origin.alt_m}})
         return 0
     out = sys.stdout
@@ -65,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
                   f"{len(mission.rally_points)} rally points\n")
     for note in notes:
         out.write(f"  note: {note}\n")
+    for item in unsupported_items(mission):
+        out.write(f"  unsupported: item {item.seq} {item.name}\n")
     for warning in warnings:
         out.write(f"  warning: {warning}\n")
     return 0
@@ -91,7 +98,8 @@ def _item_row(item) -> dict:
 
 def _terrain_warnings(mission: Mission) -> list[str]:
     return [f"item {item.seq} {item.name}: altitude {item.alt_m:g} m is above terrain (frame {item.frame}); "
-            "the companion flies it as height above home, which over rising ground is lower than planned"
+            "the companion sends it to the autopilot above terrain (SET_POSITION_TARGET_GLOBAL_INT frame 11; "
+            "not with --output yaw-rate, which refuses it); the simulation takes the ground as flat at home"
             for item in mission.items[1:] if item.frame in TERRAIN_FRAMES and has_location(item)]
 
 

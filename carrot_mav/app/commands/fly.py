@@ -141,6 +141,7 @@ def link_ids(args: argparse.Namespace, config: Config) -> dict:
 def fly_session(url: str, mission: Mission | None, config: Config, options: FlyOptions, *, upload: bool,
                 signing_key: bytes | None = None, ids: dict | None = None) -> dict:
     """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
+    from carrot_mav.app.profiles import check_altitude_references
     from carrot_mav.mavlink.link import Link
 
     out_dir = options.out_dir
@@ -155,7 +156,9 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         vehicle = link.wait_heartbeat(config.companion.heartbeat_timeout_s)
         log.info("autopilot %s, vehicle type %d, system %d", vehicle.autopilot.value, vehicle.mav_type,
                  vehicle.system_id)
-        resolve_profile(options.output, vehicle)  # a profile this autopilot cannot fly: exit 2 before any upload
+        profile = resolve_profile(options.output, vehicle)[0]  # one it cannot fly: exit 2 before any upload
+        if mission is not None:  # nor one that cannot carry the mission's altitude references
+            check_altitude_references(profile, mission)
         if upload:
             _upload(link, vehicle, mission)
         resync = "upload" if upload else "check" if mission is None else "none"

@@ -39,7 +39,7 @@ def test_each_leg_keeps_its_items_altitude_reference():
     assert refs[0] == (1, "home", 100.0, 100.0)
     assert refs[1] == (2, "amsl", 700.0, pytest.approx(116.0))  # 700 m AMSL is 116 m above home at 584 m
     assert all(r[1:3] == ("terrain", 60.0) for r in refs[2:])  # the loiter's line, its orbit, the final orbit
-    assert [wire_altitude(leg) for leg in legs[:3]] == [(100.0, 6), (700.0, 5), (60.0, 11)]
+    assert [wire_altitude(leg.alt_m, leg.altitude) for leg in legs[:3]] == [(100.0, 6), (700.0, 5), (60.0, 11)]
 
 
 class _Link:
@@ -49,7 +49,7 @@ class _Link:
     def send_bank(self, roll_rad, yaw_rad) -> None:
         pass
 
-    def send_altitude(self, alt_m, *, frame) -> None:
+    def send_altitude(self, alt_m, *, frame=6) -> None:
         self.altitudes.append((alt_m, frame))
 
     def change_speed(self, speed) -> None:

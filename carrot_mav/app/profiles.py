@@ -39,7 +39,7 @@ from carrot_mav.core.course_setpoint import CourseSetpointParams
 from carrot_mav.core.errors import CarrotMavError
 from carrot_mav.core.follower import Sample, StepOutput, TurnRateLoop
 from carrot_mav.core.geo import GeoPoint
-from carrot_mav.core.leg import Leg
+from carrot_mav.core.leg import AltitudeTarget
 from carrot_mav.core.mission import TERRAIN_FRAMES, Mission
 from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.telemetry import AutopilotKind, VehicleInfo
@@ -93,11 +93,12 @@ def check_altitude_references(profile: str, mission: Mission) -> None:
             "(SET_POSITION_TARGET_GLOBAL_INT frame 11), or give the items heights above home")
 
 
-def wire_altitude(leg: Leg) -> tuple[float, int]:
-    """(altitude [m], SET_POSITION_TARGET_GLOBAL_INT frame) of a leg, in its item's reference."""
-    if leg.altitude is None:
-        return leg.alt_m, encode.FRAME_GLOBAL_RELATIVE_ALT_INT
-    return leg.altitude.value_m, WIRE_FRAMES[leg.altitude.reference]
+def wire_altitude(alt_m: float, altitude: AltitudeTarget | None) -> tuple[float, int]:
+    """(altitude [m], SET_POSITION_TARGET_GLOBAL_INT frame) of a step: its leg's altitude in its
+    item's reference, or ``alt_m`` above home when it has none."""
+    if altitude is None:
+        return alt_m, encode.FRAME_GLOBAL_RELATIVE_ALT_INT
+    return altitude.value_m, WIRE_FRAMES[altitude.reference]
 
 
 def resolve_profile(requested: str, vehicle: VehicleInfo) -> tuple[str, str]:
@@ -248,10 +249,13 @@ class ProfileSender:
         self._speed_sent = None
 
     def _keep_altitude(self, sample: Sample, out: StepOutput) -> None:
-        alt_m, frame = wire_altitude(out.leg)
+        alt_m, frame = wire_altitude(out.alt_m, getattr(out, "altitude", None))  # None: a bare step, above home
         last = self._alt_sent
         if last is None or last[0] != (alt_m, frame) or sample.time_s - last[1] >= _REFRESH_S:
-            self.link.send_altitude(alt_m, frame=frame)
+            if frame == encode.FRAME_GLOBAL_RELATIVE_ALT_INT:  # the link's own default: above home
+                self.link.send_altitude(alt_m)
+            else:
+                self.link.send_altitude(alt_m, frame=frame)
             self._alt_sent = ((alt_m, frame), sample.time_s)
 
     def _keep_speed(self, sample: Sample, out: StepOutput) -> None:

@@ -21,6 +21,7 @@ from carrot_mav.core.actions import DoCommand, HandOver
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.leg import AltitudeTarget
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LawChoice, make_pilot, wind_hold_of
@@ -73,6 +74,11 @@ class StepOutput:
     """The mission is over (the final leg entered), whether or not every waypoint was
     reached: ``Follower.sequencer.complete`` says that."""
     actions: tuple[DoCommand, ...] = ()
+
+    @property
+    def altitude(self) -> AltitudeTarget | None:
+        """The active leg's altitude in its item's own reference (None: ``alt_m`` above home)."""
+        return self.leg.altitude
 
     @property
     def hand_over(self) -> HandOver | None:

@@ -39,6 +39,7 @@ from __future__ import annotations
 import logging
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
@@ -129,6 +130,7 @@ class Companion:
         self.control = control_mode_for(vehicle)
         check_altitude_references(self.profile, self.mission)
         self.choice = planning_choice(self.config, vehicle)
+        self.choice = replace(self.choice, settings=replace(self.choice.settings, hand_over_landing=True))
         self._end = mission_end(self.config.companion.mission_end,
                                 autopilot_rtl_at_end=vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT)
         request_streams(self.link, self.config.companion.rate_hz)

@@ -117,7 +117,6 @@ class Config:
             anticipation_max_turn_rad=math.radians(s.anticipation_max_turn_deg),
             anticipation_wind=s.anticipation_wind,
             anticipation_lead_s=s.anticipation_lead_s,
-            hand_over_landing=True,
         )
 
     @property

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import replace
 
 from carrot_mav.core.actions import unsupported_items
 from carrot_mav.core.fence import leg_breaches, zones_on_plane
@@ -43,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
     origin = mission_origin(mission)
     start = mission.start
     start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
-    plan = plan_legs(mission, origin, config.sequencer_settings, start_point, 0.0)
+    # the companion's legs: it hands the landing to the autopilot (the lab flies it instead)
+    plan = plan_legs(mission, origin, replace(config.sequencer_settings, hand_over_landing=True), start_point, 0.0)
     legs = plan.legs
     items = [_item_row(item) for item in mission.items]
     leg_rows = [_leg_row(leg) for leg in legs]

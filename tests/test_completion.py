@@ -27,7 +27,7 @@ BARE = SequencerSettings(acceptance_radius_m=20.0, loiter_radius_m=60.0, turn_an
                          bank_limit_rad=math.radians(45.0), cruise_speed_m_s=22.0, max_jump_repeats=None,
                          alt_tolerance_m=5.0, orbit_entry_anticipation=False, loiter_exit_alignment=False,
                          anticipation_max_turn_rad=math.radians(170.0), anticipation_wind=False,
-                         anticipation_lead_s=0.0)
+                         anticipation_lead_s=0.0, hand_over_landing=False)
 
 
 def _bank_30(speed_m_s: float):

@@ -69,8 +69,8 @@ class SequencerSettings:
     anticipation_lead_s: start anticipated turns this much earlier, in seconds of the
         present ground speed (the time the aircraft takes to roll into the turn) [s]
     hand_over_landing: True for the companion, which hands the landing (DO_LAND_START,
-        NAV_LAND) to the autopilot; False (the default) flies it as the autopilot does (the
-        offline lab, the fake vehicle's AUTO)
+        NAV_LAND) to the autopilot; False flies it as the autopilot does (the offline lab, the
+        fake vehicle's AUTO): a role, not a config key (the config builds False)
     """
 
     acceptance_radius_m: float
@@ -85,7 +85,7 @@ class SequencerSettings:
     anticipation_max_turn_rad: float
     anticipation_wind: bool
     anticipation_lead_s: float
-    hand_over_landing: bool = False  # a role, not a setting: the companion asks for True
+    hand_over_landing: bool
 
 
 class LineSwitching(Protocol):

@@ -117,6 +117,7 @@ class Config:
             anticipation_max_turn_rad=math.radians(s.anticipation_max_turn_deg),
             anticipation_wind=s.anticipation_wind,
             anticipation_lead_s=s.anticipation_lead_s,
+            hand_over_landing=False,  # the companion asks for the hand-over itself
         )
 
     @property

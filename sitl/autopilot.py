@@ -14,7 +14,6 @@ and the mission's numbering and feasibility go through sitl/px4*.py.
 from __future__ import annotations
 
 import logging
-import math
 import struct
 from collections import Counter
 from dataclasses import dataclass
@@ -243,8 +242,7 @@ class Autopilot:
         out: list[Outgoing] = []
         for action in v.runner.take_actions():  # AUTO runs its mission's DO commands itself
             self._run_mission_command(action)
-        for picture in self.payload.step(now, v.position, v.state.alt_m):
-            out.append(Outgoing(None, self.encoder.camera_feedback(picture)))
+        out.extend(Outgoing(None, m) for m in self.encoder.payload_messages(now))  # pictures taken
         for event in v.take_events():
             if isinstance(event, StatusText):
                 out.append(self.text(event.severity, event.text))
@@ -276,16 +274,12 @@ class Autopilot:
             return None
 
     def _run_mission_command(self, action: DoCommand) -> None:
-        """A DO command of the mission AUTO flies, run as the autopilot runs it: a mission's
-        speed is kept for the rest of the flight (held within the airframe's range when flown),
-        the payload's commands act on the payload."""
-        if action.command == M.MAV_CMD_DO_CHANGE_SPEED:
-            if math.isfinite(action.params[1]) and action.params[1] > 0:
-                self.vehicle.set_speed(action.params[1])
-            return
-        args = commands.CommandArgs(command=action.command, p=action.params, frame=action.frame,
-                                    is_int=action.located, link=0, source=(self.sysid, self.compid))
-        commands.run_command(self, args)
+        """A DO command of the mission AUTO flies, as the autopilot runs it (a mission's speed is
+        kept for the rest of the flight, held within the airframe's range when flown)."""
+        if action.command != M.MAV_CMD_DO_CHANGE_SPEED:
+            commands.run_command(self, commands.mission_args(action, (self.sysid, self.compid)))
+        elif action.params[1] > 0:  # (a DoCommand carries no NaN; an infinite speed is held at the maximum)
+            self.vehicle.set_speed(action.params[1])
 
     def _link_report(self) -> list[Outgoing]:
         counts = (self.stats.malformed, self.stats.signing_rejected)

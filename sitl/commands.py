@@ -21,6 +21,7 @@ from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from carrot_mav.core.actions import DoCommand
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl import payload_io
 from sitl.mission_codec import GLOBAL_FRAMES
@@ -72,6 +73,12 @@ class CommandHost(Protocol):
 
     def set_mission_current(self, seq: int) -> bool:
         """Make ``seq`` the current mission item; False if there is no such item."""
+
+
+def mission_args(action: DoCommand, source: tuple[int, int]) -> CommandArgs:
+    """A mission's DO command (carrot_mav.core.actions) as if received, for AUTO to run it itself."""
+    return CommandArgs(command=action.command, p=action.params, frame=action.frame, is_int=action.located, link=0,
+                       source=source)
 
 
 def decode_command(msg, link: int) -> CommandArgs:

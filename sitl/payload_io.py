@@ -6,17 +6,20 @@ IMAGE_START_CAPTURE / STOP_CAPTURE, DO_SET_ROI_LOCATION / ROI_NONE) to a handler
 payload (sitl/payload.py), its seven params (p5 / p6 in degrees for a location), the frame
 and the time; each returns the MAV_RESULT as ArduPlane answers: a servo it will not move
 FAILED, bad arguments DENIED. The payload is acted on in any mode. ``servo_output_raw``,
-``relay_status`` and ``camera_feedback`` build its messages. Pure: no I/O.
+``relay_status`` and ``camera_feedback`` build its messages; ``PayloadMessages`` is the
+telemetry encoder's part that sends them. Pure: no I/O.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.geo import GeoPoint
+from sitl.control import CRUISE_THROTTLE
 from sitl.localgeo import ne_to_latlon
 from sitl.mission_codec import GLOBAL_FRAMES
 from sitl.payload import Payload, Picture
@@ -129,3 +132,32 @@ def camera_feedback(picture: Picture, home: GeoPoint, *, alt_rel_m: float, roll_
         round(picture.time_s * 1e6), 0, 0, picture.index, round(lat * 1e7), round(lon * 1e7),
         home.alt_m + alt_rel_m, alt_rel_m, math.degrees(roll_rad), 0.0, math.degrees(yaw_rad) % 360.0, 0.0,
         M.CAMERA_FEEDBACK_PHOTO, picture.index)
+
+
+class PayloadMessages:
+    """The payload's messages from the vehicle's state (mixed into sitl.telemetry.Encoder, which
+    gives ``vehicle``, ``_us()`` and ``_ms()``)."""
+
+    payload: Payload
+    vehicle: Any
+
+    def _us(self) -> int:
+        raise NotImplementedError
+
+    def _ms(self) -> int:
+        raise NotImplementedError
+
+    def servo_output_raw(self) -> mavlink2.MAVLink_servo_output_raw_message:
+        """SERVO_OUTPUT_RAW: the payload's outputs and the throttle."""
+        return servo_output_raw(self.payload, self.vehicle.throttle / (2 * CRUISE_THROTTLE), self._us())
+
+    def relay_status(self) -> mavlink2.MAVLink_relay_status_message:
+        """RELAY_STATUS: the payload's relays."""
+        return relay_status(self.payload, self._ms())
+
+    def payload_messages(self, now_s: float) -> list[mavlink2.MAVLink_camera_feedback_message]:
+        """The payload stepped to ``now_s``: a CAMERA_FEEDBACK for each picture it took."""
+        v = self.vehicle
+        return [camera_feedback(picture, v.home, alt_rel_m=picture.alt_m, roll_rad=v.state.bank_rad,
+                                yaw_rad=v.state.heading_rad)
+                for picture in self.payload.step(now_s, v.position, v.state.alt_m)]

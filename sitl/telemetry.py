@@ -23,8 +23,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.modes import ArduPlaneMode
 from sitl import payload_io, px4_mission
-from sitl.control import CRUISE_THROTTLE
-from sitl.payload import Payload, Picture
+from sitl.payload import Payload
 from sitl.px4 import Px4Vehicle
 from sitl.vehicle import Vehicle
 
@@ -105,8 +104,8 @@ def base_mode(vehicle: Vehicle) -> int:
     return flags
 
 
-class Encoder:
-    """Builds telemetry messages from the vehicle's present state."""
+class Encoder(payload_io.PayloadMessages):
+    """Builds telemetry messages from the vehicle's present state (the payload's: PayloadMessages)."""
 
     def __init__(self, vehicle: Vehicle, identity: Identity, stats: LinkStats, seed: int | None = None) -> None:
         self.vehicle = vehicle
@@ -232,20 +231,6 @@ class Encoder:
         ident = self.identity
         return M.MAVLink_autopilot_version_message(ident.capabilities, ident.flight_sw_version, 0, 0, 0,
                                                    [0] * 8, [0] * 8, [0] * 8, 0x1209, 0x5349, ident.uid)
-
-    def servo_output_raw(self):
-        """SERVO_OUTPUT_RAW: the payload's outputs and the throttle (sitl/payload_io.py)."""
-        return payload_io.servo_output_raw(self.payload, self.vehicle.throttle / (2 * CRUISE_THROTTLE), self._us())
-
-    def relay_status(self):
-        """RELAY_STATUS: the payload's relays."""
-        return payload_io.relay_status(self.payload, self._ms())
-
-    def camera_feedback(self, picture: Picture):
-        """CAMERA_FEEDBACK: one picture, where it was taken."""
-        s = self.vehicle.state
-        return payload_io.camera_feedback(picture, self.vehicle.home, alt_rel_m=picture.alt_m,
-                                          roll_rad=s.bank_rad, yaw_rad=s.heading_rad)
 
     def statustext(self, severity: int, text: str):
         """STATUSTEXT of at most 50 ASCII characters."""

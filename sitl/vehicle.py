@@ -72,8 +72,7 @@ class Vehicle(GuidedInputs):
         self.steps = 0
         self.field = ground.Airfield(on_ground=on_ground)  # AUTO's own take-off and landing
         self.terrain = terrain or Terrain(flat_alt_m=home.alt_m)
-        self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=0.0 if on_ground else alt_m,
-                                   heading_rad=heading_rad,
+        self.state = AircraftState(north_m=0.0, east_m=0.0, alt_m=0.0 if on_ground else alt_m, heading_rad=heading_rad,
                                    airspeed_m_s=0.0 if on_ground else tuning.cruise_airspeed_m_s)
         self.armed = not on_ground
         self.mode = Mode.MANUAL if on_ground else Mode.LOITER

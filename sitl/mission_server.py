@@ -17,7 +17,10 @@ and the expected item is asked for again. The last item sent again after the fin
 
 Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT -> MISSION_ITEM_INT;
 MISSION_REQUEST -> MISSION_ITEM (with a warning in the arduplane personality).
-Only MAV_MISSION_TYPE_MISSION is stored; fence and rally lists are always empty.
+Fence and rally lists (mission_type 1 / 2) are held beside the mission, each on its own,
+with the same protocol and the same rule (a failed or cancelled upload keeps the old list);
+they have no home item, and ``sitl.plan_lists`` says which items they take and how they
+are stored. Every reply carries the mission_type it answers.
 In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploaded
 item 0 is discarded, frames 5 / 6 / 11 are stored as 0 / 3 / 10, and a command ArduPilot
 stores without a location (everything but ``STORED_IN_LOCATION``: DO_JUMP,
@@ -39,7 +42,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import FRAME_CANONICAL, Cmd, Frame, MissionItem
-from sitl import px4_mission
+from sitl import plan_lists, px4_mission
 from sitl.mission_codec import decode_item, encode_item_float, encode_item_int
 from sitl.personality import Personality
 
@@ -62,6 +65,7 @@ class _Upload:
     started_s: float
     last_receive_s: float
     last_request_s: float
+    mission_type: int = 0
     items: list[MissionItem] = field(default_factory=list)
 
     @property
@@ -77,11 +81,13 @@ class MissionServer:
         self.home = home
         self.capacity = capacity
         self._items: tuple[MissionItem, ...] = ()
+        self.lists: dict[int, tuple[MissionItem, ...]] = {kind: () for kind in plan_lists.LIST_TYPES}
+        """The fence (1) and rally (2) lists, item seq == index."""
         self.current_seq = 0
         self.revision = 0  # +1 each time the stored mission changes
         self.running = False  # AUTO is flying the stored mission (set by the owner)
         self._upload: _Upload | None = None
-        self._last_upload: tuple[tuple[int, int], int] | None = None  # (partner, count) of the last ACCEPTED
+        self._last_upload: tuple[tuple[int, int], int, int] | None = None  # (partner, count, type), last ACCEPTED
 
     # ---- the stored mission ---------------------------------------------------------
     @property
@@ -105,7 +111,14 @@ class MissionServer:
         self.current_seq = seq
         return True
 
-    def _store(self, items: list[MissionItem]) -> None:
+    def _held(self, mission_type: int) -> tuple[MissionItem, ...]:
+        return self.items if mission_type == MISSION else self.lists[mission_type]
+
+    def _store(self, items: list[MissionItem], mission_type: int = MISSION) -> None:
+        if mission_type != MISSION:
+            self.lists[mission_type] = tuple(plan_lists.stored_item(item, mission_type, self.personality)
+                                             for item in items)
+            return
         if self.personality.frameless_commands:
             items = [replace(item, frame=_stored_frame(item)) for item in items]
         elif self.personality.is_px4:
@@ -145,7 +158,7 @@ class MissionServer:
             self._upload = None
             log.info("mission upload from %s timed out at item %d of %d", upload.partner,
                      upload.expected, upload.count)
-            return [self._ack(upload.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, MISSION)]
+            return [self._ack(upload.partner, mavlink2.MAV_MISSION_OPERATION_CANCELLED, upload.mission_type)]
         if now_s - upload.last_request_s >= REQUEST_TIMEOUT_S:
             upload.last_request_s = now_s
             return [self._request(upload)]
@@ -156,95 +169,110 @@ class MissionServer:
 
     def _request(self, upload: _Upload):
         sysid, compid = upload.partner
+        kind = upload.mission_type
         if self.personality.legacy_mission_requests:
-            return mavlink2.MAVLink_mission_request_message(sysid, compid, upload.expected, MISSION)
-        return mavlink2.MAVLink_mission_request_int_message(sysid, compid, upload.expected, MISSION)
+            return mavlink2.MAVLink_mission_request_message(sysid, compid, upload.expected, kind)
+        return mavlink2.MAVLink_mission_request_int_message(sysid, compid, upload.expected, kind)
 
     def _on_count(self, msg, partner, mission_type, now_s) -> list:
         count = int(msg.count)
-        if mission_type != MISSION:
-            result = mavlink2.MAV_MISSION_ACCEPTED if count == 0 else mavlink2.MAV_MISSION_UNSUPPORTED
-            return [self._ack(partner, result, mission_type)]
+        if mission_type != MISSION and mission_type not in plan_lists.LIST_TYPES:
+            return [self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
         if self._upload is not None and self._upload.partner != partner:
-            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, MISSION)]
+            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, mission_type)]
         self._upload = None
         if count > self.capacity:
-            return [self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE, MISSION),
+            return [self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE, mission_type),
                     _text(mavlink2.MAV_SEVERITY_WARNING, f"Only {self.capacity} items are supported")]
         if count == 0:
-            self._store([])
-            self._last_upload = (partner, 0)
-            return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, MISSION)]
+            self._store([], mission_type)
+            self._last_upload = (partner, 0, mission_type)
+            return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
         self._upload = _Upload(partner=partner, count=count, started_s=now_s, last_receive_s=now_s,
-                               last_request_s=now_s)
+                               last_request_s=now_s, mission_type=mission_type)
         return [self._request(self._upload)]
 
     def _on_item(self, msg, partner, mission_type, now_s) -> list:
-        if mission_type != MISSION:
-            return [self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
         seq = int(msg.seq)
         upload = self._upload
         if upload is None:
-            if self._last_upload is not None and self._last_upload == (partner, seq + 1):
-                return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, MISSION)]
-            return []
-        if partner != upload.partner:
-            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, MISSION)]
+            if self._last_upload is not None and self._last_upload == (partner, seq + 1, mission_type):
+                return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
+            return [] if mission_type in (MISSION, *plan_lists.LIST_TYPES) else [
+                self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
+        if partner != upload.partner or mission_type != upload.mission_type:
+            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, mission_type)]
         upload.last_receive_s = now_s
         if seq != upload.expected:
             upload.last_request_s = now_s
             replies = [] if seq < upload.expected else [
-                self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, MISSION)]
+                self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mission_type)]
             return [*replies, self._request(upload)]
-        item, result = decode_item(msg)
-        if item is not None and self.personality.is_px4:
-            result = px4_mission.check_item(item)
-            item = item if result == mavlink2.MAV_MISSION_ACCEPTED else None
+        item, result = self._checked(msg, mission_type)
         if item is None:
             self._upload = None
-            log.info("mission upload from %s rejected at item %d: result %d", partner, seq, result)
-            return [self._ack(partner, result, MISSION)]
+            log.info("upload (type %d) from %s rejected at item %d: result %d", mission_type, partner, seq, result)
+            return [self._ack(partner, result, mission_type)]
         upload.items.append(item)
         if upload.expected < upload.count:
             upload.last_request_s = now_s
             return [self._request(upload)]
+        return self._complete(upload)
+
+    def _checked(self, msg, mission_type: int) -> tuple[MissionItem | None, int]:
+        if mission_type != MISSION:
+            return plan_lists.check_item(msg, mission_type, self.personality)
+        item, result = decode_item(msg)
+        if item is not None and self.personality.is_px4:
+            result = px4_mission.check_item(item)
+            item = item if result == mavlink2.MAV_MISSION_ACCEPTED else None
+        return item, result
+
+    def _complete(self, upload: _Upload) -> list:
         self._upload = None
-        self._store(upload.items)
-        self._last_upload = (partner, upload.count)
-        ack = self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, MISSION)
-        if self.personality.is_px4:
-            return [ack]  # PX4 says nothing more
+        kind, partner = upload.mission_type, upload.partner
+        problem = plan_lists.check_list(upload.items, kind)
+        if problem is not None:
+            log.info("fence upload from %s refused: %s", partner, problem)
+            return [self._ack(partner, mavlink2.MAV_MISSION_ERROR, kind)]
+        self._store(upload.items, kind)
+        self._last_upload = (partner, upload.count, kind)
+        ack = self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, kind)
+        if self.personality.is_px4 or kind != MISSION:
+            return [ack]  # PX4 says nothing more; nor does ArduPilot for a fence
         return [ack, _text(mavlink2.MAV_SEVERITY_INFO, "Flight plan received")]
 
     def _on_request_list(self, msg, partner, mission_type, now_s) -> list:
-        if mission_type != MISSION:
-            return [mavlink2.MAVLink_mission_count_message(partner[0], partner[1], 0, mission_type)]
+        if mission_type != MISSION and mission_type not in plan_lists.LIST_TYPES:
+            return [self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
         if self._upload is not None:
-            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, MISSION)]
-        return [mavlink2.MAVLink_mission_count_message(partner[0], partner[1], len(self.items), MISSION)]
+            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, mission_type)]
+        count = len(self._held(mission_type))
+        return [mavlink2.MAVLink_mission_count_message(partner[0], partner[1], count, mission_type)]
 
     def _on_request(self, msg, partner, mission_type, now_s) -> list:
         seq = int(msg.seq)
-        if self._upload is not None and mission_type == MISSION:
-            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, MISSION)]
-        items = self.items if mission_type == MISSION else ()
+        if self._upload is not None and self._upload.mission_type == mission_type:
+            return [self._ack(partner, mavlink2.MAV_MISSION_DENIED, mission_type)]
+        items = self._held(mission_type) if mission_type in (MISSION, *plan_lists.LIST_TYPES) else ()
         if not 0 <= seq < len(items):
             return [self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mission_type)]
-        item, current = items[seq], seq == self.current_seq
+        item, current = items[seq], seq == self.current_seq and mission_type == MISSION
         if msg.get_type() == "MISSION_REQUEST_INT":
-            return [encode_item_int(item, partner[0], partner[1], MISSION, current=current)]
-        replies = [encode_item_float(item, partner[0], partner[1], MISSION, current=current)]
+            return [encode_item_int(item, partner[0], partner[1], mission_type, current=current)]
+        replies = [encode_item_float(item, partner[0], partner[1], mission_type, current=current)]
         if self.personality.legacy_mission_requests:
             replies.append(_text(mavlink2.MAV_SEVERITY_WARNING, "got MISSION_REQUEST; use MISSION_REQUEST_INT!"))
         return replies
 
     def _on_clear_all(self, msg, partner, mission_type, now_s) -> list:
-        if mission_type not in (MISSION, ALL_TYPES):
-            return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
-        refused = self.running and self.personality.clear_refused_while_running
+        if mission_type not in (MISSION, ALL_TYPES, *plan_lists.LIST_TYPES):
+            return [self._ack(partner, mavlink2.MAV_MISSION_UNSUPPORTED, mission_type)]
+        refused = self.running and self.personality.clear_refused_while_running and mission_type in (MISSION, ALL_TYPES)
         if self._upload is not None or refused:
             return [self._ack(partner, mavlink2.MAV_MISSION_ERROR, mission_type)]
-        self._store([])
+        for kind in (MISSION, *plan_lists.LIST_TYPES) if mission_type == ALL_TYPES else (mission_type,):
+            self._store([], kind)
         return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
 
     def _on_set_current(self, msg, partner, mission_type, now_s) -> list:
@@ -255,7 +283,7 @@ class MissionServer:
 
     def _on_ack(self, msg, partner, mission_type, now_s) -> list:
         upload = self._upload
-        if upload is not None and upload.partner == partner and mission_type == MISSION:
+        if upload is not None and upload.partner == partner and mission_type == upload.mission_type:
             log.info("mission upload from %s ended by the client (result %d)", partner, int(msg.type))
             self._upload = None
         return []

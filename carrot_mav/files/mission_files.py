@@ -24,6 +24,7 @@ __all__ = [
     "MAX_ITEMS",
     "MissionFileError",
     "detect_format",
+    "dropped_by_format",
     "dumps_plan",
     "dumps_wpl",
     "dumps_yaml",
@@ -83,8 +84,38 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     return loads_mission(_read_bytes(path), str(path))
 
 
-def save_mission(mission: Mission, path: str | os.PathLike[str]) -> None:
-    """Write a mission; the format comes from the extension (.plan, .waypoints/.txt, .yaml/.yml)."""
+_CARRIES_FENCE = frozenset({"plan"})
+"""The formats that hold a geofence and rally points."""
+
+
+def _count(number: int, name: str) -> str:
+    return f"{number} {name}{'' if number == 1 else 's'}"
+
+
+def dropped_by_format(mission: Mission, path: str | os.PathLike[str]) -> list[str]:
+    """What of ``mission`` a file named ``path`` cannot hold ([] = nothing): a ``QGC WPL``
+    file (and our YAML) has no place for a geofence or rally points."""
+    if _EXTENSIONS.get(Path(path).suffix.lower()) in _CARRIES_FENCE:
+        return []
+    dropped = []
+    fence = mission.fence
+    if fence is not None and not fence.empty:
+        zones = [_count(sum(p.inclusion == inc for p in fence.polygons), f"{kind} polygon")
+                 for inc, kind in ((True, "inclusion"), (False, "exclusion"))]
+        zones += [_count(sum(c.inclusion == inc for c in fence.circles), f"{kind} circle")
+                  for inc, kind in ((True, "inclusion"), (False, "exclusion"))]
+        shown = [zone for zone in zones if not zone.startswith("0 ")]
+        if fence.breach_return is not None:
+            shown.append("a breach return point")
+        dropped.append(f"the geofence ({', '.join(shown)})")
+    if mission.rally_points:
+        dropped.append(_count(len(mission.rally_points), "rally point"))
+    return dropped
+
+
+def save_mission(mission: Mission, path: str | os.PathLike[str]) -> list[str]:
+    """Write a mission; the format comes from the extension (.plan, .waypoints/.txt, .yaml/.yml).
+    Returns what the format could not hold (``dropped_by_format``) for the caller to say."""
     path = Path(path)
     kind = _EXTENSIONS.get(path.suffix.lower())
     if kind is None:
@@ -95,3 +126,4 @@ def save_mission(mission: Mission, path: str | os.PathLike[str]) -> None:
             stream.write(text)
     except (OSError, ValueError) as exc:
         fail(f"cannot write the file: {getattr(exc, 'strerror', None) or exc}", str(path))
+    return dropped_by_format(mission, path)

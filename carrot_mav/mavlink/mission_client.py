@@ -19,7 +19,9 @@ a duplicated item without ending its upload (timeouts still bound the transactio
 OPERATION_CANCELLED during an upload, which is the vehicle's own timeout: LinkTimeout.
 
 Which system sent a message is the link's business (it drops foreign packets);
-the client only checks the message type and mission_type. Items on the wire and the
+the client only checks the message type and mission_type. One client serves one
+mission_type (MISSION 0, FENCE 1 or RALLY 2, ``carrot_mav.mavlink.fence_items``): the
+same protocol moves all three lists, and every message it sends carries that type. Items on the wire and the
 timing are in ``carrot_mav.mavlink.mission_wire``; the client's phases and its one
 transition table are here.
 """
@@ -49,6 +51,8 @@ MISSION_MESSAGES = frozenset(
     {"MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM"}
 )
 """The message types the client reads; every other type is passed over."""
+MISSION_TYPE_LABELS = {MAV_MISSION_TYPE_MISSION: "mission", 1: "fence", 2: "rally point list"}
+"""MAV_MISSION_TYPE -> what the client's errors call that list."""
 
 
 class Phase(Enum):
@@ -82,6 +86,8 @@ class MissionClient:
         self.target_system = target_system
         self.target_component = target_component
         self.mission_type = mission_type
+        self.label = MISSION_TYPE_LABELS.get(mission_type, f"mission type {mission_type}")
+        """What the list is called in errors: "mission", "fence" or "rally point list"."""
         self.timing = timing
         self._wire = MissionMessages(
             target_system=target_system, target_component=target_component, mission_type=mission_type
@@ -167,7 +173,7 @@ class MissionClient:
             }[self.phase]
             cancel = self.phase is not Phase.CLEARING
             return self._fail(
-                LinkTimeout(f"mission {self.operation}: {what} after {self.timing.retries + 1} tries"),
+                LinkTimeout(f"{self.label} {self.operation}: {what} after {self.timing.retries + 1} tries"),
                 cancel=cancel,
             )
         self.resent += 1
@@ -179,7 +185,7 @@ class MissionClient:
         """Abandon the transaction (tell the vehicle, so it goes idle too)."""
         if self.phase not in ACTIVE:
             return []
-        return self._fail(ProtocolError(f"mission {self.operation} cancelled", remote=False), cancel=True)
+        return self._fail(ProtocolError(f"{self.label} {self.operation} cancelled", remote=False), cancel=True)
 
     # -- transitions ------------------------------------------------------------------
 
@@ -211,9 +217,9 @@ class MissionClient:
         if result == MAV_MISSION_OPERATION_CANCELLED:
             # The vehicle gave up waiting for an item (ArduPilot after 8 s of silence): a
             # link failure, not a verdict on the mission, so a timeout (which may be retried).
-            return self._fail(LinkTimeout("mission upload: the vehicle timed out and cancelled it "
+            return self._fail(LinkTimeout(f"{self.label} upload: the vehicle timed out and cancelled it "
                                           f"(last item it asked for: {self._highest_requested})"))
-        return self._fail(ProtocolError(f"vehicle rejected the mission upload: {mission_result_name(result)}"))
+        return self._fail(ProtocolError(f"vehicle rejected the {self.label} upload: {mission_result_name(result)}"))
 
     def _on_count(self, msg: Any, now_s: float) -> list[Any]:
         self._count = int(msg.count)
@@ -251,19 +257,19 @@ class MissionClient:
         if result == MAV_MISSION_ACCEPTED:
             self.ignored += 1  # stale: nothing of ours is being acknowledged
             return []
-        return self._fail(ProtocolError(f"vehicle ended the mission download: {mission_result_name(result)}"))
+        return self._fail(ProtocolError(f"vehicle ended the {self.label} download: {mission_result_name(result)}"))
 
     def _on_clear_ack(self, msg: Any, now_s: float) -> list[Any]:
         result = int(msg.type)
         if result == MAV_MISSION_ACCEPTED:
             return self._finish()
-        return self._fail(ProtocolError(f"vehicle refused to clear the mission: {mission_result_name(result)}"))
+        return self._fail(ProtocolError(f"vehicle refused to clear the {self.label}: {mission_result_name(result)}"))
 
     # -- helpers ----------------------------------------------------------------------
 
     def _begin(self, operation: str, phase: Phase) -> None:
         if self.phase in ACTIVE:
-            raise ProtocolError(f"mission {self.operation} still running", remote=False)
+            raise ProtocolError(f"{self.label} {self.operation} still running", remote=False)
         self.operation = operation
         self.phase = phase
         self.error = None

@@ -27,12 +27,13 @@ from carrot_mav.core.mission import MissionItem
 from carrot_mav.core.numbering import with_home, without_home
 from carrot_mav.mavlink.mission_client import MissionClient
 from carrot_mav.mavlink.mission_compare import PARAM_TOL, POSITION_TOL_DEG, compare_missions
-from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming
+from carrot_mav.mavlink.mission_wire import MAV_MISSION_TYPE_MISSION, SPEC_TIMING, MissionTiming
 from carrot_mav.mavlink.port import MessagePort
 from carrot_mav.mavlink.texts import TimedText
 
 __all__ = ["PARAM_TOL", "POSITION_TOL_DEG", "UploadReport", "clear_mission", "compare_missions",
-           "download_mission", "resync_mission", "run_client", "upload_and_verify", "upload_mission"]
+           "download_mission", "resync_mission", "run_client", "upload_and_verify", "upload_mission",
+           "upload_with_retries"]
 
 log = logging.getLogger(__name__)
 
@@ -60,11 +61,12 @@ class UploadReport:
         return self.accepted and self.verified
 
 
-def _client(link: MessagePort, timing: MissionTiming) -> MissionClient:
+def _client(link: MessagePort, timing: MissionTiming, mission_type: int = MAV_MISSION_TYPE_MISSION) -> MissionClient:
     if link.target_system is None:
         raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
     return MissionClient(
-        target_system=link.target_system, target_component=link.target_component, timing=timing
+        target_system=link.target_system, target_component=link.target_component, timing=timing,
+        mission_type=mission_type,
     )
 
 
@@ -92,33 +94,37 @@ def run_client(link: MessagePort, client: MissionClient, first: list[Any], *, ti
 
 def upload_mission(
     link: MessagePort, items: Sequence[MissionItem], *, timeout_s: float = 60.0,
-    timing: MissionTiming = SPEC_TIMING,
+    timing: MissionTiming = SPEC_TIMING, mission_type: int = MAV_MISSION_TYPE_MISSION,
 ) -> None:
-    """Upload ``items`` (item 0 = home); returns when the vehicle ACKed ACCEPTED.
+    """Upload ``items`` (item 0 = home in a mission; a fence or rally list, ``mission_type``
+    1 or 2, has none); returns when the vehicle ACKed ACCEPTED.
 
     Raises ProtocolError (rejected, with the MAV_MISSION_RESULT name) or LinkTimeout.
     """
-    client = _client(link, timing)
+    client = _client(link, timing, mission_type)
     run_client(link, client, client.start_upload(items, link.now()), timeout_s=timeout_s)
-    log.info("mission of %d items accepted (%d resent)", len(items), client.resent)
+    log.info("%s of %d items accepted (%d resent)", client.label, len(items), client.resent)
 
 
 def download_mission(
     link: MessagePort, *, timeout_s: float = 60.0, timing: MissionTiming = SPEC_TIMING,
-    home_item: MissionItem | None = None,
+    home_item: MissionItem | None = None, mission_type: int = MAV_MISSION_TYPE_MISSION,
 ) -> list[MissionItem]:
     """The vehicle's mission, item 0 (home) first: a vehicle without a home item (PX4) needs
-    ``home_item``, put in as item 0 (the rest renumbered one up)."""
-    client = _client(link, timing)
+    ``home_item``, put in as item 0 (the rest renumbered one up). With ``mission_type`` 1 or
+    2 its fence or rally list, as held (no home)."""
+    client = _client(link, timing, mission_type)
     run_client(link, client, client.start_download(link.now()), timeout_s=timeout_s)
     if home_item is None:
         return list(client.items)
     return list(with_home(client.items, home_item))
 
 
-def clear_mission(link: MessagePort, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING) -> None:
-    """Clear the vehicle's mission; returns when it ACKed ACCEPTED (else LinkTimeout or ProtocolError)."""
-    client = _client(link, timing)
+def clear_mission(link: MessagePort, *, timeout_s: float = 10.0, timing: MissionTiming = SPEC_TIMING,
+                  mission_type: int = MAV_MISSION_TYPE_MISSION) -> None:
+    """Clear the vehicle's mission (or its fence / rally list: ``mission_type`` 1 / 2);
+    returns when it ACKed ACCEPTED (else LinkTimeout or ProtocolError)."""
+    client = _client(link, timing, mission_type)
     run_client(link, client, client.start_clear(link.now()), timeout_s=timeout_s)
 
 
@@ -146,7 +152,7 @@ def upload_and_verify(
     """
     deadline = link.now() + timeout_s
     wire = list(items) if has_home_item else list(without_home(items))
-    _upload_with_retries(link, wire, deadline, upload_attempts, timing)
+    upload_with_retries(link, wire, deadline, upload_attempts, timing)
     last_error = None
     for attempt in range(1, read_attempts + 1):
         remaining = deadline - link.now()
@@ -170,12 +176,15 @@ def upload_and_verify(
     )
 
 
-def _upload_with_retries(
-    link: MessagePort, items: Sequence[MissionItem], deadline: float, attempts: int, timing: MissionTiming
+def upload_with_retries(
+    link: MessagePort, items: Sequence[MissionItem], deadline: float, attempts: int, timing: MissionTiming,
+    mission_type: int = MAV_MISSION_TYPE_MISSION,
 ) -> None:
+    """``upload_mission`` started again after a timeout, up to ``attempts`` in all, by ``deadline``."""
     for attempt in range(1, attempts + 1):
         try:
-            upload_mission(link, items, timeout_s=max(0.0, deadline - link.now()), timing=timing)
+            upload_mission(link, items, timeout_s=max(0.0, deadline - link.now()), timing=timing,
+                           mission_type=mission_type)
             return
         except LinkTimeout as exc:
             if attempt == attempts or link.now() >= deadline:

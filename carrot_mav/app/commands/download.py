@@ -6,6 +6,13 @@ item, its HOME_POSITION (the items after it and the DO_JUMP targets numbered one
 the files number them). Exit 0 when saved, 1 when
 the link times out, the vehicle refuses or holds no mission, 2 for a bad flag or
 output name.
+
+The vehicle's geofence and rally points (mission_type FENCE / RALLY) are read too and
+written into a `.plan` as QGroundControl writes them (``fence_items`` / ``rally_items``: the
+items read). A vehicle that cannot give them (it refuses the list, or does not answer) still
+gets its mission saved, with a warning (``warnings``). A format that cannot hold them
+(``.waypoints``, ``.txt``, our YAML) is written without them and a warning on stderr names
+what was left out (``dropped``); the exit code does not change.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import sys
 from pathlib import Path
 
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.app.commands._fence import read_fence_and_rally, warn_dropped
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.errors import LinkTimeout, MissionFileError, ProtocolError
 from carrot_mav.core.mission import Mission
@@ -40,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in EXTENSIONS:
         raise MissionFileError(f"unknown mission file extension (use {', '.join(EXTENSIONS)})", path=str(out))
-    summary = {"ok": False, "file": str(out), "connect": args.connect, "items": 0, "vehicle": None, "error": None}
+    summary = {"ok": False, "file": str(out), "connect": args.connect, "items": 0, "vehicle": None, "error": None,
+               "fence_items": None, "rally_items": None, "dropped": [], "warnings": []}
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
         home = None if vehicle.has_home_item else _vehicle_home(link, deadline)
@@ -48,13 +57,19 @@ def run(args: argparse.Namespace) -> int:
         summary.update(items=len(items), link=link.stats.as_dict())
         if len(items) <= 1:
             return _no_mission(args, summary)
-        save_mission(Mission(items=tuple(items), source=args.connect), out)
-        summary.update(ok=True)
+        fence, rally, fields = read_fence_and_rally(link, deadline - link.now())
+        summary.update(fields, link=link.stats.as_dict())
+        dropped = save_mission(Mission(items=tuple(items), source=args.connect, fence=fence, rally_points=rally), out)
+        summary.update(ok=True, dropped=dropped)
+    for warning in summary["warnings"]:
+        sys.stderr.write(f"carrot-mav download: warning: {warning}\n")
+    warn_dropped(str(out), summary["dropped"])
     if args.json:
         args.json_out.emit(summary)
     else:
         sys.stdout.write(f"{out}: {len(items)} items from system {vehicle.system_id} "
-                         f"({vehicle.autopilot.value}), item 0 = home\n")
+                         f"({vehicle.autopilot.value}), item 0 = home; fence items: {summary['fence_items']}, "
+                         f"rally points: {summary['rally_items']}\n")
     return EXIT_OK
 
 

@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, print_summary
+from carrot_mav.app.commands._fence import NOT_SENT, send_fence_and_rally, sent_text
 from carrot_mav.app.companion import Companion
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.app.profiles import resolve_profile
@@ -21,6 +22,8 @@ from carrot_mav.core.pilot import LAWS
 from carrot_mav.files.config import SCHEMA, Config, load_config
 
 log = logging.getLogger("carrot_mav.fly")
+UPLOAD_TIMEOUT_S = 60.0
+"""Time allowed for the fence and rally upload of ``fly --upload`` (the mission's own is 60 s too)."""
 
 
 def add_flight_args(parser: argparse.ArgumentParser) -> None:
@@ -159,13 +162,14 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         profile = resolve_profile(options.output, vehicle)[0]  # one it cannot fly: exit 2 before any upload
         if mission is not None:  # nor one that cannot carry the mission's altitude references
             check_altitude_references(profile, mission)
+        sent = dict(NOT_SENT)
         if upload:
-            _upload(link, vehicle, mission)
+            sent = _upload(link, vehicle, mission)
         resync = "upload" if upload else "check" if mission is None else "none"
         if mission is None:
             mission = _vehicle_mission(link, vehicle)
         companion = Companion(link, mission, config, replace(options, resync=resync))
-        summary = _fly(companion, vehicle, out_dir)
+        summary = {**_fly(companion, vehicle, out_dir), **sent}
     finally:
         signal.signal(signal.SIGTERM, previous)
         link.close()
@@ -173,9 +177,11 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
     return summary
 
 
-def _upload(link, vehicle, mission: Mission) -> None:
+def _upload(link, vehicle, mission: Mission) -> dict:
     """Upload and verify (PX4: without the home row); PX4's refusal to fly it itself (e.g.
-    no landing, MIS_TKO_LAND_REQ) is a warning: the companion flies it in OFFBOARD."""
+    no landing, MIS_TKO_LAND_REQ) is a warning: the companion flies it in OFFBOARD. Then the
+    file's fence and rally points (when it has them), verified too; the summary fields
+    (``carrot_mav.app.commands._fence``)."""
     from carrot_mav.mavlink.mission_transfer import upload_and_verify, vehicle_refusal
 
     since = link.now()
@@ -188,6 +194,11 @@ def _upload(link, vehicle, mission: Mission) -> None:
     if refusal is not None:
         log.warning("the vehicle holds the mission but will not fly it in its own mission mode (%s); "
                     "the companion flies it", refusal)
+    sent = send_fence_and_rally(link, mission, UPLOAD_TIMEOUT_S)
+    if not sent["ok"]:
+        raise ProtocolError(f"fence / rally points not verified: {sent['error'] or '; '.join(sent['mismatches'])}")
+    log.info("%s", sent_text(sent))
+    return {key: sent[key] for key in NOT_SENT}
 
 
 def _vehicle_mission(link, vehicle) -> Mission:
@@ -249,6 +260,8 @@ def report(summary: dict, json_out: JsonOutput | None, out_dir: Path | None, mis
         print_summary({"mission": mission_name, **summary})
         sys.stdout.write(f"  profile: {summary['profile']}  paused {summary['paused_s']:.1f} s  "
                          f"stop: {summary['stop_reason']}\n")
+        if summary.get("fence_items") is not None or summary.get("rally_items") is not None:
+            sys.stdout.write(f"  {sent_text(summary)}\n")
     if summary.get("stop_reason") == "internal-error":
         return EXIT_FAILED
     return EXIT_OK if summary["completed"] else EXIT_FAILED

@@ -10,6 +10,12 @@ bad file or flag. PX4 gets the mission without the file's home row (its item 0 i
 mission item) and checks it only after ACKing it: its refusal (e.g. "Mission rejected:
 Landing waypoint/pattern required." with MIS_TKO_LAND_REQ 2 and no landing) is reported
 as the vehicle's text in ``refused``, exit 1.
+
+A `.plan`'s geofence and rally points follow the mission (mission_type FENCE and RALLY, as
+QGroundControl sends them; carrot_mav.mavlink.fence_transfer), each verified by read-back
+too: ``fence_items`` / ``rally_items`` say how many items were sent (None: the file has
+none, and the vehicle's own fence / rally points are left as they were). Exit 0 needs
+every list sent to be accepted and read back the same.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import argparse
 import sys
 
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
+from carrot_mav.app.commands._fence import NOT_SENT, send_fence_and_rally, sent_text
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.mavlink.mission_transfer import upload_and_verify, vehicle_refusal
@@ -36,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.file)
     summary = {"ok": False, "file": args.file, "connect": args.connect, "items": len(mission.items),
                "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None,
-               "refused": None}
+               "refused": None, **NOT_SENT}
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
         since = link.now()
@@ -45,7 +52,13 @@ def run(args: argparse.Namespace) -> int:
         refused = None if vehicle.has_home_item or not report.accepted else vehicle_refusal(link, since)
         summary.update(ok=report.ok and refused is None, accepted=report.accepted, verified=report.verified,
                        mismatches=list(report.mismatches), read_attempts=report.read_attempts,
-                       error=report.error, refused=refused, items=report.items, link=link.stats.as_dict())
+                       error=report.error, refused=refused, items=report.items)
+        if report.ok:
+            extras = send_fence_and_rally(link, mission, deadline - link.now())
+            summary.update({key: extras[key] for key in NOT_SENT}, ok=summary["ok"] and extras["ok"],
+                           mismatches=summary["mismatches"] + extras["mismatches"],
+                           error=summary["error"] or extras["error"])
+        summary["link"] = link.stats.as_dict()
     if args.json:
         args.json_out.emit(summary)
     else:
@@ -57,13 +70,13 @@ def _print_human(summary: dict, autopilot: str) -> None:
     where = f"system {summary['vehicle']['system_id']} ({autopilot})"
     if summary["ok"]:
         sys.stdout.write(f"{summary['file']}: {summary['items']} items uploaded to {where}, "
-                         "accepted and read back identical\n")
+                         f"accepted and read back identical; {sent_text(summary)}\n")
         return
     if summary["refused"]:
         sys.stdout.write(f"{summary['file']}: {summary['items']} items uploaded to {where} and stored, but the "
                          f"vehicle refuses to fly them: {summary['refused']}\n")
         return
     sys.stdout.write(f"{summary['file']}: uploaded to {where} and accepted, but the read-back "
-                     f"{'differs' if summary['mismatches'] else 'failed'}\n")
+                     f"{'differs' if summary['mismatches'] else 'failed'}; {sent_text(summary)}\n")
     for line in summary["mismatches"] or [summary["error"]]:
         sys.stdout.write(f"  {line}\n")

@@ -204,13 +204,13 @@ def test_given_the_client_cancels_or_another_client_interferes_then_the_upload_i
     assert not server.busy and server.items == old
 
 
-def test_given_fence_and_rally_then_empty_lists_and_uploads_refused_politely():
+def test_given_fence_and_rally_then_empty_lists_whose_uploads_are_pulled_with_their_own_type():
     server = MissionServer(personality=ARDUPLANE, home=HOME)
     for kind in (M.MAV_MISSION_TYPE_FENCE, M.MAV_MISSION_TYPE_RALLY):
         count = server.handle(wire(M.MAVLink_mission_request_list_message(*TARGET, kind)), 0.0)[0]
         assert count.get_type() == "MISSION_COUNT" and count.count == 0 and count.mission_type == kind
-        ack = server.handle(wire(M.MAVLink_mission_count_message(*TARGET, 2, kind)), 0.0)[0]
-        assert ack.type == M.MAV_MISSION_UNSUPPORTED and ack.mission_type == kind
+        request = server.handle(wire(M.MAVLink_mission_count_message(*TARGET, 2, kind)), 0.0)[0]
+        assert request.get_type() == "MISSION_REQUEST" and request.seq == 0 and request.mission_type == kind
         ack = server.handle(wire(M.MAVLink_mission_count_message(*TARGET, 0, kind)), 0.0)[0]
         assert ack.type == M.MAV_MISSION_ACCEPTED
         ack = server.handle(wire(M.MAVLink_mission_clear_all_message(*TARGET, kind)), 0.0)[0]

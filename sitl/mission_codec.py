@@ -22,6 +22,7 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.mission import (
+    FRAME_CANONICAL,
     MISSION_FRAMES,
     NAV_POSITION_COMMANDS,
     Cmd,
@@ -48,6 +49,10 @@ FLOWN_PARAMS: dict[int, tuple[int, ...]] = {
     Cmd.DO_CHANGE_SPEED: (2,),
 }
 """The params (1-4) of each command that the vehicle's AUTO reads: never NaN."""
+STORED_IN_LOCATION = frozenset({16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 84, 85, 92, 94, 179, 188, 189, 191,
+                                195, 201})
+"""Commands ArduPilot stores with a location (AP_Mission::stored_in_location, plus RTL and
+DO_SET_ROI_LOCATION): the others keep no frame."""
 _INT32_MAX = 2**31 - 1
 _PARAM_ERRORS = (
     mavlink2.MAV_MISSION_INVALID_PARAM1,
@@ -129,3 +134,11 @@ def encode_item_float(item: MissionItem, target_system: int, target_component: i
         target_system, target_component, item.seq, item.frame, item.command, int(current),
         int(item.autocontinue), item.param1, item.param2, item.param3, item.param4,
         item.lat_deg, item.lon_deg, item.alt_m, mission_type)
+
+
+def arduplane_frame(item: MissionItem) -> int:
+    """The frame ArduPilot gives a mission item back in: 0 for a command it stores without a
+    location, else the frame with the _INT twins as one (5 / 6 / 11 -> 0 / 3 / 10)."""
+    if item.command not in STORED_IN_LOCATION:
+        return Frame.GLOBAL
+    return FRAME_CANONICAL.get(item.frame, item.frame)

@@ -41,17 +41,14 @@ from dataclasses import dataclass, field, replace
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.geo import GeoPoint
-from carrot_mav.core.mission import FRAME_CANONICAL, Cmd, Frame, MissionItem
+from carrot_mav.core.mission import Cmd, Frame, MissionItem
 from sitl import plan_lists, px4_mission
-from sitl.mission_codec import decode_item, encode_item_float, encode_item_int
+from sitl.mission_codec import STORED_IN_LOCATION, arduplane_frame, decode_item, encode_item_float, encode_item_int
 from sitl.personality import Personality
 
+__all__ = ["STORED_IN_LOCATION", "MissionServer"]
 log = logging.getLogger(__name__)
 
-STORED_IN_LOCATION = frozenset({16, 17, 18, 19, 20, 21, 22, 30, 31, 82, 84, 85, 92, 94, 179, 188, 189, 191,
-                                195, 201})
-"""Commands ArduPilot stores with a location (AP_Mission::stored_in_location, plus RTL and
-DO_SET_ROI_LOCATION): the others keep no frame."""
 REQUEST_TIMEOUT_S = 1.0
 UPLOAD_TIMEOUT_S = 8.0
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
@@ -114,13 +111,15 @@ class MissionServer:
     def _held(self, mission_type: int) -> tuple[MissionItem, ...]:
         return self.items if mission_type == MISSION else self.lists[mission_type]
 
-    def _store(self, items: list[MissionItem], mission_type: int = MISSION) -> None:
-        if mission_type != MISSION:
-            self.lists[mission_type] = tuple(plan_lists.stored_item(item, mission_type, self.personality)
-                                             for item in items)
-            return
+    def _keep(self, items: list[MissionItem], mission_type: int) -> None:
+        if mission_type == MISSION:
+            return self._store(items)
+        self.lists[mission_type] = tuple(plan_lists.stored_item(item, mission_type, self.personality)
+                                         for item in items)
+
+    def _store(self, items: list[MissionItem]) -> None:
         if self.personality.frameless_commands:
-            items = [replace(item, frame=_stored_frame(item)) for item in items]
+            items = [replace(item, frame=arduplane_frame(item)) for item in items]
         elif self.personality.is_px4:
             items = [px4_mission.stored_item(item) for item in items]
         self._items = tuple(replace(item, current=False) for item in items)
@@ -185,7 +184,7 @@ class MissionServer:
             return [self._ack(partner, mavlink2.MAV_MISSION_NO_SPACE, mission_type),
                     _text(mavlink2.MAV_SEVERITY_WARNING, f"Only {self.capacity} items are supported")]
         if count == 0:
-            self._store([], mission_type)
+            self._keep([], mission_type)
             self._last_upload = (partner, 0, mission_type)
             return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
         self._upload = _Upload(partner=partner, count=count, started_s=now_s, last_receive_s=now_s,
@@ -235,7 +234,7 @@ class MissionServer:
         if problem is not None:
             log.info("fence upload from %s refused: %s", partner, problem)
             return [self._ack(partner, mavlink2.MAV_MISSION_ERROR, kind)]
-        self._store(upload.items, kind)
+        self._keep(upload.items, kind)
         self._last_upload = (partner, upload.count, kind)
         ack = self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, kind)
         if self.personality.is_px4 or kind != MISSION:
@@ -272,7 +271,7 @@ class MissionServer:
         if self._upload is not None or refused:
             return [self._ack(partner, mavlink2.MAV_MISSION_ERROR, mission_type)]
         for kind in (MISSION, *plan_lists.LIST_TYPES) if mission_type == ALL_TYPES else (mission_type,):
-            self._store([], kind)
+            self._keep([], kind)
         return [self._ack(partner, mavlink2.MAV_MISSION_ACCEPTED, mission_type)]
 
     def _on_set_current(self, msg, partner, mission_type, now_s) -> list:
@@ -287,13 +286,6 @@ class MissionServer:
             log.info("mission upload from %s ended by the client (result %d)", partner, int(msg.type))
             self._upload = None
         return []
-
-
-def _stored_frame(item: MissionItem) -> int:
-    """The frame ArduPilot gives the item back in."""
-    if item.command not in STORED_IN_LOCATION:
-        return Frame.GLOBAL
-    return FRAME_CANONICAL.get(item.frame, item.frame)
 
 
 def _text(severity: int, text: str):

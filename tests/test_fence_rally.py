@@ -17,9 +17,9 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.core.errors import ProtocolError
-from carrot_mav.core.mission import GeoFence
-from carrot_mav.files.mission_files import dropped_by_format, load_mission
+from carrot_mav.core.errors import MissionFileError, ProtocolError
+from carrot_mav.core.mission import FenceCircle, GeoFence, RallyPoint
+from carrot_mav.files.mission_files import dropped_by_format, load_mission, loads_mission, save_mission
 from carrot_mav.mavlink.fence_items import (
     MISSION_TYPE_FENCE,
     MISSION_TYPE_RALLY,
@@ -257,4 +257,52 @@ def test_given_a_fenced_mission_then_each_format_says_what_it_cannot_hold():
     assert dropped_by_format(mission, "x.waypoints") == dropped_by_format(mission, "x.txt") == [
         "the geofence (1 inclusion polygon, 1 exclusion circle)", "2 rally points"]
     assert dropped_by_format(load_mission(DATA / "no_fence.plan"), "x.waypoints") == []
+    assert dropped_by_format(mission, "x.yaml") == []
     assert math.isclose(mission.fence.circles[0].radius_m, 45.5)
+
+
+def test_given_a_fenced_mission_with_a_return_point_when_written_as_yaml_then_it_reads_back_equal(tmp_path):
+    plan = load_mission(FENCED)
+    fence = GeoFence(polygons=plan.fence.polygons,
+                     circles=(*plan.fence.circles, FenceCircle(inclusion=True, lat_deg=-35.36, lon_deg=149.17,
+                                                               radius_m=2500.25)),
+                     breach_return=RallyPoint(lat_deg=-35.3622222, lon_deg=149.1644444, alt_m=60.5))
+    mission = plan.__class__(items=plan.items, fence=fence, rally_points=plan.rally_points)
+    assert save_mission(mission, tmp_path / "m.yaml") == []
+    back = load_mission(tmp_path / "m.yaml")
+    assert back.fence == fence and back.rally_points == plan.rally_points
+    assert load_mission(tmp_path / "m.yaml").items == plan.items
+
+
+YAML_BASE = "origin: {lat_deg: -35.36, lon_deg: 149.16}\nitems:\n  - {command: waypoint, lat_deg: -35.361, lon_deg: 149.163, alt_m: 80}\n"
+
+
+@pytest.mark.parametrize(("extra", "expected"), [
+    ("fence: 3\n", "m.yaml:4: fence: must be a mapping"),
+    ("fence:\n  polygon: []\n", "m.yaml:5: fence: unknown key 'polygon'"),
+    ("fence:\n  polygons:\n    - {inclusion: true, vertices: [[1, 2], [3, .nan], [5, 6]]}\n",
+     "m.yaml:6: fence.polygons[0].vertices[1]: must be [lat_deg, lon_deg]"),
+    ("fence:\n  polygons:\n    - {inclusion: true, vertices: [[1, 2], [3, 4]]}\n",
+     "m.yaml:6: fence.polygons[0]: a fence polygon needs at least 3 vertices"),
+    ("fence:\n  circles:\n    - {inclusion: false, lat_deg: 1, lon_deg: 2, radius_m: -1}\n",
+     "m.yaml:6: fence.circles[0]: a fence circle radius must be a finite number > 0 m"),
+    ("rally_points:\n  - {lat_deg: 95, lon_deg: 1, alt_m: 3}\n", "m.yaml:5: rally_points[0]: latitude must be"),
+    ("rally_points:\n  - {lat_deg: 5, lon_deg: 1}\n", "m.yaml:5: rally_points[0]: missing key 'alt_m'"),
+])
+def test_given_a_bad_yaml_fence_or_rally_point_then_refused_naming_the_key_and_line(extra, expected):
+    with pytest.raises(MissionFileError) as refused:
+        loads_mission(YAML_BASE + extra, "m.yaml")
+    assert str(refused.value).startswith(expected), str(refused.value)
+
+
+def test_given_fly_upload_then_the_fence_and_rally_points_follow_the_verified_mission(vehicle):
+    from carrot_mav.app.commands.fly import _upload
+    from carrot_mav.mavlink.link import Link
+
+    _, url = vehicle
+    link = Link.connect(url)
+    try:
+        sent = _upload(link, link.wait_heartbeat(10.0), load_mission(FENCED))
+    finally:
+        link.close()
+    assert sent == {"fence_items": 5, "fence_verified": True, "rally_items": 2, "rally_verified": True}

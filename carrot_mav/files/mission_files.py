@@ -84,7 +84,7 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     return loads_mission(_read_bytes(path), str(path))
 
 
-_CARRIES_FENCE = frozenset({"plan"})
+_CARRIES_FENCE = frozenset({"plan", "yaml"})
 """The formats that hold a geofence and rally points."""
 
 
@@ -94,7 +94,7 @@ def _count(number: int, name: str) -> str:
 
 def dropped_by_format(mission: Mission, path: str | os.PathLike[str]) -> list[str]:
     """What of ``mission`` a file named ``path`` cannot hold ([] = nothing): a ``QGC WPL``
-    file (and our YAML) has no place for a geofence or rally points."""
+    file has no place for a geofence or rally points (a `.plan` and our YAML have)."""
     if _EXTENSIONS.get(Path(path).suffix.lower()) in _CARRIES_FENCE:
         return []
     dropped = []

@@ -11,6 +11,7 @@ Top-level keys, all but ``items`` optional; any other key is an error:
   ``duration_s: number > 0``, ``config: {...}`` (config overrides, passed on untouched;
   the config loader validates them).
 - ``items: [...]``: items 1..N, see ``yaml_items``.
+- ``fence: {...}``, ``rally_points: [...]``: a geofence and rally points, see ``yaml_fence``.
 
 YAML anchors/aliases are refused (a mission does not need them, and they allow
 "billion laughs" files). The writer writes positions as lat/lon and raw params with
@@ -44,10 +45,11 @@ from carrot_mav.files.mission_common import (
     settle_items,
     unknown_home,
 )
+from carrot_mav.files.yaml_fence import fence_yaml, load_fence_yaml, load_rally_yaml
 from carrot_mav.files.yaml_items import MAX_LOCAL_M, ItemContext, decode_item
 
 _TOP_KEYS = ("origin", "start", "hold_last_leg", "first_item_is_leg_start", "duration_s", "config",
-             "items")
+             "items", "fence", "rally_points")
 _ORIGIN_KEYS = ("lat_deg", "lon_deg", "alt_m", "current")
 _START_KEYS = ("north_m", "east_m", "course_deg", "alt_m", "airspeed_m_s")
 
@@ -226,7 +228,8 @@ def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
     origin, home = _origin(document, source)
     start, options = _start(document, source), _options(document, source)
     items, notes = _items(document, source, origin, home)
-    return Mission(items=tuple(items), source=source, start=start, notes=tuple(notes), **options)
+    return Mission(items=tuple(items), source=source, start=start, notes=tuple(notes), **options,
+                   fence=load_fence_yaml(document, source), rally_points=load_rally_yaml(document, source))
 
 
 def _degrees_for(radians: float) -> float:
@@ -293,5 +296,6 @@ def dumps_yaml(mission: Mission) -> str:
     if mission.config_overrides is not None:
         document["config"] = mission.config_overrides
     document["items"] = [_item_document(item) for item in mission.items[1:]]
+    document.update(fence_yaml(mission.fence, mission.rally_points))
     body = yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=110)
     return "# carrot_mav mission (format: missions/README.md)\n" + body

@@ -306,3 +306,13 @@ def test_given_fly_upload_then_the_fence_and_rally_points_follow_the_verified_mi
     finally:
         link.close()
     assert sent == {"fence_items": 5, "fence_verified": True, "rally_items": 2, "rally_verified": True}
+
+
+def test_given_the_fence_example_in_missions_readme_then_it_loads_as_documented():
+    readme = (Path(__file__).resolve().parents[1] / "missions" / "README.md").read_text(encoding="utf-8")
+    blocks = [block.split("```", 1)[0] for block in readme.split("```yaml\n")[1:]]
+    example = next(block for block in blocks if block.startswith("fence:"))
+    mission = loads_mission(YAML_BASE + example, "readme-fence.yaml")
+    assert [p.inclusion for p in mission.fence.polygons] == [True] and len(mission.fence.polygons[0].vertices) == 3
+    assert [(c.inclusion, c.radius_m) for c in mission.fence.circles] == [(False, 45.5)]
+    assert [(p.lat_deg, p.alt_m) for p in mission.rally_points] == [(-35.3654, 50.0)]

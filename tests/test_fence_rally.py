@@ -316,3 +316,32 @@ def test_given_the_fence_example_in_missions_readme_then_it_loads_as_documented(
     assert [p.inclusion for p in mission.fence.polygons] == [True] and len(mission.fence.polygons[0].vertices) == 3
     assert [(c.inclusion, c.radius_m) for c in mission.fence.circles] == [(False, 45.5)]
     assert [(p.lat_deg, p.alt_m) for p in mission.rally_points] == [(-35.3654, 50.0)]
+
+
+class NoFenceServer(mission_server.MissionServer):
+    """A vehicle without fence or rally support: it refuses both lists (MAV_MISSION_UNSUPPORTED)."""
+
+    def handle(self, msg, now_s):
+        kind = int(getattr(msg, "mission_type", 0))
+        if kind in (MISSION_TYPE_FENCE, MISSION_TYPE_RALLY) and msg.get_type().startswith("MISSION_"):
+            return [M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                  M.MAV_MISSION_UNSUPPORTED, kind)]
+        return super().handle(msg, now_s)
+
+
+def test_given_a_vehicle_without_fence_support_then_upload_fails_naming_it_and_download_saves_with_a_warning(
+        capsys, tmp_path):
+    from tests.test_upload_download import free_udp_port, peer_with_server
+
+    server = NoFenceServer(personality=personality.GENERIC, home=HOME)
+    port = free_udp_port()
+    url = f"udpin:127.0.0.1:{port}"
+    with peer_with_server(port, server):
+        code, summary, err = run_cli(capsys, "upload", "--connect", url, str(FENCED), "--json", "--timeout-s", "10")
+        assert code == 1 and summary["verified"] is True and summary["ok"] is False
+        assert "vehicle rejected the fence upload: MAV_MISSION_UNSUPPORTED" in summary["error"]
+        code, summary, err = run_cli(capsys, "download", "--connect", url, "-o", str(tmp_path / "back.plan"),
+                                     "--json", "--timeout-s", "10")
+    assert code == 0 and summary["fence_items"] is None and summary["rally_items"] is None
+    assert "fence and rally points could not be read" in err and len(summary["warnings"]) == 1
+    assert load_mission(tmp_path / "back.plan").fence is None and len(load_mission(tmp_path / "back.plan").items) == 5

@@ -15,7 +15,9 @@ A `.plan`'s geofence and rally points follow the mission (mission_type FENCE and
 QGroundControl sends them; carrot_mav.mavlink.fence_transfer), each verified by read-back
 too: ``fence_items`` / ``rally_items`` say how many items were sent (None: the file has
 none, and the vehicle's own fence / rally points are left as they were). Exit 0 needs
-every list sent to be accepted and read back the same.
+every list sent to be accepted and read back the same; a vehicle without fence support
+refuses the list ("vehicle rejected the fence upload: MAV_MISSION_UNSUPPORTED"), exit 1,
+with the mission itself uploaded and verified. Nothing is sent after a mission that failed.
 """
 
 from __future__ import annotations

@@ -24,7 +24,9 @@ are stored. Every reply carries the mission_type it answers.
 In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploaded
 item 0 is discarded, frames 5 / 6 / 11 are stored as 0 / 3 / 10, and a command ArduPilot
 stores without a location (everything but ``STORED_IN_LOCATION``: DO_JUMP,
-DO_CHANGE_SPEED, DO_SET_SERVO, ...) is read back in frame 0 (AUTOPILOTS.md). In the px4
+DO_CHANGE_SPEED, DO_SET_SERVO, ...) is read back in frame 0 (AUTOPILOTS.md); a download
+gives back only the params ArduPlane keeps, as it keeps them, zeros elsewhere
+(``kept_params.ardupilot_read_back``), while AUTO flies the items as uploaded. In the px4
 personality items are checked and stored by PX4's rules (sitl/px4_mission.py): item 0 is
 the first mission item, and an item PX4 refuses ends the upload with its error ACK.
 
@@ -42,6 +44,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import Cmd, Frame, MissionItem
+from carrot_mav.mavlink.kept_params import ardupilot_read_back
 from sitl import plan_lists, px4_mission
 from sitl.mission_codec import STORED_IN_LOCATION, arduplane_frame, decode_item, encode_item_float, encode_item_int
 from sitl.personality import Personality
@@ -257,6 +260,8 @@ class MissionServer:
         if not 0 <= seq < len(items):
             return [self._ack(partner, mavlink2.MAV_MISSION_INVALID_SEQUENCE, mission_type)]
         item, current = items[seq], seq == self.current_seq and mission_type == MISSION
+        if self.personality.frameless_commands and mission_type == MISSION:
+            item = ardupilot_read_back(item)  # only the params ArduPlane keeps, as it keeps them
         if msg.get_type() == "MISSION_REQUEST_INT":
             return [encode_item_int(item, partner[0], partner[1], mission_type, current=current)]
         replies = [encode_item_float(item, partner[0], partner[1], mission_type, current=current)]

@@ -14,10 +14,13 @@ import sys
 from dataclasses import replace
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.kept_params import ardupilot_read_back
 from carrot_mav.mavlink.mission_compare import compare_missions, same_meaning
 from tests.sitl_helpers import ROOT, running_sitl
+from tests.telemetry_relay import RewritingProxy
 from tests.udp_proxy import free_udp_port
 
 MISSION = ROOT / "tests" / "data" / "lifecycle" / "jump_speed.waypoints"
@@ -87,3 +90,74 @@ def test_given_waypoint_frames_then_arduplane_keeps_what_they_mean(frame):
     stored = server.items
     assert stored[2].frame == 0
     assert same_meaning(replace(WP, frame=frame), stored[1])
+
+
+# ---- params by meaning: only what ArduPlane keeps (AP_Mission's packing) ----------------
+
+JUNK = ROOT / "tests" / "data" / "readback" / "junk_params.waypoints"
+
+
+def _upload(port: int, *extra: str) -> tuple[int, dict, str]:
+    done = subprocess.run(
+        [sys.executable, "-m", "carrot_mav.app.cli", "upload", str(JUNK), "--connect", f"udpin:127.0.0.1:{port}",
+         "--json", *extra], capture_output=True, text=True, timeout=90, cwd=ROOT, check=False)
+    return done.returncode, json.loads(done.stdout.strip().splitlines()[-1]), done.stderr
+
+
+def test_given_junk_in_unused_params_when_uploaded_to_arduplane_then_it_verifies_and_reads_back_zeros():
+    """Given a .waypoints mission with junk in the params ArduPlane does not keep (a
+    waypoint's hold time and yaw, DO items' spare params and x/y/z, a LOITER_TIME radius),
+    when ``upload`` sends it to the arduplane personality over UDP, then it verifies (exit 0)
+    and a download shows zeros where ArduPlane keeps nothing, the kept params as sent."""
+    port = free_udp_port()
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", personality="arduplane", speedup=20.0,
+                      duration_s=600.0) as (gcs, _):
+        code, summary, err = _upload(port)
+        held = gcs.download()
+    assert code == 0, (summary, err[-2000:])
+    assert summary["verified"] is True and summary["mismatches"] == []
+    assert held[1].params == (0.0, 0.0, 0.0, 0.0)  # hold time 5 and yaw 30 not kept on a plane
+    speed, servo, trigger, loiter, jump = held[2], held[3], held[5], held[6], held[7]
+    assert (speed.params, speed.lat_deg, speed.lon_deg, speed.alt_m) == ((0.0, 18.0, -1.0, 0.0), 0.0, 0.0, 0.0)
+    assert (servo.params, servo.alt_m) == ((9.0, 1900.0, 0.0, 0.0), 0.0)
+    assert trigger.params == (25.0, 0.0, 0.0, 0.0)
+    assert loiter.params == (30.0, 0.0, 1.0, 0.0)  # the radius is not kept, only its direction
+    assert (jump.params, jump.lat_deg) == ((1.0, 1.0, 0.0, 0.0), 0.0)
+
+
+def _servo_pwm_changed(msg):
+    if msg.get_type() != "MISSION_ITEM_INT" or msg.seq != 3:
+        return msg
+    return mavlink2.MAVLink_mission_item_int_message(  # the vehicle holds another PWM than the one sent
+        msg.target_system, msg.target_component, msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
+        msg.param1, 1100.0, msg.param3, msg.param4, msg.x, msg.y, msg.z, msg.mission_type)
+
+
+def test_given_a_used_param_that_differs_on_arduplane_then_upload_fails_naming_the_item():
+    """Given the arduplane personality behind a relay that reads item 3's DO_SET_SERVO PWM
+    back as 1100 (sent 1900), when ``upload`` verifies, then it exits 1 and names item 3."""
+    with RewritingProxy(_servo_pwm_changed, max_s=90.0) as proxy, running_sitl(
+            "--endpoint", f"udpout:127.0.0.1:{proxy.vehicle_port}", personality="arduplane", speedup=20.0,
+            duration_s=600.0):
+        code, summary, err = _upload(proxy.companion_port)
+    assert code == 1, (summary, err[-2000:])
+    assert summary["accepted"] is True and summary["verified"] is False
+    assert any(problem.startswith("item 3: sent DO_SET_SERVO") for problem in summary["mismatches"])
+    assert not any(problem.startswith(("item 1:", "item 2:", "item 5:", "item 6:", "item 7:"))
+                   for problem in summary["mismatches"])
+
+
+def test_given_arduplanes_packing_then_kept_forms_match_and_real_differences_do_not():
+    turns = MissionItem(seq=1, frame=3, command=18, param1=2.0, param3=-300.0, param4=0.5,
+                        lat_deg=WP.lat_deg, lon_deg=WP.lon_deg, alt_m=100.257)
+    held = ardupilot_read_back(turns)
+    assert (held.params, held.alt_m) == ((2.0, 0.0, -300.0, 1.0), 100.25)
+    assert same_meaning(turns, held)
+    assert not same_meaning(turns, replace(held, param1=3.0))  # another number of turns
+    assert not same_meaning(turns, replace(held, param3=300.0))  # the other direction
+    assert not same_meaning(turns, replace(held, alt_m=100.3))
+    servo = MissionItem(seq=2, frame=2, command=183, param1=9.0, param2=1900.0, param3=3.0, lat_deg=1.0)
+    assert same_meaning(servo, ardupilot_read_back(servo))
+    assert not same_meaning(servo, replace(ardupilot_read_back(servo), param1=8.0))
+    unknown = MissionItem(seq=3, frame=2, command=31000, param3=3.0)  # not in ArduPlane's table: all seven
+    assert not same_meaning(unknown, replace(unknown, param3=0.0))

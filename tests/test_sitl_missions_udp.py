@@ -1,9 +1,11 @@
 """Mission upload and download over loopback UDP for every conformance-like mission file
 (tests/data/conformance-like, read with carrot_mav.files.mission_files) and, when
 CARROT_MAV_CONFORMANCE_DIR names it, every file of the public corpus, with both item
-encodings and both personalities; and an upload abandoned half way keeps the old mission."""
+encodings and both personalities (the arduplane one gives back only the params ArduPlane
+keeps, as it keeps them); and an upload abandoned half way keeps the old mission."""
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import pytest
 
 from carrot_mav.core.mission import FRAME_CANONICAL
 from carrot_mav.files.mission_files import load_mission
+from carrot_mav.mavlink.kept_params import ardupilot_read_back
 from sitl.mission_server import STORED_IN_LOCATION
 from tests.corpus import own_files, own_name
 from tests.sitl_helpers import M, running_sitl
@@ -78,7 +81,16 @@ def _round_trip_with_legacy_items_keeping_home(path: Path, arduplane) -> None:
         back = arduplane.download(use_int=not legacy_down)
         assert (back[0].frame, back[0].command) == (0, 16)
         assert back[0].lat_deg == pytest.approx(HOME[0], abs=2e-5) and back[0].alt_m == HOME[2]
-        assert_carried(items[1:], back[1:], legacy_up=True, legacy_down=legacy_down, canonical_frames=True)
+        kept = [_as_arduplane_keeps(item) for item in items[1:]]
+        assert_carried(kept, back[1:], legacy_up=True, legacy_down=legacy_down, canonical_frames=True)
+
+
+def _as_arduplane_keeps(item):
+    """The item as ArduPlane gives it back: only the params it keeps, as it keeps them, of
+    the float32 values the wire carried (kept_params)."""
+    carried = replace(item, param1=_f32(item.param1), param2=_f32(item.param2), param3=_f32(item.param3),
+                      param4=_f32(item.param4), alt_m=_f32(item.alt_m))
+    return ardupilot_read_back(carried)
 
 
 @pytest.mark.parametrize("path", FILES, ids=own_name)

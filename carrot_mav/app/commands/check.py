@@ -15,12 +15,11 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from dataclasses import replace
 
+from carrot_mav.app.commands._notes import companion_plan, mission_notes
 from carrot_mav.core.actions import unsupported_items
 from carrot_mav.core.fence import leg_breaches, zones_on_plane
-from carrot_mav.core.geo import GeoPoint, PointNE
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.mission import TERRAIN_FRAMES, Mission, altitude_reference
 from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_common import has_location
@@ -42,14 +41,11 @@ def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.mission)
     config = load_config(args.config, mission.config_overrides, overrides_source=f"{args.mission} config")
     origin = mission_origin(mission)
-    start = mission.start
-    start_point = PointNE(north_m=start.north_m if start else 0.0, east_m=start.east_m if start else 0.0)
-    # the companion's legs: it hands the landing to the autopilot (the lab flies it instead)
-    plan = plan_legs(mission, origin, replace(config.sequencer_settings, hand_over_landing=True), start_point, 0.0)
+    plan = companion_plan(mission, config)  # the companion's legs: it hands the landing to the autopilot
     legs = plan.legs
     items = [_item_row(item) for item in mission.items]
     leg_rows = [_leg_row(leg) for leg in legs]
-    notes = [*mission.notes, *plan.notes]
+    notes = mission_notes(mission, plan.notes)
     warnings = _terrain_warnings(mission) + _fence_warnings(mission, origin, legs)
     if args.json:
         args.json_out.emit({"mission": args.mission, "valid": True, "items": items, "legs": leg_rows,

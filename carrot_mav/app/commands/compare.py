@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
+from carrot_mav.app.commands._notes import mission_notes, warn_notes
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.model import Wind
@@ -83,6 +84,7 @@ def _load(path: Path, config_path: str | None) -> Mission:
     """The mission, with its embedded config checked up front so that an error names the file."""
     mission = load_mission(path)
     load_config(config_path, mission.config_overrides, overrides_source=f"{path} config")
+    warn_notes(str(path), mission_notes(mission))
     return mission
 
 

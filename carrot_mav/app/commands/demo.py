@@ -15,7 +15,8 @@ import sys
 from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, wind_from_args
-from carrot_mav.app.commands.fly import add_flight_args, flight_config, fly_session, report
+from carrot_mav.app.commands._notes import summary_with_notes
+from carrot_mav.app.commands.fly import add_flight_args, announce_notes, flight_config, fly_session, report
 from carrot_mav.app.commands.missions import BUNDLED_MISSIONS_DIR
 from carrot_mav.app.session import FlyOptions
 from carrot_mav.files.mission_files import load_mission
@@ -74,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     if args.max_jump_repeats is None:
         args.max_jump_repeats = 1
     config = flight_config(args, mission)
+    notes = announce_notes(args.mission, mission, config)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     port = free_udp_port()
@@ -93,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         except subprocess.TimeoutExpired:
             vehicle.kill()
             vehicle.wait(timeout=5.0)
+    summary_with_notes(summary, notes)
     summary["personality"] = args.personality
     summary["wind"] = {"speed_m_s": speed, "from_deg": args.wind_from_deg}
     del from_rad

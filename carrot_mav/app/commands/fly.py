@@ -11,6 +11,7 @@ from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, print_summary
 from carrot_mav.app.commands._fence import NOT_SENT, send_fence_and_rally, sent_text
+from carrot_mav.app.commands._notes import companion_plan, mission_notes, summary_with_notes, warn_notes
 from carrot_mav.app.companion import Companion
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK, JsonOutput
 from carrot_mav.app.profiles import resolve_profile
@@ -116,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-flight-s must be > 0, got {args.max_flight_s}")
     mission = load_mission(args.mission) if args.mission else None
     config = flight_config(args, mission)
+    notes = announce_notes(args.mission, mission, config)
     key = signing_key_from_file(args.signing_key_file) if args.signing_key_file else None
     out_dir = Path(args.out) if args.out else None
     options = FlyOptions(output=config.companion.output, take_control=args.take_control,
@@ -124,8 +126,17 @@ def run(args: argparse.Namespace) -> int:
                          max_flight_s=args.max_flight_s, out_dir=out_dir,
                          status_line=sys.stderr.isatty() and not args.json)
     ids = link_ids(args, config)
-    summary = fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key, ids=ids)
+    summary = summary_with_notes(
+        fly_session(args.connect, mission, config, options, upload=args.upload, signing_key=key, ids=ids), notes)
     return report(summary, args.json_out if args.json else None, out_dir, args.mission or "vehicle mission")
+
+
+def announce_notes(source: str | None, mission: Mission | None, config: Config) -> list[str]:
+    """What ``check`` would note of the file's mission (the loader's and the companion's
+    planner's notes), logged as warnings; [] for the vehicle's mission."""
+    if mission is None or source is None:
+        return []
+    return warn_notes(source, mission_notes(mission, companion_plan(mission, config).notes))
 
 
 def link_ids(args: argparse.Namespace, config: Config) -> dict:

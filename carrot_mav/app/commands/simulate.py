@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 
 from carrot_mav.app.commands._common import UsageError, add_wind_args, print_summary, wind_from_args
+from carrot_mav.app.commands._notes import mission_notes, summary_with_notes, warn_notes
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.core.metrics import planned_shapes
 from carrot_mav.core.model import Wind
@@ -58,8 +59,7 @@ def run(args: argparse.Namespace) -> int:
         title = f"{Path(args.mission).name}: {config.guidance.law}"
         plot_track(result.trace, planned_shapes(result.legs, extend_endless=False), args.plot, title=title)
         summary["plot"] = args.plot
-    for note in result.notes:
-        log.info("%s", note)
+    summary_with_notes(summary, warn_notes(args.mission, mission_notes(mission, result.notes)))
     if args.json:
         args.json_out.emit(summary)
     else:

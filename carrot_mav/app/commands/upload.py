@@ -27,6 +27,7 @@ import sys
 
 from carrot_mav.app.commands._connect import add_link_args, json_on_failure, vehicle_link
 from carrot_mav.app.commands._fence import NOT_SENT, send_fence_and_rally, sent_text
+from carrot_mav.app.commands._notes import mission_notes, warn_notes
 from carrot_mav.app.output import EXIT_FAILED, EXIT_OK
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.mavlink.mission_transfer import upload_and_verify, vehicle_refusal
@@ -45,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     mission = load_mission(args.file)
     summary = {"ok": False, "file": args.file, "connect": args.connect, "items": len(mission.items),
                "accepted": False, "verified": False, "mismatches": [], "vehicle": None, "error": None,
-               "refused": None, **NOT_SENT}
+               "refused": None, **NOT_SENT, "notes": warn_notes(args.file, mission_notes(mission))}
     with json_on_failure(args, summary), vehicle_link(args) as (link, vehicle, deadline):
         summary["vehicle"] = vehicle.as_dict()
         since = link.now()

@@ -29,19 +29,47 @@ class ParamSpec:
     doc: str
 
 
+def sysid_spec(name: str) -> ParamSpec:
+    """The MAVLink system id parameter, by the autopilot's name for it."""
+    return ParamSpec(name=name, default=1, minimum=1, maximum=255, unit="",
+                     doc="MAVLink system id (takes effect on restart)")
+
+
+def airspeed_specs(cruise: tuple[str, float, str], low: tuple[str, float], high: tuple[str, float]
+                   ) -> tuple[ParamSpec, ...]:
+    """The cruise airspeed (name, default, doc) and the limits a speed command may ask for
+    (name, default each) [m/s]."""
+    def spec(name: str, default: float, doc: str) -> ParamSpec:
+        return ParamSpec(name=name, default=default, minimum=5.0, maximum=60.0, unit="m/s", doc=doc)
+
+    return (spec(*cruise), spec(*low, "lowest airspeed a speed command may ask for"),
+            spec(*high, "highest airspeed a speed command may ask for"))
+
+
+def loiter_radius_spec(name: str) -> ParamSpec:
+    """The default loiter radius [m], signed: negative = counter-clockwise."""
+    return ParamSpec(name=name, default=80.0, minimum=-1000.0, maximum=1000.0, unit="m",
+                     doc="loiter radius; negative = counter-clockwise")
+
+
+SIM_SPECS = (
+    ParamSpec(name="SIM_WIND_SPD", default=0.0, minimum=0.0, maximum=40.0, unit="m/s",
+              doc="simulated wind speed"),
+    ParamSpec(name="SIM_WIND_DIR", default=180.0, minimum=-360.0, maximum=360.0, unit="deg",
+              doc="direction the simulated wind blows from"),
+    ParamSpec(name="SIM_TURN_EFF", default=1.0, minimum=0.1, maximum=1.0, unit="",
+              doc="achieved / ideal coordinated turn rate (personality default)"),
+    ParamSpec(name="SIM_GPS_NOISE", default=0.0, minimum=0.0, maximum=50.0, unit="m",
+              doc="1-sigma horizontal noise added to reported positions (seeded by --seed)"),
+)
+"""This simulator's own parameters, the same in every personality."""
+
 _SPECS = (
-    ParamSpec(name="SYSID_THISMAV", default=1, minimum=1, maximum=255, unit="",
-              doc="MAVLink system id (takes effect on restart)"),
-    ParamSpec(name="AIRSPEED_CRUISE", default=22.0, minimum=5.0, maximum=60.0, unit="m/s",
-              doc="cruise airspeed"),
-    ParamSpec(name="AIRSPEED_MIN", default=12.0, minimum=5.0, maximum=60.0, unit="m/s",
-              doc="lowest airspeed a speed command may ask for"),
-    ParamSpec(name="AIRSPEED_MAX", default=32.0, minimum=5.0, maximum=60.0, unit="m/s",
-              doc="highest airspeed a speed command may ask for"),
+    sysid_spec("SYSID_THISMAV"),
+    *airspeed_specs(("AIRSPEED_CRUISE", 22.0, "cruise airspeed"), ("AIRSPEED_MIN", 12.0), ("AIRSPEED_MAX", 32.0)),
     ParamSpec(name="ROLL_LIMIT_DEG", default=45.0, minimum=5.0, maximum=80.0, unit="deg",
               doc="bank limit"),
-    ParamSpec(name="WP_LOITER_RAD", default=80.0, minimum=-1000.0, maximum=1000.0, unit="m",
-              doc="loiter radius; negative = counter-clockwise"),
+    loiter_radius_spec("WP_LOITER_RAD"),
     ParamSpec(name="WP_RADIUS", default=30.0, minimum=1.0, maximum=500.0, unit="m",
               doc="waypoint acceptance radius in AUTO"),
     ParamSpec(name="RTL_ALTITUDE", default=100.0, minimum=-1.0, maximum=5000.0, unit="m",
@@ -52,14 +80,7 @@ _SPECS = (
               doc="damping of the loiter controller"),
     ParamSpec(name="GUID_TIMEOUT", default=1.0, minimum=0.1, maximum=30.0, unit="s",
               doc="yaw-rate setpoint timeout in GUIDED (attitude setpoints: 3 s, as ArduPlane)"),
-    ParamSpec(name="SIM_WIND_SPD", default=0.0, minimum=0.0, maximum=40.0, unit="m/s",
-              doc="simulated wind speed"),
-    ParamSpec(name="SIM_WIND_DIR", default=180.0, minimum=-360.0, maximum=360.0, unit="deg",
-              doc="direction the simulated wind blows from"),
-    ParamSpec(name="SIM_TURN_EFF", default=1.0, minimum=0.1, maximum=1.0, unit="",
-              doc="achieved / ideal coordinated turn rate (personality default)"),
-    ParamSpec(name="SIM_GPS_NOISE", default=0.0, minimum=0.0, maximum=50.0, unit="m",
-              doc="1-sigma horizontal noise added to reported positions (seeded by --seed)"),
+    *SIM_SPECS,
 )
 
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in _SPECS}
@@ -165,25 +186,38 @@ class Tuning:
         return params.tuning()
 
 
-def _ardupilot_tuning(params: ParamStore) -> Tuning:
-    radius = params["WP_LOITER_RAD"]
-    rtl = params["RTL_ALTITUDE"]
+def tuning_of(params: ParamStore, names: dict[str, str], **own: float | None) -> Tuning:
+    """The ``Tuning`` of a store whose parameters behind the shared fields are ``names``
+    (field -> parameter: cruise, airspeed_min, airspeed_max, bank_deg, loiter_radius,
+    acceptance, l1_period, l1_damping); ``own`` gives the fields a personality derives
+    its own way (rtl_alt_m, yaw_rate_timeout_s, ...). The SIM_* parameters give the rest."""
+    radius = params[names["loiter_radius"]]
     return Tuning(
-        cruise_airspeed_m_s=params["AIRSPEED_CRUISE"],
-        airspeed_min_m_s=params["AIRSPEED_MIN"],
-        airspeed_max_m_s=params["AIRSPEED_MAX"],
-        bank_limit_rad=math.radians(params["ROLL_LIMIT_DEG"]),
+        cruise_airspeed_m_s=params[names["cruise"]],
+        airspeed_min_m_s=params[names["airspeed_min"]],
+        airspeed_max_m_s=params[names["airspeed_max"]],
+        bank_limit_rad=math.radians(params[names["bank_deg"]]),
         loiter_radius_m=max(abs(radius), 1.0),
         loiter_clockwise=radius >= 0.0,
-        acceptance_radius_m=params["WP_RADIUS"],
-        rtl_alt_m=None if rtl < 0.0 else rtl,
-        l1_period_s=params["NAVL1_PERIOD"],
-        l1_damping=params["NAVL1_DAMPING"],
-        yaw_rate_timeout_s=params["GUID_TIMEOUT"],
+        acceptance_radius_m=params[names["acceptance"]],
+        l1_period_s=params[names["l1_period"]],
+        l1_damping=params[names["l1_damping"]],
         wind=Wind.from_meteo(params["SIM_WIND_SPD"], math.radians(params["SIM_WIND_DIR"])),
         turn_efficiency=params["SIM_TURN_EFF"],
         gps_noise_m=params["SIM_GPS_NOISE"],
+        **own,  # type: ignore[arg-type]
     )
+
+
+_ARDUPILOT_NAMES = {"cruise": "AIRSPEED_CRUISE", "airspeed_min": "AIRSPEED_MIN", "airspeed_max": "AIRSPEED_MAX",
+                    "bank_deg": "ROLL_LIMIT_DEG", "loiter_radius": "WP_LOITER_RAD", "acceptance": "WP_RADIUS",
+                    "l1_period": "NAVL1_PERIOD", "l1_damping": "NAVL1_DAMPING"}
+
+
+def _ardupilot_tuning(params: ParamStore) -> Tuning:
+    rtl = params["RTL_ALTITUDE"]
+    return tuning_of(params, _ARDUPILOT_NAMES, rtl_alt_m=None if rtl < 0.0 else rtl,
+                     yaw_rate_timeout_s=params["GUID_TIMEOUT"])
 
 
 ARDUPILOT_TABLE = ParamTable(

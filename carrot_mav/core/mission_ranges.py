@@ -17,13 +17,20 @@ from collections.abc import Sequence
 from carrot_mav.core.mission import LOITER_COMMANDS, NAV_POSITION_COMMANDS, Cmd, MissionItem
 
 ALT_MIN_M, ALT_MAX_M = -1000.0, 100_000.0
-"""Altitudes a mission position may have [m] (any frame)."""
+"""Altitudes a mission position may have [m] (any frame: AMSL, above home or terrain)."""
 MAX_RADIUS_M = 100_000.0
-"""Largest loiter or acceptance radius [m]."""
+"""Largest loiter, acceptance or pass-by radius [m]."""
 MAX_SPEED_M_S = 300.0
 """Largest DO_CHANGE_SPEED speed [m/s]."""
 MAX_TURNS = 255.0
+"""Most NAV_LOITER_TURNS turns (ArduPilot stores at most 255)."""
 MAX_LOITER_TIME_S = 65535.0
+"""Longest NAV_LOITER_TIME [s] (ArduPilot stores whole seconds in 16 bits)."""
+
+
+def loiter_radius(item: MissionItem) -> float:
+    """A loiter command's signed radius [m] (param2 of NAV_LOITER_TO_ALT, param3 of the others)."""
+    return item.param2 if item.command == Cmd.NAV_LOITER_TO_ALT else item.param3
 
 
 def _bad(value: float, low: float, high: float) -> bool:
@@ -40,7 +47,7 @@ def _item_problem(item: MissionItem, count: int) -> str | None:
     if command == Cmd.NAV_WAYPOINT and _bad(item.param2, 0.0, MAX_RADIUS_M):
         return f"acceptance radius {item.param2!r} m is outside [0, {MAX_RADIUS_M:g}] m"
     if command in LOITER_COMMANDS:
-        radius = item.param2 if command == Cmd.NAV_LOITER_TO_ALT else item.param3
+        radius = loiter_radius(item)
         if _bad(radius, -MAX_RADIUS_M, MAX_RADIUS_M):
             return f"loiter radius {radius!r} m is beyond {MAX_RADIUS_M:g} m or not a number"
     if command == Cmd.NAV_LOITER_TURNS and _bad(item.param1, 0.0, MAX_TURNS):

@@ -29,20 +29,19 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-from carrot_mav.core.mission import Cmd, MissionItem, command_name
+from carrot_mav.core.mission import LOITER_COMMANDS, Cmd, MissionItem, command_name
+from carrot_mav.core.mission_ranges import (  # the ranges, one place: the core's
+    ALT_MAX_M,
+    ALT_MIN_M,
+    MAX_LOITER_TIME_S,
+    MAX_RADIUS_M,
+    MAX_SPEED_M_S,
+    MAX_TURNS,
+    loiter_radius,
+)
 
 FLOAT32_MAX = 3.4028234663852886e38
 """Largest finite float32: params 1-4 and z travel as float32."""
-ALT_MIN_M, ALT_MAX_M = -1000.0, 100_000.0
-"""Altitudes a mission position may have [m] (any frame: AMSL, above home or terrain)."""
-MAX_RADIUS_M = 100_000.0
-"""Largest loiter, acceptance or pass-by radius [m]."""
-MAX_SPEED_M_S = 300.0
-"""Largest DO_CHANGE_SPEED speed [m/s]."""
-MAX_TURNS = 255.0
-"""Most NAV_LOITER_TURNS turns (ArduPilot stores at most 255)."""
-MAX_LOITER_TIME_S = 65535.0
-"""Longest NAV_LOITER_TIME [s] (ArduPilot stores whole seconds in 16 bits)."""
 _INT32 = 2**31
 
 NAN_KEPT: dict[int, set[int]] = {Cmd.NAV_WAYPOINT: {4}, Cmd.NAV_LAND: {4}, Cmd.NAV_TAKEOFF: {4},
@@ -135,8 +134,8 @@ def _within(label: str, value: float, low: float, high: float, unit: str) -> str
 
 def _command_problem(item: MissionItem) -> str | None:
     command, name = item.command, command_name(item.command)
-    if command in (Cmd.NAV_LOITER_UNLIM, Cmd.NAV_LOITER_TURNS, Cmd.NAV_LOITER_TIME, Cmd.NAV_LOITER_TO_ALT):
-        radius = item.param2 if command == Cmd.NAV_LOITER_TO_ALT else item.param3
+    if command in LOITER_COMMANDS:
+        radius = loiter_radius(item)
         if abs(radius) > MAX_RADIUS_M:
             return f"{name}: loiter radius {radius!r} m is beyond {MAX_RADIUS_M:g} m"
     if command == Cmd.NAV_LOITER_TURNS:

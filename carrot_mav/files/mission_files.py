@@ -15,7 +15,8 @@ from pathlib import Path
 from carrot_mav.core.errors import MissionFileError
 from carrot_mav.core.mission import Mission
 from carrot_mav.files.mission_common import MAX_FILE_BYTES, MAX_ITEMS, decode_text, fail
-from carrot_mav.files.plan import dumps_plan, loads_plan
+from carrot_mav.files.plan import loads_plan
+from carrot_mav.files.plan_write import dumps_plan
 from carrot_mav.files.wpl import dumps_wpl, loads_wpl
 from carrot_mav.files.yaml_format import dumps_yaml, loads_yaml
 

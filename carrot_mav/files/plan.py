@@ -1,4 +1,4 @@
-"""QGroundControl ``.plan`` files (JSON).
+"""Reading QGroundControl ``.plan`` files (JSON).
 
 Read: ``mission.plannedHomePosition`` [lat, lon, alt] becomes item 0 (frame 0,
 NAV_WAYPOINT); ``mission.items`` become items 1..N in file order, with survey and
@@ -18,16 +18,11 @@ is read as a terrain-frame item (frame 10) at its planned ``Altitude`` above ter
 which is what it asks for; any other NaN position is refused. Either way a note says
 the item was planned above terrain.
 
-Write: a Plan that QGroundControl opens (fileType Plan, mission version 2, the
-mission's geoFence and rallyPoints), doJumpId = seq, DO_JUMP param1 = target seq,
-NaN -> null (only where a param may be not given; x/y/z of an item without a location
-not given -> 0, as the wire carries them).
-The WPL ``current`` flag has no place in a .plan and is not written.
+Writing a .plan: ``plan_write``.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import replace
 from typing import NoReturn
@@ -40,13 +35,11 @@ from carrot_mav.files.mission_common import (
     as_float,
     decode_text,
     fail,
-    has_location,
     make_item,
     settle_items,
-    unknown_home,
     whole,
 )
-from carrot_mav.files.plan_fence import fence_json, load_fence, load_rally, rally_json
+from carrot_mav.files.plan_fence import load_fence, load_rally
 
 _TRANSECT_TYPES = ("survey", "CorridorScan")
 _REFUSED_TYPES = {
@@ -58,7 +51,6 @@ _REFUSED_TYPES = {
     "stays with the autopilot; use plain DO_LAND_START / loiter / NAV_LAND items instead",
 }
 _ALT_MODE_CALC_ABOVE_TERRAIN = 3
-_ALT_MODE_FOR_FRAME = {0: 2, 5: 2, 3: 1, 6: 1, 10: 4, 11: 4}  # QGC AltitudeMode by MAV_FRAME
 
 
 class _Reader:
@@ -270,50 +262,3 @@ def loads_plan(data: str | bytes, source: str = "<string>") -> Mission:
                      "as QGroundControl converts them")
     return Mission(items=tuple(items), source=source, fence=load_fence(document, source),
                    rally_points=load_rally(document, source), notes=tuple(reader.notes + notes))
-
-
-def _json_number(value: float) -> float | None:
-    return None if math.isnan(value) else value
-
-
-def _item_json(item: MissionItem) -> dict:
-    xyz: tuple[float, ...] = (item.lat_deg, item.lon_deg, item.alt_m)
-    if not has_location(item):  # no location: 0 where nothing is given, as the wire carries it
-        xyz = tuple(0.0 if math.isnan(value) else value for value in xyz)
-    values = (item.param1, item.param2, item.param3, item.param4, *xyz)
-    entry = {
-        "autoContinue": bool(item.autocontinue),
-        "command": int(item.command),
-        "doJumpId": int(item.seq),
-        "frame": int(item.frame),
-        "params": [_json_number(float(v)) for v in values],
-        "type": "SimpleItem",
-    }
-    if has_location(item):
-        entry.update(AMSLAltAboveTerrain=None, Altitude=_json_number(float(item.alt_m)),
-                     AltitudeMode=_ALT_MODE_FOR_FRAME[item.frame])
-    return entry
-
-
-def dumps_plan(mission: Mission, *, firmware_type: int = 3, vehicle_type: int = 1,
-               cruise_speed_m_s: float = 15.0, hover_speed_m_s: float = 5.0) -> str:
-    """Write a Mission as a ``.plan`` (default firmware ArduPilot = 3, vehicle fixed wing = 1)."""
-    home = mission.items[0] if mission.items else unknown_home()
-    document = {
-        "fileType": "Plan",
-        "geoFence": fence_json(mission.fence),
-        "groundStation": "QGroundControl",
-        "mission": {
-            "cruiseSpeed": cruise_speed_m_s,
-            "firmwareType": firmware_type,
-            "hoverSpeed": hover_speed_m_s,
-            "items": [_item_json(item) for item in mission.items[1:]],
-            "plannedHomePosition": [_json_number(float(value)) for value in (home.lat_deg, home.lon_deg,
-                                                                            home.alt_m)],
-            "vehicleType": vehicle_type,
-            "version": 2,
-        },
-        "rallyPoints": rally_json(mission.rally_points),
-        "version": 1,
-    }
-    return json.dumps(document, indent=4, sort_keys=True, allow_nan=False) + "\n"

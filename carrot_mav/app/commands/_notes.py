@@ -15,6 +15,7 @@ import logging
 from collections.abc import Iterable
 from dataclasses import replace
 
+from carrot_mav.core.flight_metrics import SUMMARY_LIST_MAX
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.legs import Plan, plan_legs
 from carrot_mav.core.mission import Mission
@@ -48,10 +49,10 @@ def warn_notes(source: str, notes: Iterable[str]) -> list[str]:
 
 def summary_with_notes(summary: dict, notes: Iterable[str]) -> dict:
     """``summary`` whose ``notes`` list starts with ``notes`` (each once; ``notes_count``,
-    where the summary has one, counts the added ones too)."""
+    where the summary has one, counts the added ones too); at most ``SUMMARY_LIST_MAX`` listed."""
     before = list(summary.get("notes") or [])
     merged = list(dict.fromkeys([*notes, *before]))
-    summary["notes"] = merged
+    summary["notes"] = merged[:SUMMARY_LIST_MAX]
     if "notes_count" in summary:
         summary["notes_count"] = int(summary["notes_count"]) + len(merged) - len(before)
     return summary

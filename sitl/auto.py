@@ -8,8 +8,9 @@ config (gains below). A NAV_TAKEOFF where AUTO starts is flown by the vehicle it
 (``taking_off``, sitl/ground.py) before the sequencer begins at the next item; a NAV_LAND
 is the sequencer's endless landing leg, which the vehicle flies as its approach until
 the wheels touch (``finish_landing``). After the last item it orbits the last point, as
-the sequencer says (the vehicle's personality may then change to RTL), and reports
-"Mission complete" once. Pure: time comes in as an argument.
+the sequencer says (the vehicle's personality may then change to RTL or, PX4, to its
+loiter there), and the vehicle reports it once ("Mission complete"; PX4 "Mission finished,
+..."). Pure: time comes in as an argument.
 """
 
 from __future__ import annotations

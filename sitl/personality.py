@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from carrot_mav.core.modes import ArduPlaneMode
+
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Personality:
@@ -30,8 +32,10 @@ class Personality:
     home_is_item0: mission item 0 is the vehicle's home (uploaded item 0 is discarded)
     frameless_commands: commands ArduPilot stores without a location lose their frame
         (read back in frame 0, AUTOPILOTS.md); the _INT frames are stored as their twins
-    rtl_at_mission_end: AUTO changes to RTL after the last item ("Mission complete"), as
-        ArduPlane does; otherwise it orbits the last point
+    mode_at_mission_end: the mode (ArduPlane's numbers, as the vehicle's behaviours) AUTO
+        changes to after the last item, airborne: RTL (11) as ArduPlane does ("Mission
+        complete"), LOITER (12) where it is, at the last point, as PX4 does ("Mission
+        finished, loitering": AUTO.LOITER); None: it orbits the last point in AUTO
     auto_law: the law AUTO flies the stored mission with: "l1" as ArduPlane's own
         navigation (L1 with its waypoint switching), "npfg" as PX4's, "carrot" for the
         generic vehicle
@@ -54,7 +58,7 @@ class Personality:
     legacy_mission_requests: bool
     home_is_item0: bool
     frameless_commands: bool = False
-    rtl_at_mission_end: bool = False
+    mode_at_mission_end: int | None = None
     auto_law: str = "carrot"
     wp_radius_m: float = 30.0
     clear_refused_while_running: bool = False
@@ -71,6 +75,13 @@ class Personality:
     def is_px4(self) -> bool:
         """True for the ``px4`` personality."""
         return self.name == "px4"
+
+    def mission_end_text(self, *, landed: bool) -> str:
+        """What AUTO says after the last item: PX4's navigator "Mission finished, landed" /
+        "..., loitering" (mission_base.cpp), ArduPilot's "Mission complete"."""
+        if self.is_px4:
+            return "Mission finished, landed" if landed else "Mission finished, loitering"
+        return "Mission complete"
 
 
 ARDUPLANE_GUIDED_P = math.radians(50.0)
@@ -94,7 +105,7 @@ ARDUPLANE = Personality(
     legacy_mission_requests=True,
     home_is_item0=True,
     frameless_commands=True,
-    rtl_at_mission_end=True,
+    mode_at_mission_end=ArduPlaneMode.RTL,
     auto_law="l1",
     wp_radius_m=90.0,
     clear_refused_while_running=True,
@@ -112,6 +123,7 @@ PX4 = Personality(
     auto_law="npfg",
     wp_radius_m=10.0,
     first_item_seq=0,
+    mode_at_mission_end=ArduPlaneMode.LOITER,  # reported as AUTO.LOITER
 )
 
 PERSONALITIES = {p.name: p for p in (GENERIC, ARDUPLANE, PX4)}

@@ -9,6 +9,11 @@ sub). Each PX4 mode is flown by one of the vehicle's own behaviours:
     AUTO.RTL          home, then loiter (RTL)       AUTO.TAKEOFF  airborne already: loiter (LOITER)
     OFFBOARD          the setpoint stream (GUIDED, flown as sitl/px4_offboard.py says)
 
+AUTO.MISSION flies the mission's own take-off and landing as the other personalities' AUTO
+does (sitl/ground.py: on the ground it waits for arming, rolls out and climbs on the runway
+heading to the NAV_TAKEOFF's altitude; the NAV_LAND leg is its approach, flare, touchdown
+and disarm); after the last item, airborne, it says "Mission finished, loitering" and
+changes to AUTO.LOITER where it is, at the last point (PX4's navigator and commander do).
 AUTO.TAKEOFF in the air is complete at once: the heartbeat shows AUTO.LOITER. Mode
 requests are answered as PX4's commander does: ACCEPTED, or TEMPORARILY_REJECTED when the
 mode cannot run now (OFFBOARD without a live setpoint stream, AUTO.MISSION without a
@@ -100,11 +105,15 @@ class Px4Vehicle(Vehicle):
         return M.MAV_RESULT_TEMPORARILY_REJECTED
 
     def set_mode(self, mode: int) -> bool:
-        """The vehicle's own mode change (its behaviour numbers), counted for tests."""
+        """The vehicle's own mode change (its behaviour numbers), counted for tests. A finished
+        mission's AUTO.LOITER stays on the last point (PX4's loiter keeps the orbit it is on)."""
         before = self.mode
+        leg = self.runner.leg if before == AUTO and self.runner.complete else None
         ok = super().set_mode(mode)
         if ok and self.mode != before:
             self.mode_changes += 1
+        if ok and mode == LOITER and leg is not None:
+            self.centre = leg.end_point
         return ok
 
     # ---- offboard setpoints -----------------------------------------------------------

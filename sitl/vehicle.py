@@ -193,10 +193,10 @@ class Vehicle(GuidedInputs):
             for seq in (item - self.mission_seq_offset for item in self.runner.take_reached()):
                 self.events.append(ItemReached(seq=seq))
                 self._say(SEVERITY_INFO, f"Reached waypoint #{seq}")
-            if self.runner.just_completed():
-                self._say(SEVERITY_INFO, "Mission complete")
-                if self.personality.rtl_at_mission_end and not self.field.on_ground:
-                    self.set_mode(Mode.RTL)
+            if self.runner.just_completed():  # what AUTO says and does then is the personality's
+                self._say(SEVERITY_INFO, self.personality.mission_end_text(landed=self.field.on_ground))
+                if self.personality.mode_at_mission_end is not None and not self.field.on_ground:
+                    self.set_mode(self.personality.mode_at_mission_end)
 
     def _flight_step(self) -> AircraftState:
         self.follow_terrain()

@@ -65,7 +65,12 @@ def test_an_autopilot_flying_its_own_mission_lands_at_nav_land():
     assert legs[-1].line.start == legs[-2].line.end  # the approach: from the last point to the land point
 
 
-@pytest.mark.parametrize(("setting", "ardupilot", "expected"), [
-    ("auto", True, "rtl"), ("auto", False, "orbit"), ("orbit", True, "orbit"), ("rtl", False, "rtl")])
-def test_the_mission_end_follows_the_autopilot_or_the_config(setting, ardupilot, expected):
-    assert mission_end(setting, autopilot_rtl_at_end=ardupilot) == expected
+@pytest.mark.parametrize(("setting", "autopilot", "expected"), [
+    ("auto", "rtl", "rtl"), ("auto", "orbit", "orbit"), ("auto", "loiter", "loiter"), ("orbit", "rtl", "orbit"),
+    ("orbit", "loiter", "orbit"), ("rtl", "orbit", "rtl"), ("rtl", "loiter", "rtl")])
+def test_the_mission_end_follows_the_autopilot_or_the_config(setting, autopilot, expected):
+    """ArduPlane's AUTO changes to RTL after the last item, PX4's to AUTO.LOITER at the last
+    point: "auto" does as the autopilot does; "orbit" and "rtl" choose outright."""
+    assert mission_end(setting, autopilot_end=autopilot) == expected
+    with pytest.raises(ValueError, match="mission_end"):
+        mission_end("land", autopilot_end=autopilot)

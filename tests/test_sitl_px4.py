@@ -9,7 +9,7 @@ os.environ["MAVLINK20"] = "1"
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
+from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.mission import MissionItem
 from carrot_mav.core.modes import Px4AutoSubMode, Px4MainMode, px4_custom_mode, px4_modes
 from sitl.autopilot import Autopilot
@@ -266,3 +266,23 @@ def test_auto_mission_flies_item_0_first_tracks_its_legs_tightly_and_reports_wir
             break
     assert reached[:3] == [0, 1, 2]
     assert xtrack and max(xtrack) < 1.0
+
+
+def test_after_its_last_item_auto_mission_says_finished_and_loiters_at_the_last_point_in_auto_loiter():
+    """PX4's navigator loiters at the last position setpoint ("Mission finished, loitering")
+    and its commander changes a finished AUTO.MISSION to AUTO.LOITER."""
+    ap = make(MIS_TKO_LAND_REQ=0)
+    upload(ap, _items()[:4])
+    assert set_mode(ap, *MISSION) == M.MAV_RESULT_ACCEPTED
+    texts = []
+    for _ in range(400):
+        texts += [o.msg.text for o in run(ap, 0.5) if o.msg.get_type() == "STATUSTEXT"]
+        if mode(ap) != MISSION:
+            break
+    assert mode(ap) == LOITER and "Mission finished, loitering" in texts
+    last = PointNE(north_m=-800.0, east_m=0.0)
+    centre = ap.vehicle.centre
+    assert math.hypot(centre.north_m - last.north_m, centre.east_m - last.east_m) < PX4.wp_radius_m + 5.0
+    run(ap, 60.0)
+    s = ap.vehicle.state
+    assert math.hypot(s.north_m - centre.north_m, s.east_m - centre.east_m) == pytest.approx(80.0, abs=15.0)

@@ -51,19 +51,21 @@ def _to_segment(p, a, b) -> tuple[float, float]:
     return math.hypot(p[0] - (a[0] + dn * clipped / length), p[1] - (a[1] + de * clipped / length)), along
 
 
-def _fly_whole_mission(personality: str, out_dir) -> tuple[dict, dict]:
+def _fly_whole_mission(personality: str, out_dir, mission=MISSION, in_auto=lambda m: m.custom_mode == AUTO,
+                       speedup: float = 25.0) -> tuple[dict, dict]:
+    """Fly ``mission`` against ``personality`` (``in_auto``: the heartbeat of its mission mode)."""
     port = free_udp_port()
-    seen: dict = {"pictures": [], "servo10": [], "positions": [], "texts": [], "disarmed": False}
+    seen: dict = {"pictures": [], "servo10": [], "positions": [], "texts": [], "modes": [], "disarmed": False}
     with running_sitl("--on-ground", "--endpoint", f"udpout:127.0.0.1:{port}", personality=personality,
-                      speedup=25.0, duration_s=1500.0) as (gcs, _):
+                      speedup=speedup, duration_s=1500.0) as (gcs, _):
         fly = subprocess.Popen(
             [sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect", f"udpin:127.0.0.1:{port}",
-             "--mission", str(MISSION), "--upload", "--take-control", "--max-flight-s", "200", "--out",
+             "--mission", str(mission), "--upload", "--take-control", "--max-flight-s", "200", "--out",
              str(out_dir), "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
         try:
             gcs.set_rate(M.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, 10.0)
             gcs.set_rate(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 10.0)
-            gcs.wait("HEARTBEAT", lambda m: m.custom_mode == AUTO, timeout_s=60.0)  # the companion started AUTO
+            gcs.wait("HEARTBEAT", in_auto, timeout_s=60.0)  # the companion started AUTO
             assert gcs.command_long(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED  # the pilot arms
             _observe(gcs, seen, timeout_s=120.0)
             out, err = fly.communicate(timeout=60)
@@ -91,9 +93,12 @@ def _observe(gcs, seen: dict, timeout_s: float) -> None:
             seen["positions"].append((msg.time_boot_ms / 1000.0, *_local(msg.lat, msg.lon), msg.relative_alt / 1000.0))
         elif kind == "STATUSTEXT":
             seen["texts"].append(msg.text)
-        elif kind == "HEARTBEAT" and "Touchdown" in seen["texts"] and not msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED:
-            seen["disarmed"] = True
-            return
+        elif kind == "HEARTBEAT" and msg.get_srcSystem() == 1:
+            if not seen["modes"] or seen["modes"][-1][1] != msg.custom_mode:
+                seen["modes"].append((gcs.sim_time_s, msg.custom_mode))
+            if "Touchdown" in seen["texts"] and not msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED:
+                seen["disarmed"] = True
+                return
     raise AssertionError(f"the aircraft did not land and disarm; it said {seen['texts'][-8:]}")
 
 
@@ -142,7 +147,8 @@ def _check_servo(seen: dict, log) -> None:
 
 def _check_landing(seen: dict) -> None:
     assert "Landing approach" in seen["texts"] and "Touchdown" in seen["texts"] and seen["disarmed"]
-    touchdown = next(row for row in seen["positions"] if row[3] <= 0.05 and row[1] < 400.0)
+    airborne = next(i for i, row in enumerate(seen["positions"]) if row[3] > 10.0)  # not the take-off roll
+    touchdown = next(row for row in seen["positions"][airborne:] if row[3] <= 0.05)
     _, along = _to_segment(touchdown[1:3], APPROACH, LAND_POINT)
     last_leg_m = math.hypot(LAND_POINT[0] - APPROACH[0], LAND_POINT[1] - APPROACH[1])
     assert abs(along - last_leg_m) < last_leg_m / 3.0, (touchdown, along)  # near the land point

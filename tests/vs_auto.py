@@ -22,7 +22,8 @@ from tests.sitl_helpers import ROOT, running_sitl, stop_process
 from tests.udp_proxy import free_udp_port
 
 AUTO_LIMIT_S = 900.0
-"""Simulated seconds the vehicle's AUTO may take to say "Mission complete"."""
+"""Simulated seconds the vehicle's AUTO may take to say "Mission complete" (PX4: "Mission finished, ...")."""
+MISSION_END_TEXTS = ("Mission complete", "Mission finished, loitering")
 
 
 def path_rms_after_capture(north: np.ndarray, east: np.ndarray, mission, origin: GeoPoint) -> float:
@@ -35,11 +36,11 @@ def path_rms_after_capture(north: np.ndarray, east: np.ndarray, mission, origin:
 
 
 def auto_track(gcs) -> np.ndarray:
-    """(lat, lon) [deg] of every GLOBAL_POSITION_INT until the vehicle says "Mission complete"
-    (AUTO already asked for), bounded by AUTO_LIMIT_S of simulated time."""
+    """(lat, lon) [deg] of every GLOBAL_POSITION_INT until the vehicle says its mission is
+    complete (``MISSION_END_TEXTS``; AUTO already asked for), bounded by AUTO_LIMIT_S of simulated time."""
     track = []
     deadline = gcs.sim_time_s + AUTO_LIMIT_S
-    while "Mission complete" not in gcs.texts:
+    while not any(text in gcs.texts for text in MISSION_END_TEXTS):
         assert gcs.sim_time_s < deadline, "the vehicle's AUTO never completed"
         msg = gcs.wait(["GLOBAL_POSITION_INT", "STATUSTEXT"], timeout_s=10.0)
         if msg.get_type() == "GLOBAL_POSITION_INT":

@@ -44,6 +44,7 @@ from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
 from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission
+from carrot_mav.app.mission_modes import MissionModes, mission_modes_for
 from carrot_mav.app.profiles import ProfileSender, check_altitude_references, resolve_profile
 from carrot_mav.app.session import (
     RESYNC_TIMEOUT_S,
@@ -101,14 +102,13 @@ class Companion:
         self.origin: GeoPoint | None = None
         self.profile = ""
         self.sender: ProfileSender | None = None
-        self.control = ControlMode()  # PX4's OFFBOARD once the autopilot is known
+        self.control, self.modes, self._end = ControlMode(), MissionModes(px4=False, own_end="orbit"), "orbit"
         self.log_csv: Path | None = None
         self.outline: PlanOutline | None = None
         self.trusted = TrustedTelemetry(config.plausibility_limits, stale_s=config.companion.stale_timeout_s)
         self.watch = MissionWatch()
         self.watch.expect(link.state.foreign_mission_acks)
-        self.control_taken = False
-        """GUIDED was asked for or found: from here on a failure hands back (``fly``)."""
+        self.control_taken = False  # GUIDED was asked for or found: from here on a failure hands back (fly)
         self._mission_current = None
         self._paused_since: float | None = None
         self._last_sample_boot_s = -math.inf
@@ -119,7 +119,6 @@ class Companion:
         self.commands = CommandQueue(link)  # DO commands executed in place
         self.handed_over: dict | None = None  # where the aircraft went back to the autopilot
         self._start_seq = 1  # after an autopilot take-off: the item it was heading for
-        self._end = "orbit"  # after the last item (carrot_mav.core.lifecycle.mission_end)
 
     # -- set-up -------------------------------------------------------------------------
 
@@ -127,12 +126,11 @@ class Companion:
         """Pick the profile, ask for the streams, find the origin."""
         self.profile, why = resolve_profile(self.options.output, vehicle)
         log.info("output profile %s: %s", self.profile, why)
-        self.control = control_mode_for(vehicle)
+        self.control, self.modes = control_mode_for(vehicle), mission_modes_for(vehicle)
         check_altitude_references(self.profile, self.mission)
         self.choice = planning_choice(self.config, vehicle)
         self.choice = replace(self.choice, settings=replace(self.choice.settings, hand_over_landing=True))
-        self._end = mission_end(self.config.companion.mission_end,
-                                autopilot_rtl_at_end=vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT)
+        self._end = mission_end(self.config.companion.mission_end, autopilot_end=self.modes.own_end)  # last item
         request_streams(self.link, self.config.companion.rate_hz)
         self.state = "waiting for position"
         wait_until(self.link, lambda: self.trusted.update(self.link) or self.trusted.position is not None,
@@ -144,9 +142,6 @@ class Companion:
         self.sender = ProfileSender(self.profile, self.link, bank_limit_rad=gains.bank_limit_rad,
                                     accel_limit_m_s2=gains.accel_limit_m_s2, turn_rate_gain=companion.turn_rate_gain,
                                     trim_limit=companion.turn_trim_limit, origin=self.origin, course=course)
-
-    def _mode(self) -> int | None:
-        return current_mode(self.link)
 
     def wait_guided(self) -> None:
         """Ask for GUIDED (PX4: OFFBOARD) when ``take_control``, then wait (bounded) until the
@@ -161,17 +156,17 @@ class Companion:
         if self.options.take_control and self._in_control() and other is not None:
             raise ProtocolError(f"refusing to take control: the vehicle is already in {name} and another "
                                  f"controller is there ({other})")
-        if self.options.take_control and not self.control.needs_stream:  # ArduPilot: a take-off first
-            start = take_off_first(self.link, self.mission, safe_alt_m=self.config.companion.takeoff_safe_alt_m,
-                                   timeout_s=self.options.wait_guided_s)  # is the autopilot's (app/takeover.py)
-            self._start_seq = start or 1
+        if self.options.take_control:  # a take-off first is the autopilot's (app/takeover.py)
+            self._start_seq = take_off_first(self.link, self.mission, self.control, self.modes, feed=self._hold,
+                                             safe_alt_m=self.config.companion.takeoff_safe_alt_m,
+                                             timeout_s=self.options.wait_guided_s) or 1
         self.control_taken = self.options.take_control and not self._in_control()
         wait_for_control(self.link, self.control, take=self.options.take_control, feed=self._hold,
                          timeout_s=self.options.wait_guided_s)
         self.control_taken = True
 
     def _in_control(self) -> bool:
-        return self.control.in_control(self._mode())
+        return self.control.in_control(current_mode(self.link))
 
     def _hold(self) -> None:
         """One hold-course setpoint (before the law runs; PX4 needs the stream to enter OFFBOARD)."""
@@ -206,7 +201,7 @@ class Companion:
                 if self.trusted.position_age_s(self.link.now()) > stale_s or self.link.vehicle_lost:
                     self._pause("telemetry stale")
                     continue
-                mode = self._mode()  # None: not known since a restart
+                mode = current_mode(self.link)  # None: not known since a restart
                 if not self.control.in_control(mode):
                     resumable = self._pause("pilot took another mode")
                     if mode is not None and not resumable and self._mode_lost_for() >= MODE_LOSS_GRACE_S:
@@ -229,12 +224,15 @@ class Companion:
             if writer is not None:
                 writer.close()
 
-    def _finish_commands(self, timeout_s: float = 5.0) -> None:
-        """Let the DO commands already due go out and be ACKed (bounded), before the flight ends."""
+    def _finish_commands(self, timeout_s: float = 5.0, *, stream: bool = False) -> None:
+        """Let the DO commands already due go out and be ACKed (bounded), before the flight ends;
+        with ``stream`` (before a hand-over) PX4's setpoints keep going meanwhile."""
         deadline = self.link.now() + timeout_s
         while self.commands.busy and self.link.now() < deadline:
             self.link.recv(0.05)
             self.commands.service()
+            if stream and self.control.needs_stream:
+                self.sender.keep_alive()
 
     def _newest(self, msg):
         """Read whatever else is already queued: if the companion has fallen behind (a
@@ -352,9 +350,9 @@ class Companion:
         out = self.follower.step(sample)
         for action in out.actions:
             self.commands.submit(action)
-        if not self.control.needs_stream and hands_over(out, self._end):  # ArduPilot's landing or RTL from here
-            self._finish_commands()
-            self.handed_over = hand_over_step(self.link, out, self.mission)
+        if hands_over(out, self._end):  # the landing, RTL or loiter is the autopilot's from here
+            self._finish_commands(stream=True)
+            self.handed_over = hand_over_step(self.link, out, self.mission, self.modes, self._end)
             self.record.stop_reason = "hand-over failed" if "error" in self.handed_over else "handed-over"
             return True
         sent = self.sender.send(sample, out)
@@ -369,7 +367,7 @@ class Companion:
         self._status(out)
 
     def _mode_name(self) -> str:
-        return self.control.mode_name(self._mode())
+        return self.control.mode_name(current_mode(self.link))
 
     def _status(self, out) -> None:
         now = self.link.now()

@@ -9,9 +9,9 @@ end after it. The landing in between is a hand-over point (carrot_mav.core.actio
   is at least the safe height above home; it then flies from the item the autopilot was
   heading for. On the ground with no take-off item, the mission cannot start.
 - The end of a mission without a landing: ``mission_end`` "auto" does what the
-  autopilot's own mission mode does after the last item (ArduPlane: RTL; otherwise the
-  orbit of the last point), "orbit" keeps orbiting the last point, "rtl" hands the
-  aircraft to the autopilot's RTL.
+  autopilot's own mission mode does after the last item (ArduPlane: RTL; PX4: its loiter
+  at the last point, AUTO.LOITER; otherwise the orbit of the last point), "orbit" keeps
+  orbiting the last point, "rtl" hands the aircraft to the autopilot's RTL.
 
 Pure decisions on plain values: no clock, no I/O.
 """
@@ -28,6 +28,9 @@ ON_GROUND_ALT_M = 3.0
 """Below this height above home and ``ON_GROUND_SPEED_M_S`` the aircraft is on the ground."""
 ON_GROUND_SPEED_M_S = 5.0
 MISSION_ENDS = ("auto", "orbit", "rtl")
+AUTOPILOT_ENDS = ("orbit", "rtl", "loiter")
+"""What an autopilot's own mission mode does after the last item: orbit it on (the project's
+contract), change to RTL (ArduPlane), or to its loiter at the last point (PX4's AUTO.LOITER)."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -75,14 +78,15 @@ def takeoff_complete(plan: TakeoffPlan, *, current_seq: int | None, reached: boo
     return done and rel_alt_m >= plan.safe_alt_m
 
 
-def mission_end(setting: str, *, autopilot_rtl_at_end: bool) -> str:
-    """What the companion does after the last item: "orbit" or "rtl".
+def mission_end(setting: str, *, autopilot_end: str) -> str:
+    """What the companion does after the last item: "orbit" (it orbits the last point on),
+    "rtl" or "loiter" (it hands the aircraft to the autopilot's RTL or loiter).
 
-    ``autopilot_rtl_at_end``: the autopilot's own mission mode changes to RTL after the last
-    item (ArduPilot: True).
+    ``autopilot_end``: what the autopilot's own mission mode does after its last item, one of
+    ``AUTOPILOT_ENDS`` (ArduPilot "rtl", PX4 "loiter"); the setting "auto" does the same.
     """
     if setting not in MISSION_ENDS:
         raise ValueError(f"mission_end must be one of {', '.join(MISSION_ENDS)}, got {setting!r}")
-    if setting == "auto":
-        return "rtl" if autopilot_rtl_at_end else "orbit"
-    return setting
+    if autopilot_end not in AUTOPILOT_ENDS:
+        raise ValueError(f"autopilot_end must be one of {', '.join(AUTOPILOT_ENDS)}, got {autopilot_end!r}")
+    return autopilot_end if setting == "auto" else setting

@@ -201,10 +201,11 @@ class CompanionSection(_Section):
     planning_turn_efficiency: float | None = _num(
         None, "-", "(0, 1]", "turn rate the law plans with / ideal; null = by autopilot (ArduPilot 0.74, else 1)")
     takeoff_safe_alt_m: float = _num(30.0, "m", "> 0",
-                                     "after an autopilot take-off, take GUIDED only this high above home or higher")
+                                     "after an autopilot take-off, take GUIDED (PX4: OFFBOARD) only this high "
+                                     "above home or higher")
     mission_end: str = _word("auto", ("auto", "orbit", "rtl"),
                              "after the last item (no landing): auto = as the autopilot's AUTO does "
-                             "(ArduPilot: RTL, else orbit), orbit the last point, or rtl")
+                             "(ArduPilot: RTL; PX4: AUTO.LOITER; else orbit), orbit the last point, or rtl")
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -10,7 +10,14 @@ import pytest
 from carrot_mav.core.errors import MissionError
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.legs import plan_legs
-from carrot_mav.core.lifecycle import mission_end, on_ground, plan_takeoff, takeoff_complete
+from carrot_mav.core.lifecycle import (
+    first_navigation_seq,
+    last_navigation_seq,
+    mission_end,
+    on_ground,
+    plan_takeoff,
+    takeoff_complete,
+)
 from carrot_mav.core.mission import Cmd
 from tests.mission_builders import HOME, mission
 from tests.test_sequencer import SETTINGS
@@ -74,3 +81,11 @@ def test_the_mission_end_follows_the_autopilot_or_the_config(setting, autopilot,
     assert mission_end(setting, autopilot_end=autopilot) == expected
     with pytest.raises(ValueError, match="mission_end"):
         mission_end("land", autopilot_end=autopilot)
+
+
+def test_the_first_and_last_navigation_items_skip_do_commands_and_jumps():
+    m = mission((183, 0, 0, {**NOPOS, "p1": 9}), (Cmd.NAV_WAYPOINT, 500, 0), (Cmd.NAV_WAYPOINT, 500, 500),
+                (Cmd.DO_CHANGE_SPEED, 0, 0, {**NOPOS, "p2": 20}), (Cmd.DO_JUMP, 0, 0, {**NOPOS, "p1": 2}))
+    assert (first_navigation_seq(m), last_navigation_seq(m)) == (2, 3)
+    only_do = mission((Cmd.DO_CHANGE_SPEED, 0, 0, {**NOPOS, "p2": 20}))
+    assert first_navigation_seq(only_do) is None and last_navigation_seq(only_do) is None

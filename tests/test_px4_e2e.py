@@ -63,6 +63,9 @@ def test_fly_auto_on_px4_picks_course_streams_before_offboard_and_flies_the_px4_
     assert summary["legs_completed"] == summary["legs_total"]
     # the section 1-6 twice (DO_JUMP to item 1, once), then RTL: file numbering, PX4's is one lower
     assert summary["waypoints_reached"] == [1, 2, 4, 5, 6, 1, 2, 4, 5, 6, 8]
+    # the mission ends with NAV_RETURN_TO_LAUNCH: PX4's own AUTO.MISSION flies it in AUTO.RTL
+    assert summary["stop_reason"] == "handed-over" and summary["handed_over"] == {
+        "seq": 8, "command": "NAV_RETURN_TO_LAUNCH", "reason": "mission end", "mode": "AUTO.RTL"}
     log = read_flight_log(tmp_path / "flight.csv")
     assert set(log["profile"]) == {"course"} and set(log["mode"]) == {"OFFBOARD"}
     path = distance_to_path(log["north_m"], log["east_m"], shapes_from_log(log))

@@ -24,7 +24,7 @@ from carrot_mav.app.session import ControlMode, current_mode, wait_for_control
 from carrot_mav.core.actions import HandOver
 from carrot_mav.core.errors import CarrotMavError, LinkTimeout, ProtocolError
 from carrot_mav.core.follower import StepOutput
-from carrot_mav.core.lifecycle import TakeoffPlan, on_ground, plan_takeoff, takeoff_complete
+from carrot_mav.core.lifecycle import TakeoffPlan, last_navigation_seq, on_ground, plan_takeoff, takeoff_complete
 from carrot_mav.core.mission import Cmd, Mission, command_name
 
 log = logging.getLogger(__name__)
@@ -109,14 +109,19 @@ def hands_over(out: StepOutput, mission_end: str) -> bool:
 
 
 def hand_over_step(link, out: StepOutput, mission: Mission, modes: MissionModes, mission_end: str) -> dict[str, Any]:
-    """Hand over where ``out`` says (``hands_over``): its leg's point, else the mission's end
-    (the autopilot's RTL if the mission ends with NAV_RETURN_TO_LAUNCH: PX4 flies that item in
-    AUTO.RTL, not in its end-of-mission loiter)."""
+    """Hand over where ``out`` says (``hands_over``): its leg's point, else the mission's end:
+    "rtl" the autopilot's RTL (also for "loiter" when the mission ends with NAV_RETURN_TO_LAUNCH:
+    PX4 flies that item in AUTO.RTL); "loiter" the mission mode at the last navigation item,
+    whose own end after it is the loiter there (PX4: "Mission finished, loitering", AUTO.LOITER
+    on the last point; the companion's last leg may end before the point, turn anticipation)."""
     if out.hand_over is not None:
         return hand_over(link, out.hand_over, modes)
     last = mission.items[-1]
-    end = "rtl" if last.command == Cmd.NAV_RETURN_TO_LAUNCH else mission_end
-    return hand_over_end(link, last.seq, last.command, modes, end)
+    last_nav = last_navigation_seq(mission)
+    if last.command == Cmd.NAV_RETURN_TO_LAUNCH or mission_end == "rtl" or last_nav is None:
+        return hand_over_end(link, last.seq, last.command, modes, "rtl")
+    item = mission.items[last_nav]
+    return hand_over(link, HandOver(seq=item.seq, command=int(item.command), reason="mission end"), modes)
 
 
 def hand_over(link, point: HandOver, modes: MissionModes) -> dict[str, Any]:
@@ -140,8 +145,8 @@ def hand_over(link, point: HandOver, modes: MissionModes) -> dict[str, Any]:
 
 
 def hand_over_end(link, last_seq: int, last_command: int, modes: MissionModes, end: str) -> dict[str, Any]:
-    """The mission's end without a landing, as the autopilot's own mission mode ends it:
-    ``end`` "rtl" (ArduPlane's AUTO) or "loiter" (PX4's AUTO.LOITER at the last point)."""
+    """The mission's end without a landing in the autopilot's ``end`` mode ("rtl": ArduPlane's
+    AUTO changes to RTL after its last item)."""
     record: dict[str, Any] = {"seq": last_seq, "command": command_name(last_command), "reason": "mission end",
                               "mode": modes.name(end)}
     try:

@@ -48,13 +48,21 @@ def on_ground(rel_alt_m: float, ground_speed_m_s: float) -> bool:
     return rel_alt_m < ON_GROUND_ALT_M and ground_speed_m_s < ON_GROUND_SPEED_M_S
 
 
+def _navigation_seqs(mission: Mission) -> list[int]:
+    return [item.seq for item in mission.items[1:]
+            if int(item.command) not in EXECUTED and int(item.command) not in SEQUENCED and int(item.command) < 176]
+
+
 def first_navigation_seq(mission: Mission) -> int | None:
     """The seq of the first item that is not a DO command or a jump (None: there is none)."""
-    for item in mission.items[1:]:
-        command = int(item.command)
-        if command not in EXECUTED and command not in SEQUENCED and command < 176:
-            return item.seq
-    return None
+    seqs = _navigation_seqs(mission)
+    return seqs[0] if seqs else None
+
+
+def last_navigation_seq(mission: Mission) -> int | None:
+    """The seq of the last item that is not a DO command or a jump (None: there is none)."""
+    seqs = _navigation_seqs(mission)
+    return seqs[-1] if seqs else None
 
 
 def plan_takeoff(mission: Mission, *, grounded: bool, safe_alt_m: float) -> TakeoffPlan | None:
@@ -80,7 +88,8 @@ def takeoff_complete(plan: TakeoffPlan, *, current_seq: int | None, reached: boo
 
 def mission_end(setting: str, *, autopilot_end: str) -> str:
     """What the companion does after the last item: "orbit" (it orbits the last point on),
-    "rtl" or "loiter" (it hands the aircraft to the autopilot's RTL or loiter).
+    "rtl" (it hands the aircraft to the autopilot's RTL) or "loiter" (it hands it back to the
+    mission mode at the last navigation item, after which the autopilot loiters there itself).
 
     ``autopilot_end``: what the autopilot's own mission mode does after its last item, one of
     ``AUTOPILOT_ENDS`` (ArduPilot "rtl", PX4 "loiter"); the setting "auto" does the same.

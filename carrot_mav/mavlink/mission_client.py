@@ -23,17 +23,17 @@ the client only checks the message type and mission_type. One client serves one
 mission_type (MISSION 0, FENCE 1 or RALLY 2, ``carrot_mav.mavlink.fence_items``): the
 same protocol moves all three lists, and every message it sends carries that type. Items on the wire and the
 timing are in ``carrot_mav.mavlink.mission_wire``; the client's phases and its one
-transition table are here.
+transition table are here (its phases: ``carrot_mav.mavlink.mission_phases``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from enum import Enum
 from typing import Any
 
 from carrot_mav.core.errors import LinkTimeout, MissionError, ProtocolError
 from carrot_mav.core.mission import MissionItem
+from carrot_mav.mavlink.mission_phases import ACTIVE, Phase, stalled
 from carrot_mav.mavlink.mission_wire import (
     MAV_MISSION_ACCEPTED,
     MAV_MISSION_INVALID_SEQUENCE,
@@ -53,23 +53,6 @@ MISSION_MESSAGES = frozenset(
 """The message types the client reads; every other type is passed over."""
 MISSION_TYPE_LABELS = {MAV_MISSION_TYPE_MISSION: "mission", 1: "fence", 2: "rally point list"}
 """MAV_MISSION_TYPE -> what the client's errors call that list."""
-
-
-class Phase(Enum):
-    """Where the client is in its transaction (the keys of the transition table)."""
-
-    IDLE = "idle"
-    AWAIT_FIRST_REQUEST = "await_first_request"  # upload: MISSION_COUNT sent
-    UPLOADING = "uploading"  # upload: the vehicle is pulling items
-    AWAIT_COUNT = "await_count"  # download: MISSION_REQUEST_LIST sent
-    DOWNLOADING = "downloading"  # download: we are pulling items
-    CLEARING = "clearing"  # MISSION_CLEAR_ALL sent
-    DONE = "done"
-    FAILED = "failed"
-
-
-ACTIVE = frozenset({Phase.AWAIT_FIRST_REQUEST, Phase.UPLOADING, Phase.AWAIT_COUNT, Phase.DOWNLOADING, Phase.CLEARING})
-"""Phases in which a transaction is running (messages are awaited, timeouts count)."""
 
 
 class MissionClient:
@@ -164,13 +147,7 @@ class MissionClient:
             return []
         self._tries += 1
         if self._tries > self.timing.retries:
-            what = {
-                Phase.AWAIT_FIRST_REQUEST: "no MISSION_REQUEST for MISSION_COUNT",
-                Phase.UPLOADING: f"upload stalled after item {self._highest_requested}",
-                Phase.AWAIT_COUNT: "no MISSION_COUNT for MISSION_REQUEST_LIST",
-                Phase.DOWNLOADING: f"no item {len(self._received)}",
-                Phase.CLEARING: "no MISSION_ACK for MISSION_CLEAR_ALL",
-            }[self.phase]
+            what = stalled(self.phase, highest_requested=self._highest_requested, received=len(self._received))
             cancel = self.phase is not Phase.CLEARING
             return self._fail(
                 LinkTimeout(f"{self.label} {self.operation}: {what} after {self.timing.retries + 1} tries"),

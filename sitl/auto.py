@@ -11,11 +11,20 @@ the wheels touch (``finish_landing``). After the last item it orbits the last po
 the sequencer says (the vehicle's personality may then change to RTL or, PX4, to its
 loiter there), and the vehicle reports it once ("Mission complete"; PX4 "Mission finished,
 ..."). Pure: time comes in as an argument.
+
+With ``stored_forms`` (the arduplane personality) AUTO flies the mission as ArduPlane stores
+it, not as it was uploaded: each item as a download reads it back
+(``kept_params.ardupilot_read_back``: a waypoint's hold time dropped, whole seconds and
+metres, a LOITER_TIME's radius only a direction), and a loiter at its default radius (a
+LOITER_TIME always; a stored radius of 1 m or less) at the WP_LOITER_RAD in force when the
+sequencer starts, in the item's direction when counter-clockwise, else in WP_LOITER_RAD's
+(``kept_params.as_flown``, as Plane::update_loiter).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
 from carrot_mav.core.guidance import CarrotGains, Guidance, NavState
@@ -25,15 +34,17 @@ from carrot_mav.core.mission import Cmd, Mission, MissionItem
 from carrot_mav.core.model import AircraftState
 from carrot_mav.core.pilot import LawChoice, make_pilot
 from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.mavlink.kept_params import ardupilot_read_back, as_flown
 from sitl.params import Tuning
 
 
 class MissionRunner:
     """The stored mission, the current item and, while in AUTO, the sequencer."""
 
-    def __init__(self, home: GeoPoint, *, law: str = "carrot") -> None:
+    def __init__(self, home: GeoPoint, *, law: str = "carrot", stored_forms: bool = False) -> None:
         self.home = home
         self.law = law
+        self.stored_forms = stored_forms  # fly the items as ArduPlane stores them (module docstring)
         self._steer = None
         self.mission: Mission | None = None
         self.current_seq = 1
@@ -157,7 +168,8 @@ class MissionRunner:
             choice = LawChoice(law=self.law, gains=_gains(tuning), settings=settings,
                                l1=L1Params(period_s=tuning.l1_period_s, damping=tuning.l1_damping, xtrack_i_gain=0.02,
                                            wp_radius_m=tuning.acceptance_radius_m, bank_limit_rad=bank))
-            self.sequencer, self._steer = make_pilot(self._flown, self.home, choice, start=position,
+            flown = stored_mission(self._flown, tuning) if self.stored_forms else self._flown
+            self.sequencer, self._steer = make_pilot(flown, self.home, choice, start=position,
                                                      start_seq=self._start_seq,
                                                      start_alt_m=state.alt_m)
         leg = self.sequencer.update(position, state.alt_m, time_s, state.ground_speed_m_s(wind))
@@ -213,6 +225,12 @@ class MissionRunner:
             self._complete_reported = True
             return True
         return False
+
+
+def stored_mission(mission: Mission, tuning: Tuning) -> Mission:
+    """``mission`` as ArduPlane stores and flies it, with the tuning's WP_LOITER_RAD (module docstring)."""
+    radius = tuning.loiter_radius_m if tuning.loiter_clockwise else -tuning.loiter_radius_m
+    return replace(mission, items=tuple(as_flown(ardupilot_read_back(item), radius) for item in mission.items))
 
 
 def _gains(tuning: Tuning) -> CarrotGains:

@@ -25,8 +25,8 @@ In the arduplane personality item 0 is the vehicle's home (frame 0, AMSL), uploa
 item 0 is discarded, frames 5 / 6 / 11 are stored as 0 / 3 / 10, and a command ArduPilot
 stores without a location (everything but ``STORED_IN_LOCATION``: DO_JUMP,
 DO_CHANGE_SPEED, DO_SET_SERVO, ...) is read back in frame 0 (AUTOPILOTS.md); a download
-gives back only the params ArduPlane keeps, as it keeps them, zeros elsewhere
-(``kept_params.ardupilot_read_back``), while AUTO flies the items as uploaded. In the px4
+gives back only the params ArduPlane keeps, as it keeps them, zeros elsewhere, and
+autocontinue 1 (``kept_params.ardupilot_read_back``); AUTO flies those forms (sitl/auto.py). In the px4
 personality items are checked and stored by PX4's rules (sitl/px4_mission.py): item 0 is
 the first mission item, and an item PX4 refuses ends the upload with its error ACK.
 

@@ -86,7 +86,7 @@ class Vehicle(GuidedInputs):
         self.heading_hold: HeadingHold | None = None
         self.guided_speed_m_s: float | None = None
         self.speed_override_m_s: float | None = None
-        self.runner = MissionRunner(home, law=personality.auto_law)
+        self.runner = MissionRunner(home, law=personality.auto_law, stored_forms=personality.frameless_commands)
         self._geo_cache: tuple[int, float, float] | None = None
 
     # ---- queries -------------------------------------------------------------------

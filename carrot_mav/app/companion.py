@@ -43,7 +43,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from carrot_mav.app.flight_record import FlightRecord, flight_summary, log_row, status_text
-from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission
+from carrot_mav.app.mission_guard import listen_for_controllers, other_controller, reread_mission, resync_after_restart
 from carrot_mav.app.mission_modes import MissionModes, mission_modes_for
 from carrot_mav.app.profiles import ProfileSender, check_altitude_references, resolve_profile
 from carrot_mav.app.session import (
@@ -72,7 +72,6 @@ from carrot_mav.files.config import Config, law_choice
 from carrot_mav.files.flightlog import FlightLogWriter
 from carrot_mav.mavlink import telemetry
 from carrot_mav.mavlink.do_commands import CommandQueue
-from carrot_mav.mavlink.mission_transfer import resync_mission
 
 log = logging.getLogger(__name__)
 
@@ -307,8 +306,8 @@ class Companion:
         vehicle = self.link.vehicle
         keeps_home = vehicle is not None and vehicle.keeps_own_home
         has_home_item = vehicle is None or vehicle.has_home_item
-        if resync_mission(self.link, self.mission.items, self.options.resync, keeps_home=keeps_home,
-                          timeout_s=RESYNC_TIMEOUT_S, has_home_item=has_home_item):
+        if resync_after_restart(self.link, self.mission, self.options.resync, keeps_home=keeps_home,
+                                timeout_s=RESYNC_TIMEOUT_S, has_home_item=has_home_item):
             self.resyncs += 1
         self.watch.expect(self.link.state.foreign_mission_acks)
 
@@ -326,7 +325,7 @@ class Companion:
         self._pause("mission changed")
         log.warning("the vehicle's mission changed (not by this companion): reading it again")
         vehicle = self.link.vehicle
-        outcome = reread_mission(self.link, self.mission.items, self.options.resync,
+        outcome = reread_mission(self.link, self.mission, self.options.resync,
                                  keeps_home=vehicle is not None and vehicle.keeps_own_home,
                                  timeout_s=RESYNC_TIMEOUT_S, has_home_item=vehicle is None or vehicle.has_home_item)
         self.watch.expect(self.link.state.foreign_mission_acks)

@@ -12,16 +12,26 @@ opening its port when the upload is quick).
 the vehicle's mission changed: read it again; the flight goes on if it is still the one
 flown, or (when the companion uploaded it, resync "upload") once it is uploaded again and
 verified; otherwise it is no longer the vehicle's mission and the flight ends.
+``resync_after_restart`` is what it does when the vehicle restarted: make sure it still holds
+the mission (uploaded again when the companion uploaded it) and, when the companion uploaded
+them, the fence and rally points too. Both compare what the vehicle holds with the mission's
+items as the vehicle holds them (``stored_forms.held_items``), not as they are flown.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Sequence
 
+from carrot_mav.app.stored_forms import held_items
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
-from carrot_mav.core.mission import MissionItem
-from carrot_mav.mavlink.mission_transfer import compare_missions, download_mission, upload_and_verify
+from carrot_mav.core.mission import Mission
+from carrot_mav.mavlink.fence_transfer import resync_fence_and_rally
+from carrot_mav.mavlink.mission_transfer import (
+    compare_missions,
+    download_mission,
+    resync_mission,
+    upload_and_verify,
+)
 
 log = logging.getLogger(__name__)
 
@@ -46,12 +56,14 @@ def other_controller(link, now_s: float, recent_s: float = CONTROLLER_RECENT_S) 
     return ", ".join(f"system {s} component {c}" for s, c in sorted(heard))
 
 
-def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_home: bool,
+def reread_mission(link, mission: Mission, resync: str, *, keeps_home: bool,
                    timeout_s: float = 30.0, has_home_item: bool = True) -> str:
     """Read the vehicle's mission again after it changed under the companion: "same" (it
-    still holds ``items``), "uploaded" (``items`` uploaded again and verified) or "lost" (the
-    flight cannot go on with ``items``; see the module docstring). Never raises for the link.
-    ``items`` are home-first; ``has_home_item`` False: the vehicle numbers without home (PX4)."""
+    still holds ``mission``), "uploaded" (``mission`` uploaded again and verified) or "lost"
+    (the flight cannot go on with it; see the module docstring). Never raises for the link.
+    Its items (as the vehicle holds them) are home-first; ``has_home_item`` False: the
+    vehicle numbers without home (PX4)."""
+    items = held_items(mission)
     try:
         held = download_mission(link, timeout_s=timeout_s, home_item=None if has_home_item else items[0])
     except (LinkTimeout, ProtocolError) as exc:
@@ -74,3 +86,17 @@ def reread_mission(link, items: Sequence[MissionItem], resync: str, *, keeps_hom
         return "lost"
     log.warning("the companion's mission uploaded again and verified (%d items): following on", report.items)
     return "uploaded"
+
+
+def resync_after_restart(link, mission: Mission, resync: str, *, keeps_home: bool, timeout_s: float,
+                         has_home_item: bool = True) -> bool:
+    """After a vehicle restart: the mission (``mission_transfer.resync_mission``, with the items
+    as the vehicle holds them), then, when the companion uploaded it (resync "upload"), the
+    mission's fence and rally points, each uploaded again if the vehicle lost it. True when
+    the mission was uploaded again. Never raises for the link."""
+    deadline = link.now() + timeout_s
+    uploaded = resync_mission(link, held_items(mission), resync, keeps_home=keeps_home, timeout_s=timeout_s,
+                              has_home_item=has_home_item)
+    if resync == "upload":
+        resync_fence_and_rally(link, mission, timeout_s=max(1.0, deadline - link.now()))
+    return uploaded

@@ -4,7 +4,9 @@ them: the mission protocol with mission_type FENCE (1) and RALLY (2), items from
 
 ``upload_fence_and_rally`` sends each list the mission has (a mission without a fence leaves
 the vehicle's fence as it is, and the same for rally points: nothing is cleared), then reads
-it back and compares it by meaning; ``download_fence_and_rally`` reads both lists. Each list
+it back and compares it by meaning; ``download_fence_and_rally`` reads both lists;
+``resync_fence_and_rally`` (after a vehicle restart) uploads again each list the mission
+has that the vehicle no longer holds. Each list
 is its own transaction, so a vehicle that refuses a fence (or times out in the middle of
 one) keeps the fence it had (ArduPilot writes a fence only once the last item has come).
 """
@@ -30,7 +32,7 @@ from carrot_mav.mavlink.mission_transfer import download_mission, upload_with_re
 from carrot_mav.mavlink.mission_wire import SPEC_TIMING, MissionTiming
 from carrot_mav.mavlink.port import MessagePort
 
-__all__ = ["ListReport", "download_fence_and_rally", "upload_fence_and_rally"]
+__all__ = ["ListReport", "download_fence_and_rally", "resync_fence_and_rally", "upload_fence_and_rally"]
 
 log = logging.getLogger(__name__)
 
@@ -77,16 +79,56 @@ def upload_fence_and_rally(
     (none for a list the mission does not have). A rejection (ProtocolError) or a timeout
     (LinkTimeout) of an upload propagates, as for the mission; all within ``timeout_s``."""
     deadline = link.now() + timeout_s
+    reports = []
+    for kind, items, mission_type in _lists(mission):
+        report = _upload_list(link, kind, items, mission_type, deadline, upload_attempts=upload_attempts,
+                              read_attempts=read_attempts, timing=timing)
+        log.info("%s of %d items uploaded, %s", kind, report.items, "verified" if report.verified else "NOT verified")
+        reports.append(report)
+    return reports
+
+
+def _lists(mission: Mission) -> list[tuple[str, tuple, int]]:
+    """(kind, items, mission_type) of each list the mission has: its fence, its rally points."""
     lists = []
     if mission.fence is not None and not mission.fence.empty:
         lists.append(("fence", fence_items(mission.fence), MISSION_TYPE_FENCE))
     if mission.rally_points:
         lists.append(("rally", rally_items(mission.rally_points), MISSION_TYPE_RALLY))
+    return lists
+
+
+def resync_fence_and_rally(
+    link: MessagePort, mission: Mission, *, timeout_s: float = 30.0, timing: MissionTiming = SPEC_TIMING,
+) -> list[ListReport]:
+    """After a vehicle restart, make sure it holds the mission's fence and rally points again:
+    each list is read back and, when it differs (or cannot be read), uploaded and verified
+    again. One report per list uploaded again. Never raises for a link or protocol failure:
+    it is logged, and the flight goes on. All within ``timeout_s``."""
+    deadline = link.now() + timeout_s
     reports = []
-    for kind, items, mission_type in lists:
-        report = _upload_list(link, kind, items, mission_type, deadline, upload_attempts=upload_attempts,
-                              read_attempts=read_attempts, timing=timing)
-        log.info("%s of %d items uploaded, %s", kind, report.items, "verified" if report.verified else "NOT verified")
+    for kind, items, mission_type in _lists(mission):
+        compare = compare_fence if mission_type == MISSION_TYPE_FENCE else compare_rally
+        try:
+            held = download_mission(link, timeout_s=max(0.0, deadline - link.now()), timing=timing,
+                                    mission_type=mission_type)
+        except (LinkTimeout, ProtocolError) as exc:
+            log.warning("could not read the %s back after the restart: %s", kind, exc)
+            held = None
+        if held is not None and not compare(items, held):
+            log.info("the vehicle still holds the %s", kind)
+            continue
+        log.warning("the vehicle does not hold the %s any more: uploading it again", kind)
+        try:
+            report = _upload_list(link, kind, items, mission_type, deadline, upload_attempts=2, read_attempts=2,
+                                  timing=timing)
+        except (LinkTimeout, ProtocolError) as exc:
+            log.error("%s re-upload failed: %s", kind, exc)
+            continue
+        if report.verified:
+            log.info("%s uploaded again and verified (%d items)", kind, report.items)
+        else:
+            log.error("%s re-upload not verified: %s", kind, report.error or "; ".join(report.mismatches))
         reports.append(report)
     return reports
 

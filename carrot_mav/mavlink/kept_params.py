@@ -126,10 +126,55 @@ def centimetres(alt_m: float) -> float:
 
 def ardupilot_read_back(item: MissionItem) -> MissionItem:
     """``item`` as ArduPlane gives it back: only the kept params, as they are kept (zeros
-    elsewhere); a location's altitude in whole centimetres. The frame is the caller's."""
+    elsewhere); a location's altitude in whole centimetres; autocontinue 1 (it is not
+    stored). The frame is the caller's."""
     letters = kept(item.command)
     p1, p2, p3, p4, x, y, z = (stored_value(letter, value) for letter, value in
                                zip(letters, (*item.params, item.lat_deg, item.lon_deg, item.alt_m)))
     if letters[6] == "L":
         z = centimetres(item.alt_m)
-    return replace(item, param1=p1, param2=p2, param3=p3, param4=p4, lat_deg=x, lon_deg=y, alt_m=z)
+    return replace(item, param1=p1, param2=p2, param3=p3, param4=p4, lat_deg=x, lon_deg=y, alt_m=z,
+                   autocontinue=True)
+
+
+LOITER_RADIUS_DEFAULT_M = 60.0
+"""The radius ArduPlane loiters at when WP_LOITER_RAD is itself within 1 m of 0 (its
+config.h LOITER_RADIUS_DEFAULT) [m]."""
+_RADIUS_PARAM = {17: 3, 18: 3, 19: 3, 31: 2}  # loiter command -> the param (1-4) holding its radius
+
+
+def uses_default_radius(item: MissionItem) -> bool:
+    """True when ArduPlane flies the stored loiter ``item`` at its default radius (from
+    WP_LOITER_RAD): a LOITER_TIME (it keeps no radius), or a stored radius of 1 m or less
+    (or NaN). False for a command that is no loiter."""
+    number = _RADIUS_PARAM.get(int(item.command))
+    return number is not None and (item.command == 19 or not abs(item.params[number - 1]) > 1.0)
+
+
+def flown_loiter_radius(item: MissionItem, wp_loiter_rad_m: float) -> float | None:
+    """The signed radius [m] (negative = counter-clockwise) ArduPlane's AUTO flies a stored
+    loiter item at, given the vehicle's WP_LOITER_RAD; None for a command that is no loiter.
+
+    As Plane::update_loiter: at the default radius (``uses_default_radius``) it flies
+    |WP_LOITER_RAD| (``LOITER_RADIUS_DEFAULT_M`` when that is within 1 m of 0),
+    counter-clockwise when the item says so, else in WP_LOITER_RAD's direction; otherwise
+    the stored radius in the item's direction. ``item`` is in its stored form
+    (``ardupilot_read_back``)."""
+    number = _RADIUS_PARAM.get(int(item.command))
+    if number is None:
+        return None
+    stored = item.params[number - 1]
+    counter = stored < 0.0  # NaN: no direction given (ArduPilot stores it clockwise)
+    if not uses_default_radius(item):
+        return -abs(stored) if counter else abs(stored)
+    radius = abs(wp_loiter_rad_m) if abs(wp_loiter_rad_m) > 1.0 else LOITER_RADIUS_DEFAULT_M
+    return -radius if counter or wp_loiter_rad_m < 0.0 else radius
+
+
+def as_flown(item: MissionItem, wp_loiter_rad_m: float) -> MissionItem:
+    """The stored ``item`` with its loiter radius as ArduPlane flies it (``flown_loiter_radius``),
+    so that a planner reading the radius param flies what the vehicle would; other items as they are."""
+    radius = flown_loiter_radius(item, wp_loiter_rad_m)
+    if radius is None:
+        return item
+    return replace(item, param2=radius) if _RADIUS_PARAM[int(item.command)] == 2 else replace(item, param3=radius)

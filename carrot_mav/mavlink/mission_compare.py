@@ -17,7 +17,9 @@ for a command it does not list): a vehicle may read the others back as 0. A kept
 matches when the vehicle holds it as sent, or as ArduPlane keeps it (a whole number, a
 direction only: ``kept_params.ardupilot_read_back``). A parameter sent as NaN ("not given")
 matches whatever the vehicle holds. Item 0 is not
-compared when the vehicle keeps its own home there (ArduPilot). The sent items are
+compared when the vehicle keeps its own home there (ArduPilot), and nor is autocontinue:
+ArduPilot does not store it and reads every item back with autocontinue 1
+(AP_Mission::mission_cmd_to_mavlink_int). The sent items are
 compared in their wire form (``mission_wire.wire_form``).
 """
 
@@ -66,9 +68,10 @@ def _param_matches(sent: float, kept_form: float, held: float) -> bool:
     return _close(sent, held, _float32_tol(sent)) or _close(kept_form, held, _float32_tol(kept_form))
 
 
-def same_meaning(sent: MissionItem, held: MissionItem) -> bool:
-    """True when ``held`` (read back) means what ``sent`` (in its wire form) means."""
-    if sent.command != held.command or sent.autocontinue != held.autocontinue:
+def same_meaning(sent: MissionItem, held: MissionItem, *, keeps_autocontinue: bool = True) -> bool:
+    """True when ``held`` (read back) means what ``sent`` (in its wire form) means; the
+    autocontinue flags are compared only when the vehicle ``keeps_autocontinue``."""
+    if sent.command != held.command or (keeps_autocontinue and sent.autocontinue != held.autocontinue):
         return False
     located = has_location(sent)
     letters = kept(sent.command)[:4] if located else kept(sent.command)
@@ -93,7 +96,8 @@ def _describe(item: MissionItem) -> str:
 def compare_missions(
     sent: Sequence[MissionItem], got: Sequence[MissionItem], *, keeps_home: bool
 ) -> list[str]:
-    """Differences between what was sent and what the vehicle holds ([] = they mean the same)."""
+    """Differences between what was sent and what the vehicle holds ([] = they mean the same).
+    ``keeps_home``: the vehicle is an ArduPilot (its home at item 0, autocontinue not kept)."""
     problems = []
     if len(sent) != len(got):
         problems.append(f"vehicle holds {len(got)} items, {len(sent)} were sent")
@@ -101,6 +105,6 @@ def compare_missions(
         if mine.seq == 0 and keeps_home:
             continue
         expected = wire_form(mine)
-        if not same_meaning(expected, theirs):
+        if not same_meaning(expected, theirs, keeps_autocontinue=not keeps_home):
             problems.append(f"item {mine.seq}: sent {_describe(expected)}; vehicle has {_describe(theirs)}")
     return problems

@@ -177,10 +177,13 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         if upload:
             sent = _upload(link, vehicle, mission)
         resync = "upload" if upload else "check" if mission is None else "none"
-        if mission is None:
-            mission = _vehicle_mission(link, vehicle)
+        held = mission is None
+        if held:
+            mission = _vehicle_mission(link, vehicle, config.sequencer_settings.loiter_radius_m)
         companion = Companion(link, mission, config, replace(options, resync=resync))
         summary = {**_fly(companion, vehicle, out_dir), **sent}
+        if held:  # what was made of the vehicle's stored forms (app/stored_forms.py)
+            summary = summary_with_notes(summary, mission.notes)
     finally:
         signal.signal(signal.SIGTERM, previous)
         link.close()
@@ -212,8 +215,10 @@ def _upload(link, vehicle, mission: Mission) -> dict:
     return {key: sent[key] for key in NOT_SENT}
 
 
-def _vehicle_mission(link, vehicle) -> Mission:
-    """The vehicle's mission, home-first (PX4: its home put in as item 0)."""
+def _vehicle_mission(link, vehicle, default_radius_m: float) -> Mission:
+    """The vehicle's mission, home-first (PX4: its home put in as item 0), as the vehicle
+    flies it (``carrot_mav.app.stored_forms``: ``default_radius_m`` when it gives no WP_LOITER_RAD)."""
+    from carrot_mav.app.stored_forms import as_vehicle_flies
     from carrot_mav.mavlink.home import home_item
     from carrot_mav.mavlink.mission_transfer import download_mission
 
@@ -228,7 +233,8 @@ def _vehicle_mission(link, vehicle) -> Mission:
         raise ProtocolError(f"the vehicle's mission cannot be flown ({len(problems)} bad item(s)): "
                             f"{problems[0]}; nothing was sent, control not taken")
     log.info("flying the vehicle's mission (%d items)", len(items))
-    return Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
+    mission = Mission(items=tuple(item.with_seq(i) for i, item in enumerate(items)), source="vehicle")
+    return as_vehicle_flies(link, vehicle, mission, default_radius_m)
 
 
 def _fly(companion: Companion, vehicle, out_dir: Path | None) -> dict:

@@ -24,7 +24,7 @@ from carrot_mav.core.mission import Cmd, MissionItem
 from carrot_mav.files.flightlog import read_flight_log
 from carrot_mav.mavlink.kept_params import ardupilot_read_back, as_flown, flown_loiter_radius
 from carrot_mav.mavlink.mission_compare import compare_missions
-from tests.sitl_helpers import AUTO, ROOT, M, running_sitl
+from tests.sitl_helpers import AUTO, GUIDED, ROOT, M, running_sitl
 from tests.telemetry_relay import RewritingProxy
 from tests.udp_proxy import free_udp_port
 
@@ -194,3 +194,80 @@ def test_given_items_sent_without_autocontinue_then_arduplane_reads_them_back_wi
     if not keeps:  # the same read-back, judged as a vehicle that keeps the flag: both items differ
         flagged = compare_missions(mission, held, keeps_home=False)
         assert [problem.split(":")[0] for problem in flagged] == ["item 1", "item 2"]
+
+
+# ---- fence and rally points after a vehicle restart --------------------------------------------
+
+FENCED_YAML = """# three corners and home, inside a fence, with a rally point: about 80 s of flight
+origin: {lat_deg: -35.363261, lon_deg: 149.165230, alt_m: 584.0}
+items:
+  - {command: NAV_WAYPOINT, north_m: 500.0, east_m: 0.0, alt_m: 100.0}
+  - {command: NAV_WAYPOINT, north_m: 500.0, east_m: 500.0, alt_m: 100.0}
+  - {command: NAV_WAYPOINT, north_m: 0.0, east_m: 500.0, alt_m: 100.0}
+  - {command: NAV_RETURN_TO_LAUNCH}
+fence:
+  polygons:
+    - {inclusion: true, vertices: [[-35.3700, 149.1580], [-35.3540, 149.1580], [-35.3540, 149.1760],
+                                   [-35.3700, 149.1760]]}
+  circles:
+    - {inclusion: false, lat_deg: -35.3598, lon_deg: 149.1687, radius_m: 45.5}
+rally_points:
+  - {lat_deg: -35.3654, lon_deg: 149.1623, alt_m: 50}
+"""
+
+
+def _download_list(gcs, mission_type: int) -> list[MissionItem]:
+    """A fence (1) or rally (2) list read with a raw pymavlink ground station, bounded."""
+    gcs.conn.mav.mission_request_list_send(*gcs.target, mission_type)
+    count = gcs.wait("MISSION_COUNT", lambda m: m.mission_type == mission_type, timeout_s=3.0).count
+    items = []
+    for seq in range(count):
+        gcs.conn.mav.mission_request_int_send(*gcs.target, seq, mission_type)
+        msg = gcs.wait("MISSION_ITEM_INT", lambda m, s=seq: m.seq == s and m.mission_type == mission_type,
+                       timeout_s=3.0)
+        items.append(MissionItem(seq=msg.seq, frame=msg.frame, command=msg.command, param1=msg.param1,
+                                 lat_deg=msg.x * 1e-7, lon_deg=msg.y * 1e-7, alt_m=msg.z, autocontinue=False))
+    gcs.conn.mav.mission_ack_send(*gcs.target, M.MAV_MISSION_ACCEPTED, mission_type)
+    return items
+
+
+def test_given_fly_upload_sent_a_fence_and_rally_points_when_the_vehicle_restarts_then_they_go_up_again(tmp_path):
+    """The first vehicle is killed mid-flight and a new one (empty mission, fence and rally
+    list) starts on the same port: the companion uploads the mission again, then the fence and
+    the rally point it had sent, each verified; the new vehicle holds them."""
+    from carrot_mav.files.mission_files import load_mission
+    from carrot_mav.mavlink.fence_items import compare_fence, compare_rally, fence_items, rally_items
+
+    path = tmp_path / "fenced.yaml"
+    path.write_text(FENCED_YAML)
+    mission = load_mission(path)
+    port = free_udp_port()
+    endpoint = ("--endpoint", f"udpout:127.0.0.1:{port}")
+    fly = None
+    try:
+        with running_sitl(*endpoint, speedup=20.0, duration_s=1200.0) as (gcs, first):
+            fly = subprocess.Popen([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect",
+                                    f"udpin:127.0.0.1:{port}", "--mission", str(path), "--upload", "--take-control",
+                                    "--exit-on-complete", "--max-flight-s", "60", "--json"],
+                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                                   stdin=subprocess.DEVNULL)
+            gcs.wait("HEARTBEAT", lambda m: m.custom_mode == GUIDED, timeout_s=30.0)
+            assert len(_download_list(gcs, 1)) == 5  # the first vehicle got the fence
+            gcs.run_for(5.0)
+            first.proc.kill()
+            first.proc.wait(timeout=5)
+        with running_sitl(*endpoint, speedup=20.0, duration_s=1200.0) as (gcs, _):
+            gcs.wait("HEARTBEAT", lambda m: m.custom_mode == GUIDED, timeout_s=20.0)
+            fence, rally = _download_list(gcs, 1), _download_list(gcs, 2)
+            out, err = fly.communicate(timeout=60)
+    finally:
+        if fly is not None and fly.poll() is None:
+            fly.kill()
+            fly.communicate(timeout=10)
+    assert compare_fence(fence_items(mission.fence), fence) == []
+    assert compare_rally(rally_items(mission.rally_points), rally) == []
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert fly.returncode == 0 and summary["completed"] is True, err[-3000:]
+    assert summary["link"]["reboots"] == 1 and summary["mission_resyncs"] == 1
+    assert "fence uploaded again and verified (5 items)" in err
+    assert "rally uploaded again and verified (1 items)" in err

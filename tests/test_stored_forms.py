@@ -117,18 +117,18 @@ def _upload(port: int, path: Path) -> None:
 
 def _fly_vehicle_mission(port: int, out: Path) -> tuple[int, dict, str]:
     done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect", f"udpin:127.0.0.1:{port}",
-                           "--vehicle-mission", "--take-control", "--exit-on-complete", "--max-flight-s", "90",
-                           "--out", str(out), "--json"], capture_output=True, text=True, timeout=120, cwd=ROOT,
+                           "--vehicle-mission", "--take-control", "--exit-on-complete", "--max-flight-s", "120",
+                           "--out", str(out), "--json"], capture_output=True, text=True, timeout=180, cwd=ROOT,
                           check=False)
     return done.returncode, json.loads(done.stdout.strip().splitlines()[-1]), done.stderr
 
 
 def _loiter_radii(out: Path) -> np.ndarray:
-    """Distances from the loiter's centre of the positions flown on its orbit, after one turn."""
+    """Distances from the loiter's centre of the positions flown in the last 40 s of its orbit
+    (its 60 s are counted once on the circle, so by then it has been there a while)."""
     log = read_flight_log(out / "flight.csv")
     on_orbit = (log["leg_kind"] == "orbit") & (log["item_seq"] == 1)
-    start = log["time_s"][on_orbit][0] + 30.0
-    rows = on_orbit & (log["time_s"] > start)
+    rows = on_orbit & (log["time_s"] > log["time_s"][on_orbit][-1] - 40.0)
     centre_lat, centre_lon = ne_to_geodetic(*CENTRE_NE, HOME)
     centre = GeoPoint(lat_deg=float(centre_lat), lon_deg=float(centre_lon), alt_m=HOME.alt_m)
     return np.array([math.hypot(*map(float, geodetic_to_ne(lat, lon, centre)))
@@ -143,7 +143,7 @@ def test_given_a_vehicle_mission_with_a_loiter_time_then_fly_orbits_at_the_vehic
     mission.write_text(LOITER_TIME_YAML)
     port = free_udp_port()
     with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "WP_LOITER_RAD=90",
-                      personality="arduplane", speedup=40.0, duration_s=1500.0):
+                      personality="arduplane", speedup=20.0, duration_s=1500.0):
         _upload(port, mission)
         code, summary, err = _fly_vehicle_mission(port, tmp_path)
     assert code == 0 and summary["completed"] is True, err[-3000:]
@@ -165,7 +165,7 @@ def test_given_a_vehicle_that_does_not_answer_wp_loiter_rad_then_fly_uses_the_co
     mission.write_text(LOITER_TIME_YAML)
     with RewritingProxy(_no_param_values, max_s=150.0) as proxy, running_sitl(
             "--endpoint", f"udpout:127.0.0.1:{proxy.vehicle_port}", "--param", "WP_LOITER_RAD=150",
-            personality="arduplane", speedup=40.0, duration_s=1500.0):
+            personality="arduplane", speedup=20.0, duration_s=1500.0):
         _upload(proxy.companion_port, mission)
         code, summary, err = _fly_vehicle_mission(proxy.companion_port, tmp_path)
     assert code == 0 and summary["completed"] is True, err[-3000:]

@@ -17,6 +17,7 @@ from carrot_mav.mavlink.port import MessagePort, target_of, wait_for
 log = logging.getLogger("carrot_mav.mavlink.link")
 
 FLOAT32_MAX = 3.4028234663852886e38
+"""The largest finite float32: PARAM_VALUE carries its value as one."""
 
 
 def _param_id(msg) -> str:

@@ -17,7 +17,7 @@ from carrot_mav.core.angles import wrap_pi, wrap_pi_array
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.leg_geometry import anticipation_cap_m, loiter_exit_bearing, orbit_follows
-from carrot_mav.core.model import Wind
+from carrot_mav.core.model import ModelParams, Wind
 from carrot_mav.files.config import Config
 
 EXIT_CODES = {"end": 0, "turns": 1, "time": 2, "alt": 3, "never": 4}
@@ -26,13 +26,25 @@ EXIT_CODES = {"end": 0, "turns": 1, "time": 2, "alt": 3, "never": 4}
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Lane:
-    """One lane: the gains, the two anticipation switches and the wind."""
+    """One lane: the gains, the anticipation switches and the wind; optionally its own airframe.
+
+    ``model``: the airframe the point-mass model flies (bank limit, roll time constant, turn
+    efficiency, altitude and airspeed responses); None = the config's (``simulate.model_params``).
+    ``cruise_airspeed_m_s``: the start airspeed (unless the mission gives one), the airspeed flown
+    without DO_CHANGE_SPEED and the sequencer's cruise speed; None = ``model.cruise_airspeed_m_s``.
+    ``planning_bank_limit_rad``: the bank limit the sequencer plans with (anticipation radius,
+    orbit entry, completion); None = the config's. The law's own limit is ``gains.bank_limit_rad``.
+    A lane with all three set as a config sets them flies that config's ``simulate``.
+    """
 
     gains: CarrotGains
     turn_anticipation: bool
     orbit_entry_anticipation: bool
     wind: Wind
     loiter_exit_alignment: bool = False
+    model: ModelParams | None = None
+    cruise_airspeed_m_s: float | None = None
+    planning_bank_limit_rad: float | None = None
 
 
 def lanes_from(config: Config, gain_sets: Sequence[dict], winds: Sequence[Wind]) -> list[Lane]:
@@ -125,21 +137,23 @@ class LaneState:
 
     @classmethod
     def start(cls, s0, n: int, lanes: Sequence[Lane], gains: dict, table: LegTable, settings, params,
-              cruise: float, dt: float) -> LaneState:
+              cruise: float, dt: float, *, start_airspeed_given: bool = True) -> LaneState:
         """Every lane at the start state ``s0``, before the first step, with the per-lane
-        switches and winds and the config's fixed settings."""
+        switches, winds and airframes (``params``, ``cruise`` and ``settings.bank_limit_rad``
+        where a lane leaves its own unset) and the config's fixed settings. Without
+        ``start_airspeed_given`` a lane starts at its own cruise airspeed."""
         st = cls()
         def full(v: float) -> np.ndarray:
             return np.full(n, float(v))
 
-        st.n, st.table, st.g, st.params, st.cruise, st.dt = n, table, gains, params, cruise, dt
-        st.rho_k = 1.0 / (GRAVITY_M_S2 * math.tan(settings.bank_limit_rad))
-        st.bank_limit_rad = settings.bank_limit_rad
+        st.n, st.table, st.g, st.dt = n, table, gains, dt
+        _airframes(st, lanes, params, cruise, settings.bank_limit_rad, dt)
         st.alt_tol = settings.alt_tolerance_m
         st.wind_turns = settings.anticipation_wind
         st.lead_s = settings.anticipation_lead_s
         st.north, st.east, st.alt = full(s0.north_m), full(s0.east_m), full(s0.alt_m)
-        st.heading, st.airspeed, st.bank = full(s0.heading_rad), full(s0.airspeed_m_s), full(s0.bank_rad)
+        st.heading, st.bank = full(s0.heading_rad), full(s0.bank_rad)
+        st.airspeed = full(s0.airspeed_m_s) if start_airspeed_given else st.cruise.copy()
         st.wn = np.array([lane.wind.north_m_s for lane in lanes], dtype=float)
         st.we = np.array([lane.wind.east_m_s for lane in lanes], dtype=float)
         st.ta = np.array([lane.turn_anticipation for lane in lanes], dtype=bool)
@@ -184,12 +198,34 @@ class LaneState:
                 "capture_time_s": self.capture_time.copy(), "effort": self.effort.copy()}
 
 
+def _airframes(st: LaneState, lanes: Sequence[Lane], params: ModelParams, cruise: float, bank_limit_rad: float,
+               dt: float) -> None:
+    """Each lane's airframe as arrays: the model's parameters (with the lag factors of its time
+    constants, computed as core.model does), its cruise airspeed and the planning bank limit."""
+    models = [lane.model or params for lane in lanes]
+    def arr(values) -> np.ndarray:
+        return np.array(list(values), dtype=float)
+
+    st.m_bank_limit = arr(m.bank_limit_rad for m in models)
+    st.m_bank_tau = arr(m.bank_tau_s for m in models)
+    st.m_bank_lag = arr(math.exp(-dt / m.bank_tau_s) if m.bank_tau_s > 0 else 0.0 for m in models)
+    st.m_turn_eff = arr(m.turn_efficiency for m in models)
+    st.m_alt_lag = arr(math.exp(-dt / m.alt_tau_s) for m in models)
+    st.m_climb = arr(m.climb_rate_max_m_s for m in models)
+    st.m_speed_lag = arr(math.exp(-dt / m.airspeed_tau_s) for m in models)
+    st.cruise = arr(cruise if lane.cruise_airspeed_m_s is None else lane.cruise_airspeed_m_s for lane in lanes)
+    st.bank_limit_rad = arr(bank_limit_rad if lane.planning_bank_limit_rad is None else lane.planning_bank_limit_rad
+                            for lane in lanes)
+    st.rho_k = arr(1.0 / (GRAVITY_M_S2 * math.tan(b)) for b in st.bank_limit_rad)
+    st.accel = arr(GRAVITY_M_S2 * math.tan(b) for b in st.bank_limit_rad)
+
+
 def _wind_anticipation(st: LaneState, leg: np.ndarray) -> np.ndarray:
     """sequencer.wind_turn_anticipation_m (capped as there) per lane; NaN = use the calm rule."""
     tb = st.table
     c1, c2 = tb.theta[leg], tb.next_theta[leg]
     va = np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise)
-    accel = GRAVITY_M_S2 * math.tan(st.bank_limit_rad)
+    accel = st.accel
     turn = wrap_pi_array(c2 - c1)
     det = np.sin(turn)
     cross1 = -st.wn * np.sin(c1) + st.we * np.cos(c1)

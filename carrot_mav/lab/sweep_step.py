@@ -99,25 +99,26 @@ def _orbit_law(st, leg, idx, psi, speed):
 
 
 def step_lanes(st: LaneState, rate: np.ndarray) -> None:
-    """carrot_mav.core.model.step for the active lanes (frozen lanes keep their state)."""
-    p, dt, tb = st.params, st.dt, st.table
+    """carrot_mav.core.model.step for the active lanes (frozen lanes keep their state), each
+    lane with its own airframe."""
+    dt, tb = st.dt, st.table
     act = st.active
     v = st.airspeed
     bank_cmd = np.arctan(np.maximum(v, 0.0) * rate / GRAVITY_M_S2)
-    bank_cmd = np.minimum(np.maximum(bank_cmd, -p.bank_limit_rad), p.bank_limit_rad)
-    bank = bank_cmd + (st.bank - bank_cmd) * math.exp(-dt / p.bank_tau_s) if p.bank_tau_s > 0 else bank_cmd
+    bank_cmd = np.minimum(np.maximum(bank_cmd, -st.m_bank_limit), st.m_bank_limit)
+    bank = np.where(st.m_bank_tau > 0, bank_cmd + (st.bank - bank_cmd) * st.m_bank_lag, bank_cmd)
     with np.errstate(divide="ignore", invalid="ignore"):
-        turn = np.where(v < 1e-3, 0.0, p.turn_efficiency * GRAVITY_M_S2 * np.tan(bank) / v)
+        turn = np.where(v < 1e-3, 0.0, st.m_turn_eff * GRAVITY_M_S2 * np.tan(bank) / v)
     mid = st.heading + 0.5 * turn * dt
     heading = wrap_pi_array(st.heading + turn * dt)
     north = st.north + (v * np.cos(mid) + st.wn) * dt
     east = st.east + (v * np.sin(mid) + st.we) * dt
     alt_target = tb.alt[st.leg]
-    lagged = alt_target + (st.alt - alt_target) * math.exp(-dt / p.alt_tau_s)
-    max_change = p.climb_rate_max_m_s * dt
+    lagged = alt_target + (st.alt - alt_target) * st.m_alt_lag
+    max_change = st.m_climb * dt
     alt = st.alt + np.minimum(np.maximum(lagged - st.alt, -max_change), max_change)
     target = np.where(tb.speed[st.leg] > 0, tb.speed[st.leg], st.cruise)
-    airspeed = target + (v - target) * math.exp(-dt / p.airspeed_tau_s)
+    airspeed = target + (v - target) * st.m_speed_lag
     every = bool(act.all())
     for name, new in (("bank", bank), ("heading", heading), ("north", north), ("east", east), ("alt", alt),
                       ("airspeed", airspeed)):

@@ -1,0 +1,96 @@
+"""The sweep on the compiled kernel (``run_lanes(engine="numba")``; numba from the optional
+``fast`` extra: ``pip install -e '.[fast]'``). The lanes start as the numpy engine starts them
+(carrot_mav.lab.sweep.start_state), their state and settings are packed into float matrices
+for carrot_mav.lab.sweep_kernel_loop, and the finished state is read back into the same
+summary. This module imports without numba; flying asks for it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from carrot_mav.core.shapes import Line
+from carrot_mav.files.config import Config
+
+BATCH_LANES = 4096
+"""Lanes per kernel call (per thread): the progress callback runs between calls."""
+
+
+def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, workers: int = 1,
+              progress: Callable[[float], None] | None = None):
+    """Fly every lane of ``flight`` (carrot_mav.lab.sweep.prepare_flight) in the kernel, on up
+    to ``workers`` threads; a SweepResult as the numpy engine gives."""
+    try:
+        import numba
+    except ImportError:
+        raise RuntimeError("the numba sweep engine needs numba: pip install 'carrot-mav[fast]'") from None
+    from carrot_mav.lab import sweep_kernel as K
+    from carrot_mav.lab.sweep_flight import SweepResult, start_state
+    from carrot_mav.lab.sweep_kernel_loop import fly_lanes
+
+    threads = max(1, min(workers, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(threads)
+    st = start_state(flight, config, lanes)
+    state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG)
+    wind = st.wind_table.T.copy() if st.wind_turns else np.full((st.n, st.table.n), np.nan)
+    lines, circles = _shapes(flight.shapes)
+    cfg = np.array([flight.dt, flight.steps, flight.settle_s, float(flight.fixed_duration), st.alt_tol, st.lead_s])
+    rec = np.full((2, flight.steps + 1, st.n) if record else (2, 1, 1), np.nan)
+    batch = BATCH_LANES * threads
+    for lo in range(0, st.n, batch):
+        hi = min(lo + batch, st.n)
+        part = rec[:, :, lo:hi] if record else rec
+        fly_lanes(state[lo:hi], settings[lo:hi], legs, wind[lo:hi], lines, circles, part, cfg, threads)
+        if progress is not None:
+            progress(min(hi / st.n, 0.99))
+    _unpack(st, state, K)
+    steps = int(state[:, K.LANE_STEPS].max()) if st.n else 0
+    if progress is not None:
+        progress(1.0)
+    return SweepResult(metrics=st.summary(), lanes=list(lanes), steps=steps,
+                       lane_steps=int(state[:, K.LANE_STEPS].sum()),
+                       north_m=rec[0, :steps].copy() if record else None,
+                       east_m=rec[1, :steps].copy() if record else None)
+
+
+def _pack(st, names: Sequence[str]) -> np.ndarray:
+    """Lane arrays of ``st`` (gains from ``st.g``) as the columns of one (lanes x names) matrix."""
+    out = np.zeros((st.n, len(names)))
+    for j, name in enumerate(names):
+        if name == "lane_steps":
+            continue
+        value = st.g[name] if name in st.g else getattr(st, name)
+        out[:, j] = value
+    return out
+
+
+def _legs(table, names: Sequence[str]) -> np.ndarray:
+    """The leg table as one (legs x names) matrix."""
+    return np.column_stack([np.asarray(getattr(table, name), dtype=float) for name in names])
+
+
+def _shapes(shapes) -> tuple[np.ndarray, np.ndarray]:
+    """The planned shapes for the path metric: lines (start, direction, squared length) and
+    circles (centre, radius)."""
+    lines, circles = [], []
+    for shape in shapes:
+        if isinstance(shape, Line):
+            a_n, a_e = shape.start.north_m, shape.start.east_m
+            d_n, d_e = shape.end.north_m - a_n, shape.end.east_m - a_e
+            lines.append((a_n, a_e, d_n, d_e, d_n * d_n + d_e * d_e))
+        else:
+            circles.append((shape.centre.north_m, shape.centre.east_m, shape.radius_m))
+    return np.array(lines, dtype=float).reshape(-1, 5), np.array(circles, dtype=float).reshape(-1, 3)
+
+
+def _unpack(st, state: np.ndarray, K) -> None:
+    """The kernel's final state back into the numpy engine's lane arrays (for ``st.summary``)."""
+    ints = {"leg", "pend", "missed", "x_count", "p_count"}
+    bools = {"complete", "captured"}
+    for j, name in enumerate(K.STATE):
+        if name in ("gs", "course", "lane_steps"):
+            continue
+        col = state[:, j]
+        setattr(st, name, col.astype(int) if name in ints else col.astype(bool) if name in bools else col.copy())

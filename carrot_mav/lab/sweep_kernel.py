@@ -1,8 +1,11 @@
 """The compiled sweep kernel (numba; the optional ``fast`` extra): one lane's whole flight as a
 scalar loop, lanes shared among threads. Step for step the numpy engine (the reference):
 the sequencer of carrot_mav.lab.sweep_sequencing, the law and the model of
-carrot_mav.lab.sweep_step, the metrics of carrot_mav.lab.sweep, in the same order and the
-same arithmetic (no fast-math), so the two agree to rounding (tests/test_sweep_numba.py).
+carrot_mav.lab.sweep_step, the metrics of carrot_mav.lab.sweep_numpy, in the same order, with
+no fast-math. Three shortcuts, each within rounding: square roots for hypot, the heading's
+cosine and sine turned by a short series each step (recomputed every 64 steps) instead of
+four library calls, and cos(course - heading) from the velocity. The two engines agree to
+about 1e-12 (tests/test_sweep_numba.py).
 
 Lane state, lane settings and legs are rows of float matrices; the column numbers are the
 names below. Imported only through carrot_mav.lab.sweep_numba, when numba is installed.
@@ -18,17 +21,17 @@ from numba import njit
 from carrot_mav.core.completion import REACH_MIN_M
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD
 
-STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", "leg", "pend", "missed",
-         "leg_start", "orbit_phi", "turned", "complete", "complete_at", "capture_time", "captured", "x_sum2",
-         "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps")
+STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", "vn", "ve", "ch", "sh", "leg",
+         "pend", "missed", "leg_start", "orbit_phi", "turned", "complete", "complete_at", "capture_time", "captured",
+         "x_sum2", "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps")
 LANE = ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad", "intercept_limit_rad",
         "min_ground_speed_m_s", "limit", "curvature_feedforward", "orbit_tangent", "wind_rate_correction",
         "reversal_upwind", "ta", "oe", "la", "wn", "we", "m_bank_limit", "m_bank_tau", "m_bank_lag",
         "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k")
 LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "c_n", "c_e", "radius", "dir",
        "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing")
-(NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI, TURNED,
- COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
+(NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, VN, VE, CH, SH, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI,
+ TURNED, COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
  EFFORT, LAST_T, LANE_STEPS) = range(len(STATE))
 (LOOK_M, LOOK_T, K1, K2, ORB_LAM, ICPT, MIN_GS, LIMIT, CFF, TANGENT, WRC, REV, TA, OE, LA, WN, WE,
  M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K) = range(len(LANE))
@@ -38,114 +41,129 @@ TURNS, TIME, ALTITUDE, NEVER = 1.0, 2.0, 3.0, 4.0  # sweep_lanes.EXIT_CODES
 PI, TWO_PI, HALF_PI = math.pi, 2.0 * math.pi, 0.5 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wrap(a):
-    w = np.fmod(a + PI, TWO_PI)
+    """angles.wrap_pi_array, bit for bit: fmod(w, 2 pi) is w itself, or w -/+ 2 pi exactly,
+    for w within (-2 pi, 4 pi], so the library call is made only outside that."""
+    w = a + PI
+    if 0.0 < w <= TWO_PI:
+        return w - PI
+    if TWO_PI < w <= 2.0 * TWO_PI:
+        return (w - TWO_PI) - PI
+    if -TWO_PI < w <= 0.0:
+        return (w + TWO_PI) - PI
+    w = np.fmod(w, TWO_PI)
     if w <= 0.0:
         w += TWO_PI
     return w - PI
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _half(acc):
     return acc if acc >= REACH_MIN_M else REACH_MIN_M
 
 
-@njit(cache=True)
-def _ground(s, p):
-    vn = s[AIRSPEED] * math.cos(s[HEADING]) + p[WN]
-    ve = s[AIRSPEED] * math.sin(s[HEADING]) + p[WE]
-    s[GS] = math.hypot(vn, ve)
-    s[COURSE] = s[HEADING] if s[GS] < 1e-9 else math.atan2(ve, vn)
+@njit(cache=True, error_model="numpy")
+def _norm(x, y):
+    """hypot without its overflow care (the kernel's lengths are far from overflow)."""
+    return math.sqrt(x * x + y * y)
 
 
-@njit(cache=True)
-def _seq_speed(s, p, lg):
-    if s[GS] != 0.0:
-        return s[GS]
-    return lg[SPEED] if lg[SPEED] > 0 else p[CRUISE]
+@njit(cache=True, error_model="numpy", inline="always")
+def _ground(S, P, i):
+    """LaneState.ground, from the heading's cosine and sine in ``s`` (CH, SH)."""
+    vn = S[i, AIRSPEED] * S[i, CH] + P[i, WN]
+    ve = S[i, AIRSPEED] * S[i, SH] + P[i, WE]
+    S[i, VN], S[i, VE], S[i, GS] = vn, ve, _norm(vn, ve)
+    S[i, COURSE] = S[i, HEADING] if S[i, GS] < 1e-9 else math.atan2(ve, vn)
 
 
-@njit(cache=True)
-def _line_done(s, p, lg, wind, lead_s):
-    to_n, to_e = lg[B_N] - s[NORTH], lg[B_E] - s[EAST]
-    done = math.hypot(to_n, to_e) <= lg[ACC] or lg[LENGTH] < 1e-6
-    speed = _seq_speed(s, p, lg)
-    rho = speed * speed * p[RHO_K]
-    if p[OE] != 0.0 and lg[ENTRY] != 0.0:
-        done = done or math.hypot(s[NORTH] - lg[C_N], s[EAST] - lg[C_E]) <= lg[ENTRY_R] + rho
-    remaining = to_n * lg[COS] + to_e * lg[SIN]
+@njit(cache=True, error_model="numpy")
+def _seq_speed(S, P, i, legs, g):
+    if S[i, GS] != 0.0:
+        return S[i, GS]
+    return legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _line_done(S, P, i, legs, g, wind, lead_s):
+    to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
+    done = _norm(to_n, to_e) <= legs[g, ACC] or legs[g, LENGTH] < 1e-6
+    speed = _seq_speed(S, P, i, legs, g)
+    rho = speed * speed * P[i, RHO_K]
+    if P[i, OE] != 0.0 and legs[g, ENTRY] != 0.0:
+        done = done or _norm(S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]) <= legs[g, ENTRY_R] + rho
+    remaining = to_n * legs[g, COS] + to_e * legs[g, SIN]
     anticipation = 0.0
-    if p[TA] != 0.0 and lg[TURN_TAN] > 0:
-        anticipation = rho * lg[TURN_TAN] if math.isnan(wind) else wind
+    if P[i, TA] != 0.0 and legs[g, TURN_TAN] > 0:
+        anticipation = rho * legs[g, TURN_TAN] if math.isnan(wind) else wind
         if lead_s > 0.0:
             anticipation = lead_s * speed + anticipation
-        anticipation = min(anticipation, lg[CAP])
+        anticipation = min(anticipation, legs[g, CAP])
     return done or remaining <= anticipation
 
 
-@njit(cache=True)
-def _orbit_done(s, p, lg, t, alt_tol):
-    phi = math.atan2(s[EAST] - lg[C_E], s[NORTH] - lg[C_N])
-    if not math.isnan(s[ORBIT_PHI]):
-        s[TURNED] = s[TURNED] + lg[DIR] * _wrap(phi - s[ORBIT_PHI])
-    s[ORBIT_PHI] = phi
-    kind, value = lg[EXIT], lg[EXIT_VALUE]
-    met = ((kind == TURNS and s[TURNED] >= TWO_PI * value - 1e-9) or (kind == TIME and t - s[LEG_START] >= value)
-           or (kind == ALTITUDE and abs(s[ALT] - value) <= alt_tol))
-    if not met or p[LA] == 0.0 or math.isnan(lg[EXIT_BEARING]):
+@njit(cache=True, error_model="numpy", inline="always")
+def _orbit_done(S, P, i, legs, g, t, alt_tol):
+    phi = math.atan2(S[i, EAST] - legs[g, C_E], S[i, NORTH] - legs[g, C_N])
+    if not math.isnan(S[i, ORBIT_PHI]):
+        S[i, TURNED] = S[i, TURNED] + legs[g, DIR] * _wrap(phi - S[i, ORBIT_PHI])
+    S[i, ORBIT_PHI] = phi
+    kind, value = legs[g, EXIT], legs[g, EXIT_VALUE]
+    met = ((kind == TURNS and S[i, TURNED] >= TWO_PI * value - 1e-9) or (kind == TIME and t - S[i, LEG_START] >= value)
+           or (kind == ALTITUDE and abs(S[i, ALT] - value) <= alt_tol))
+    if not met or P[i, LA] == 0.0 or math.isnan(legs[g, EXIT_BEARING]):
         return met
-    speed = _seq_speed(s, p, lg)
-    rho = speed * speed * p[RHO_K]
-    ahead = _wrap(lg[DIR] * (lg[EXIT_BEARING] - phi))
-    ahead_max = min(rho / max(lg[RADIUS], 1e-9), HALF_PI)
+    speed = _seq_speed(S, P, i, legs, g)
+    rho = speed * speed * P[i, RHO_K]
+    ahead = _wrap(legs[g, DIR] * (legs[g, EXIT_BEARING] - phi))
+    ahead_max = min(rho / max(legs[g, RADIUS], 1e-9), HALF_PI)
     return -LOITER_EXIT_LATE_RAD <= ahead and ahead <= ahead_max
 
 
-@njit(cache=True)
-def _judge(s, p, lg, last):
-    closing = s[PEND] >= 0
+@njit(cache=True, error_model="numpy", inline="always")
+def _judge(S, P, i, legs, g, last):
+    closing = S[i, PEND] >= 0
     if closing:
-        s[MISSED] += 1.0
-    speed = _seq_speed(s, p, lg)
-    reach = lg[ENTRY_R] + max(_half(lg[ACC]), speed * speed * p[RHO_K]) if lg[ENTRY] != 0.0 else 0.0
-    to_n, to_e = lg[B_N] - s[NORTH], lg[B_E] - s[EAST]
-    o_n, o_e = lg[C_N] - s[NORTH], lg[C_E] - s[EAST]
-    half = _half(lg[ACC])
-    remaining = to_n * lg[COS] + to_e * lg[SIN]
-    across = to_n * lg[SIN] - to_e * lg[COS]
-    ok = ((remaining <= lg[CAP] and remaining >= -half and abs(across) <= half)
+        S[i, MISSED] += 1.0
+    speed = _seq_speed(S, P, i, legs, g)
+    reach = legs[g, ENTRY_R] + max(_half(legs[g, ACC]), speed * speed * P[i, RHO_K]) if legs[g, ENTRY] != 0.0 else 0.0
+    to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
+    o_n, o_e = legs[g, C_N] - S[i, NORTH], legs[g, C_E] - S[i, EAST]
+    half = _half(legs[g, ACC])
+    remaining = to_n * legs[g, COS] + to_e * legs[g, SIN]
+    across = to_n * legs[g, SIN] - to_e * legs[g, COS]
+    ok = ((remaining <= legs[g, CAP] and remaining >= -half and abs(across) <= half)
           or to_n * to_n + to_e * to_e <= half * half or (reach > 0.0 and o_n * o_n + o_e * o_e <= reach * reach))
-    judged = lg[IS_LINE] != 0.0 and not ok
+    judged = legs[g, IS_LINE] != 0.0 and not ok
     if judged and last:
-        s[MISSED] += 1.0
+        S[i, MISSED] += 1.0
     if judged and not last:
-        s[PEND] = s[LEGNO]
+        S[i, PEND] = S[i, LEGNO]
     elif closing:
-        s[PEND] = -1.0
+        S[i, PEND] = -1.0
 
 
-@njit(cache=True)
-def _sequence(s, p, legs, wind, t, alt_tol, lead_s):
+@njit(cache=True, error_model="numpy", inline="always")
+def _sequence(S, P, i, legs, W, t, alt_tol, lead_s):
     """sweep_sequencing.sequence_lanes for one lane."""
     n = legs.shape[0]
-    if s[PEND] >= 0:
-        q = legs[int(s[PEND])]
-        if math.hypot(q[B_N] - s[NORTH], q[B_E] - s[EAST]) <= _half(q[ACC]):
-            s[PEND] = -1.0
+    if S[i, PEND] >= 0:
+        q = int(S[i, PEND])
+        if _norm(legs[q, B_N] - S[i, NORTH], legs[q, B_E] - S[i, EAST]) <= _half(legs[q, ACC]):
+            S[i, PEND] = -1.0
     for _ in range(16):
-        if math.isnan(s[LEG_START]):
-            s[LEG_START] = t
-        leg = int(s[LEGNO])
-        lg = legs[leg]
-        if lg[EXIT] == NEVER:
+        if math.isnan(S[i, LEG_START]):
+            S[i, LEG_START] = t
+        g = int(S[i, LEGNO])
+        if legs[g, EXIT] == NEVER:
             break
-        if lg[IS_LINE] != 0.0:
-            done = _line_done(s, p, lg, wind[leg], lead_s)
+        if legs[g, IS_LINE] != 0.0:
+            done = _line_done(S, P, i, legs, g, W[i, g], lead_s)
         else:
-            done = _orbit_done(s, p, lg, t, alt_tol)
+            done = _orbit_done(S, P, i, legs, g, t, alt_tol)
         if not done:
             break
-        _judge(s, p, lg, legs[min(leg + 1, n - 1), EXIT] == NEVER)
-        s[LEGNO], s[LEG_START], s[ORBIT_PHI], s[TURNED] = leg + 1.0, np.nan, np.nan, 0.0
-    s[COMPLETE] = 1.0 if int(s[LEGNO]) == n - 1 else 0.0
+        _judge(S, P, i, legs, g, legs[min(g + 1, n - 1), EXIT] == NEVER)
+        S[i, LEGNO], S[i, LEG_START], S[i, ORBIT_PHI], S[i, TURNED] = g + 1.0, np.nan, np.nan, 0.0
+    S[i, COMPLETE] = 1.0 if int(S[i, LEGNO]) == n - 1 else 0.0

@@ -1,6 +1,7 @@
 """The compiled sweep kernel, continued: the carrot law (sweep_step.guide_lanes), the model
-(sweep_step.step_lanes), the metrics (sweep._record_step, sweep.metrics_block) and one lane's
-whole flight (sweep._run_numpy's loop), lanes dealt out in turn to the threads.
+(sweep_step.step_lanes), the metrics (sweep_numpy._record_step, sweep_numpy.metrics_block) and
+one lane's whole flight (sweep_numpy.run_numpy's loop), lanes dealt out in turn to the threads.
+The small helpers are inlined by numba (``inline="always"``): about 2.5 x faster than calls.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from carrot_mav.lab.sweep_kernel import (
     CAPTURE_TIME,
     CAPTURED,
     CFF,
+    CH,
     COMPLETE,
     COMPLETE_AT,
     COS,
@@ -65,11 +67,14 @@ from carrot_mav.lab.sweep_kernel import (
     PI,
     RADIUS,
     REV,
+    SH,
     SIN,
     SPEED,
     TANGENT,
     THETA,
     TWO_PI,
+    VE,
+    VN,
     WE,
     WN,
     WRC,
@@ -77,48 +82,50 @@ from carrot_mav.lab.sweep_kernel import (
     X_MAX,
     X_SUM2,
     _ground,
+    _norm,
     _sequence,
     _wrap,
 )
 
 
-@njit(cache=True)
-def _line_law(s, p, lg, psi, speed):
-    d_n, d_e = s[NORTH] - lg[A_N], s[EAST] - lg[A_E]
-    c, sn = lg[COS], lg[SIN]
+@njit(cache=True, error_model="numpy", inline="always")
+def _line_law(S, P, i, legs, g, psi, speed):
+    d_n, d_e = S[i, NORTH] - legs[g, A_N], S[i, EAST] - legs[g, A_E]
+    c, sn = legs[g, COS], legs[g, SIN]
     along = d_n * c + d_e * sn
     e = -d_n * sn + d_e * c
-    reach = along + max(p[LOOK_M], p[LOOK_T] * speed)
-    psi_d = math.atan2((lg[A_E] + reach * sn) - s[EAST], (lg[A_N] + reach * c) - s[NORTH])
-    lim, theta = p[ICPT], lg[THETA]
+    reach = along + max(P[i, LOOK_M], P[i, LOOK_T] * speed)
+    psi_d = math.atan2((legs[g, A_E] + reach * sn) - S[i, EAST], (legs[g, A_N] + reach * c) - S[i, NORTH])
+    lim, theta = P[i, ICPT], legs[g, THETA]
     if lim < PI:
         psi_d = _wrap(theta + min(max(_wrap(psi_d - theta), -lim), lim))
-    if lg[LENGTH] < 1e-6:
-        to_n, to_e = lg[B_N] - s[NORTH], lg[B_E] - s[EAST]
-        psi_d = math.atan2(to_e, to_n) if math.hypot(to_n, to_e) > 1e-6 else psi
+    if legs[g, LENGTH] < 1e-6:
+        to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
+        psi_d = math.atan2(to_e, to_n) if _norm(to_n, to_e) > 1e-6 else psi
         e = 0.0
     return psi_d, e
 
 
-@njit(cache=True)
-def _orbit_law(s, p, lg, psi, speed):
-    d, r = lg[DIR], lg[RADIUS]
-    d_n, d_e = s[NORTH] - lg[C_N], s[EAST] - lg[C_E]
-    dist = math.hypot(d_n, d_e)
+@njit(cache=True, error_model="numpy", inline="always")
+def _orbit_law(S, P, i, legs, g, psi, speed):
+    d, r = legs[g, DIR], legs[g, RADIUS]
+    d_n, d_e = S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]
+    dist = _norm(d_n, d_e)
     away = dist > 1e-6
     e = d * (r - dist)
     phi = math.atan2(d_e, d_n) if away else psi
-    cff = p[CFF] != 0.0
-    if p[TANGENT] == 0.0:  # the angle-lookahead law
-        lam = p[ORB_LAM]
+    cff = P[i, CFF] != 0.0
+    if P[i, TANGENT] == 0.0:  # the angle-lookahead law
+        lam = P[i, ORB_LAM]
         target = phi + d * lam if away else psi
-        psi_v = math.atan2((lg[C_E] + r * math.sin(target)) - s[EAST], (lg[C_N] + r * math.cos(target)) - s[NORTH])
+        psi_v = math.atan2((legs[g, C_E] + r * math.sin(target)) - S[i, EAST],
+                           (legs[g, C_N] + r * math.cos(target)) - S[i, NORTH])
         if cff:
             return _wrap(psi_v - d * 0.5 * lam), e, d * speed * speed / r
         return psi_v, e, 0.0
     tangent = (phi if away else psi - d * 0.5 * PI) + d * 0.5 * PI
-    delta = max(p[LOOK_M], p[LOOK_T] * speed)
-    intercept = max(min(math.atan2(dist - r, delta) * 1.0, p[ICPT]), -p[ICPT])
+    delta = max(P[i, LOOK_M], P[i, LOOK_T] * speed)
+    intercept = max(min(math.atan2(dist - r, delta) * 1.0, P[i, ICPT]), -P[i, ICPT])
     psi_t = _wrap(tangent + d * intercept)
     if not cff:
         return psi_t, e, 0.0
@@ -126,119 +133,142 @@ def _orbit_law(s, p, lg, psi, speed):
     return psi_t, e, d * speed * v_t / max(0.5 * r, dist)
 
 
-@njit(cache=True)
-def _guide(s, p, lg):
+@njit(cache=True, error_model="numpy", inline="always")
+def _guide(S, P, i, legs, g):
     """(u, rate, cross-track) of the carrot law."""
-    fast = s[GS] >= p[MIN_GS]
-    psi = s[COURSE] if fast else s[HEADING]
-    speed = s[GS] if fast else max(max(s[AIRSPEED], s[GS]), 0.0)
-    if lg[IS_LINE] != 0.0:
-        psi_d, e = _line_law(s, p, lg, psi, speed)
+    fast = S[i, GS] >= P[i, MIN_GS]
+    psi = S[i, COURSE] if fast else S[i, HEADING]
+    speed = S[i, GS] if fast else max(max(S[i, AIRSPEED], S[i, GS]), 0.0)
+    if legs[g, IS_LINE] != 0.0:
+        psi_d, e = _line_law(S, P, i, legs, g, psi, speed)
         ff = 0.0
     else:
-        psi_d, e, ff = _orbit_law(s, p, lg, psi, speed)
+        psi_d, e, ff = _orbit_law(S, P, i, legs, g, psi, speed)
     error = _wrap(psi_d - psi)
-    if p[REV] != 0.0 and abs(error) > REVERSAL_ERROR_RAD:
-        wind_n = s[GS] * math.cos(s[COURSE]) - s[AIRSPEED] * math.cos(s[HEADING])
-        wind_e = s[GS] * math.sin(s[COURSE]) - s[AIRSPEED] * math.sin(s[HEADING])
+    if P[i, REV] != 0.0 and abs(error) > REVERSAL_ERROR_RAD:
+        wind_n = S[i, GS] * math.cos(S[i, COURSE]) - S[i, AIRSPEED] * math.cos(S[i, HEADING])
+        wind_e = S[i, GS] * math.sin(S[i, COURSE]) - S[i, AIRSPEED] * math.sin(S[i, HEADING])
         cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)
         if cross > REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
             error = error - TWO_PI
         if cross < -REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
             error = error + TWO_PI
-    u = p[K1] * error * speed - p[K2] * e + ff
-    u = min(max(u, -p[LIMIT]), p[LIMIT])
-    if p[WRC] != 0.0 and fast:
-        rate = u / (max(s[AIRSPEED], 1.0) * max(math.cos(s[COURSE] - s[HEADING]), 0.5))
+    u = P[i, K1] * error * speed - P[i, K2] * e + ff
+    u = min(max(u, -P[i, LIMIT]), P[i, LIMIT])
+    if P[i, WRC] != 0.0 and fast:
+        # cos(course - heading) from the ground velocity and the heading's cosine and sine
+        crab_cos = 1.0 if S[i, GS] < 1e-9 else (S[i, VN] * S[i, CH] + S[i, VE] * S[i, SH]) / S[i, GS]
+        rate = u / (max(S[i, AIRSPEED], 1.0) * max(crab_cos, 0.5))
     else:
         rate = u / max(speed, 1.0)
     return u, rate, e
 
 
-@njit(cache=True)
-def _step(s, p, lg, rate, dt):
-    """core.model.step with the lane's airframe."""
-    v = s[AIRSPEED]
+@njit(cache=True, error_model="numpy")
+def _small_sin_cos(x):
+    """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18)."""
+    x2 = x * x
+    s3, s5, s7, s9 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
+    c2, c4, c6, c8, c10 = 0.5, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
+    sin = x * (1.0 - x2 * s3 * (1.0 - x2 * s5 * (1.0 - x2 * s7 * (1.0 - x2 * s9))))
+    cos = 1.0 - x2 * c2 * (1.0 - x2 * c4 * (1.0 - x2 * c6 * (1.0 - x2 * c8 * (1.0 - x2 * c10))))
+    return sin, cos
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step(S, P, i, legs, g, rate, dt, k):
+    """core.model.step with the lane's airframe. The heading's cosine and sine turn with it
+    (two rotations by half the step's turn), recomputed from the heading every 64 steps."""
+    v = S[i, AIRSPEED]
     bank_cmd = math.atan(max(v, 0.0) * rate / G)
-    bank_cmd = min(max(bank_cmd, -p[M_BANK_LIMIT]), p[M_BANK_LIMIT])
-    bank = bank_cmd + (s[BANK] - bank_cmd) * p[M_BANK_LAG] if p[M_BANK_TAU] > 0 else bank_cmd
-    turn = 0.0 if v < 1e-3 else p[M_TURN_EFF] * G * math.tan(bank) / v
-    mid = s[HEADING] + 0.5 * turn * dt
-    s[BANK], s[HEADING] = bank, _wrap(s[HEADING] + turn * dt)
-    s[NORTH] = s[NORTH] + (v * math.cos(mid) + p[WN]) * dt
-    s[EAST] = s[EAST] + (v * math.sin(mid) + p[WE]) * dt
-    lagged = lg[L_ALT] + (s[ALT] - lg[L_ALT]) * p[M_ALT_LAG]
-    max_change = p[M_CLIMB] * dt
-    s[ALT] = s[ALT] + min(max(lagged - s[ALT], -max_change), max_change)
-    target = lg[SPEED] if lg[SPEED] > 0 else p[CRUISE]
-    s[AIRSPEED] = target + (v - target) * p[M_SPEED_LAG]
-    _ground(s, p)
+    bank_cmd = min(max(bank_cmd, -P[i, M_BANK_LIMIT]), P[i, M_BANK_LIMIT])
+    bank = bank_cmd + (S[i, BANK] - bank_cmd) * P[i, M_BANK_LAG] if P[i, M_BANK_TAU] > 0 else bank_cmd
+    turn = 0.0 if v < 1e-3 else P[i, M_TURN_EFF] * G * math.tan(bank) / v
+    half = 0.5 * turn * dt
+    mid = S[i, HEADING] + half
+    S[i, BANK], S[i, HEADING] = bank, _wrap(S[i, HEADING] + turn * dt)
+    if abs(half) <= 0.1 and k % 64 != 63:
+        sq, cq = _small_sin_cos(half)
+        cm, sm = S[i, CH] * cq - S[i, SH] * sq, S[i, SH] * cq + S[i, CH] * sq
+        S[i, CH], S[i, SH] = cm * cq - sm * sq, sm * cq + cm * sq
+    else:
+        cm, sm = math.cos(mid), math.sin(mid)
+        S[i, CH], S[i, SH] = math.cos(S[i, HEADING]), math.sin(S[i, HEADING])
+    S[i, NORTH] = S[i, NORTH] + (v * cm + P[i, WN]) * dt
+    S[i, EAST] = S[i, EAST] + (v * sm + P[i, WE]) * dt
+    lagged = legs[g, L_ALT] + (S[i, ALT] - legs[g, L_ALT]) * P[i, M_ALT_LAG]
+    max_change = P[i, M_CLIMB] * dt
+    S[i, ALT] = S[i, ALT] + min(max(lagged - S[i, ALT], -max_change), max_change)
+    target = legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
+    S[i, AIRSPEED] = target + (v - target) * P[i, M_SPEED_LAG]
+    _ground(S, P, i)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def _distance(n, e, lines, circles):
-    """sweep._distance_to_path at one point."""
+    """sweep_numpy._distance_to_path at one point."""
     best2, circle = np.inf, np.inf
     for j in range(lines.shape[0]):
-        a_n, a_e, d_n, d_e, length2 = lines[j, 0], lines[j, 1], lines[j, 2], lines[j, 3], lines[j, 4]
+        a_n, a_e, d_n, d_e, inverse = lines[j, 0], lines[j, 1], lines[j, 2], lines[j, 3], lines[j, 4]
         q_n, q_e = n - a_n, e - a_e
-        if length2 >= 1e-12:
-            t = min(max((q_n * d_n + q_e * d_e) / length2, 0.0), 1.0)
+        if inverse > 0.0:
+            t = min(max((q_n * d_n + q_e * d_e) * inverse, 0.0), 1.0)
             q_n, q_e = q_n - t * d_n, q_e - t * d_e
         best2 = min(best2, q_n * q_n + q_e * q_e)
     for j in range(circles.shape[0]):
-        circle = min(circle, abs(math.hypot(n - circles[j, 0], e - circles[j, 1]) - circles[j, 2]))
+        circle = min(circle, abs(_norm(n - circles[j, 0], e - circles[j, 1]) - circles[j, 2]))
     return min(math.sqrt(best2), circle)
 
 
-@njit(cache=True)
-def _record(s, t, u, e, dt, dist):
-    """sweep._record_step and the path metric for one lane."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _record(S, i, t, u, e, dt, dist):
+    """sweep_numpy._record_step and the path metric for one lane."""
     if abs(e) < CAPTURE_M:
-        s[CAPTURED] = 1.0
-    if s[CAPTURED] != 0.0:
-        if math.isnan(s[CAPTURE_TIME]):
-            s[CAPTURE_TIME] = t
-        s[X_SUM2] += e * e
-        s[X_MAX] = max(s[X_MAX], abs(e))
-        s[X_COUNT] += 1.0
-        s[P_SUM2] += dist * dist
-        s[P_MAX] = max(s[P_MAX], dist)
-        s[P_COUNT] += 1.0
-    s[FINAL_E] = e
-    s[EFFORT] += u * u * dt
-    s[LAST_T] = t
-    s[LANE_STEPS] += 1.0
+        S[i, CAPTURED] = 1.0
+    if S[i, CAPTURED] != 0.0:
+        if math.isnan(S[i, CAPTURE_TIME]):
+            S[i, CAPTURE_TIME] = t
+        S[i, X_SUM2] += e * e
+        S[i, X_MAX] = max(S[i, X_MAX], abs(e))
+        S[i, X_COUNT] += 1.0
+        S[i, P_SUM2] += dist * dist
+        S[i, P_MAX] = max(S[i, P_MAX], dist)
+        S[i, P_COUNT] += 1.0
+    S[i, FINAL_E] = e
+    S[i, EFFORT] += u * u * dt
+    S[i, LAST_T] = t
+    S[i, LANE_STEPS] += 1.0
 
 
-@njit(cache=True)
-def _fly_lane(s, p, legs, wind, lines, circles, rec, lane, cfg):
-    """One lane from the start to its settling (or the time limit); ``rec``: (2, steps + 1,
-    lanes) positions, written when it has more than one step."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg):
+    """Step ``k`` of one lane (the numpy engine's loop body); False once the lane has stopped."""
     dt, steps, settle_s, fixed, alt_tol, lead_s = cfg[0], int(cfg[1]), cfg[2], cfg[3] != 0.0, cfg[4], cfg[5]
-    record = rec.shape[1] > 1
-    for k in range(steps + 1):
-        t = k * dt
-        _sequence(s, p, legs, wind, t, alt_tol, lead_s)
-        if s[COMPLETE] != 0.0 and math.isnan(s[COMPLETE_AT]):
-            s[COMPLETE_AT] = t
-        lg = legs[int(s[LEGNO])]
-        u, rate, e = _guide(s, p, lg)
-        _record(s, t, u, e, dt, _distance(s[NORTH], s[EAST], lines, circles))
-        if record:
-            rec[0, k, lane], rec[1, k, lane] = s[NORTH], s[EAST]
-        if k == steps:
-            break
-        if not fixed and not math.isnan(s[COMPLETE_AT]) and t - s[COMPLETE_AT] >= settle_s:
-            break
-        _step(s, p, lg, rate, dt)
+    t = k * dt
+    _sequence(S, P, i, legs, W, t, alt_tol, lead_s)
+    if S[i, COMPLETE] != 0.0 and math.isnan(S[i, COMPLETE_AT]):
+        S[i, COMPLETE_AT] = t
+    g = int(S[i, LEGNO])
+    u, rate, e = _guide(S, P, i, legs, g)
+    _record(S, i, t, u, e, dt, _distance(S[i, NORTH], S[i, EAST], lines, circles))
+    if rec.shape[1] > 1:
+        column = i + int(cfg[6])
+        rec[0, k, column], rec[1, k, column] = S[i, NORTH], S[i, EAST]
+    if k == steps:
+        return False
+    if not fixed and not math.isnan(S[i, COMPLETE_AT]) and t - S[i, COMPLETE_AT] >= settle_s:
+        return False
+    _step(S, P, i, legs, g, rate, dt, k)
+    return True
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def fly_lanes(state, lanes, legs, wind, lines, circles, rec, cfg, workers):
     """Every lane (rows of ``state`` and ``lanes``; ``wind``: lanes x legs anticipation, NaN =
-    the calm rule), lane i on thread i mod ``workers``."""
+    the calm rule), each to its end in turn, lane i on thread i mod ``workers``."""
     n = state.shape[0]
     for w in prange(workers):
         for i in range(w, n, workers):
-            _fly_lane(state[i], lanes[i], legs, wind[i], lines, circles, rec, i, cfg)
+            for k in range(int(cfg[1]) + 1):
+                if not _lane_step(state, lanes, i, legs, wind, lines, circles, rec, k, cfg):
+                    break

@@ -33,16 +33,17 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
     threads = max(1, min(workers, numba.config.NUMBA_NUM_THREADS))
     numba.set_num_threads(threads)
     st = start_state(flight, config, lanes)
+    st.ch, st.sh = np.cos(st.heading), np.sin(st.heading)
     state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG)
     wind = st.wind_table.T.copy() if st.wind_turns else np.full((st.n, st.table.n), np.nan)
     lines, circles = _shapes(flight.shapes)
-    cfg = np.array([flight.dt, flight.steps, flight.settle_s, float(flight.fixed_duration), st.alt_tol, st.lead_s])
+    cfg = np.array([flight.dt, flight.steps, flight.settle_s, float(flight.fixed_duration), st.alt_tol, st.lead_s, 0.0])
     rec = np.full((2, flight.steps + 1, st.n) if record else (2, 1, 1), np.nan)
     batch = BATCH_LANES * threads
     for lo in range(0, st.n, batch):
         hi = min(lo + batch, st.n)
-        part = rec[:, :, lo:hi] if record else rec
-        fly_lanes(state[lo:hi], settings[lo:hi], legs, wind[lo:hi], lines, circles, part, cfg, threads)
+        cfg[6] = lo if record else 0  # the batch's first column in ``rec``
+        fly_lanes(state[lo:hi], settings[lo:hi], legs, wind[lo:hi], lines, circles, rec, cfg, threads)
         if progress is not None:
             progress(min(hi / st.n, 0.99))
     _unpack(st, state, K)
@@ -72,14 +73,16 @@ def _legs(table, names: Sequence[str]) -> np.ndarray:
 
 
 def _shapes(shapes) -> tuple[np.ndarray, np.ndarray]:
-    """The planned shapes for the path metric: lines (start, direction, squared length) and
+    """The planned shapes for the path metric: lines (start, direction, 1 / squared length, 0
+    for a point) and
     circles (centre, radius)."""
     lines, circles = [], []
     for shape in shapes:
         if isinstance(shape, Line):
             a_n, a_e = shape.start.north_m, shape.start.east_m
             d_n, d_e = shape.end.north_m - a_n, shape.end.east_m - a_e
-            lines.append((a_n, a_e, d_n, d_e, d_n * d_n + d_e * d_e))
+            length2 = d_n * d_n + d_e * d_e
+            lines.append((a_n, a_e, d_n, d_e, 1.0 / length2 if length2 >= 1e-12 else 0.0))
         else:
             circles.append((shape.centre.north_m, shape.centre.east_m, shape.radius_m))
     return np.array(lines, dtype=float).reshape(-1, 5), np.array(circles, dtype=float).reshape(-1, 3)
@@ -90,7 +93,7 @@ def _unpack(st, state: np.ndarray, K) -> None:
     ints = {"leg", "pend", "missed", "x_count", "p_count"}
     bools = {"complete", "captured"}
     for j, name in enumerate(K.STATE):
-        if name in ("gs", "course", "lane_steps"):
+        if name in ("gs", "course", "vn", "ve", "ch", "sh", "lane_steps"):
             continue
         col = state[:, j]
         setattr(st, name, col.astype(int) if name in ints else col.astype(bool) if name in bools else col.copy())

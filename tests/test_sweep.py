@@ -1,5 +1,6 @@
-"""The vectorised sweep engine flies the same trajectories as the scalar simulator, and
-`carrot-mav sweep` reports the best settings."""
+"""The vectorised sweep engine flies the same trajectories as the scalar simulator (each lane
+with its own gains, wind and airframe; numpy in one process or several, and the numba kernel
+when numba is installed), runs without numba, and `carrot-mav sweep` reports the best settings."""
 
 import json
 import math
@@ -13,8 +14,8 @@ import pytest
 from carrot_mav.core.model import Wind
 from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_files import load_mission
-from carrot_mav.lab.simulate import simulate
-from carrot_mav.lab.sweep import Lane, run_lanes
+from carrot_mav.lab.simulate import model_params, simulate
+from carrot_mav.lab.sweep import Lane, lanes_from, numba_available, run_lanes
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [
@@ -25,8 +26,25 @@ CASES = [
 ]
 
 
+ENGINES = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(not numba_available(), reason="numba not installed"))]
+
+
+def assert_lanes_fly_the_scalar_flights(result, scalar):
+    """Every lane's trajectory within 1e-6 m of its scalar flight, stopped when it stopped, and
+    the same summary figures."""
+    for i, sim in enumerate(scalar):
+        n, e = sim.trace["north_m"], sim.trace["east_m"]
+        assert np.max(np.hypot(result.north_m[: len(n), i] - n, result.east_m[: len(n), i] - e)) < 1e-6
+        assert np.all(np.isnan(result.north_m[len(n):, i]))  # and it stopped when the scalar loop did
+        for key in ("path_rms_m", "xtrack_rms_m", "path_max_m", "effort", "flight_time_s"):
+            assert result.metrics[key][i] == pytest.approx(sim.summary[key], rel=1e-9), key
+        assert bool(result.metrics["completed"][i]) == sim.summary["completed"]
+        assert int(result.metrics["legs_completed"][i]) == sim.summary["legs_completed"]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("mission_name", ["holdout/loiter_ccw.yaml", "holdout/do_jump.yaml"])
-def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name):
+def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name, engine):
     mission = load_mission(ROOT / "missions" / mission_name)
     winds = [Wind(), Wind.from_meteo(8.0, math.radians(200.0))]
     lanes, scalar = [], []
@@ -37,15 +55,63 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
                               orbit_entry_anticipation=config.sequencer_settings.orbit_entry_anticipation,
                               loiter_exit_alignment=config.sequencer_settings.loiter_exit_alignment, wind=wind))
             scalar.append(simulate(mission, config, wind))
-    result = run_lanes(mission, load_config(), lanes, record=True)
-    for i, sim in enumerate(scalar):
-        n, e = sim.trace["north_m"], sim.trace["east_m"]
-        assert np.max(np.hypot(result.north_m[: len(n), i] - n, result.east_m[: len(n), i] - e)) < 1e-6
-        assert np.all(np.isnan(result.north_m[len(n):, i]))  # and it stopped when the scalar loop did
-        for key in ("path_rms_m", "xtrack_rms_m", "path_max_m", "effort", "flight_time_s"):
-            assert result.metrics[key][i] == pytest.approx(sim.summary[key], rel=1e-9), key
-        assert bool(result.metrics["completed"][i]) == sim.summary["completed"]
-        assert int(result.metrics["legs_completed"][i]) == sim.summary["legs_completed"]
+    result = run_lanes(mission, load_config(), lanes, record=True, engine=engine)
+    assert_lanes_fly_the_scalar_flights(result, scalar)
+
+
+AIRFRAMES = [  # config overrides the scalar simulator flies; the sweep flies them as lane airframes
+    {"model": {"cruise_airspeed_m_s": 30.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74}},
+    {"model": {"cruise_airspeed_m_s": 16.0, "bank_tau_s": 0.2}, "guidance": {"bank_limit_deg": 30.0}},
+    {"model": {"bank_tau_s": 0.0, "turn_efficiency": 0.85}, "guidance": {"bank_limit_deg": 50.0}},
+]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("mission_name", ["holdout/rtl.yaml", "holdout2/mixed_speeds.yaml"])
+def test_lanes_with_their_own_airframe_fly_what_simulate_flies_with_that_config(mission_name, engine):
+    mission = load_mission(ROOT / "missions" / mission_name)
+    lanes, scalar = [], []
+    for overrides in AIRFRAMES:
+        config = load_config(None, overrides)
+        seq = config.sequencer_settings
+        for wind in (Wind(), Wind.from_meteo(7.0, math.radians(120.0))):
+            lanes.append(Lane(gains=config.gains, turn_anticipation=seq.turn_anticipation,
+                              orbit_entry_anticipation=seq.orbit_entry_anticipation,
+                              loiter_exit_alignment=seq.loiter_exit_alignment, wind=wind,
+                              model=model_params(config), cruise_airspeed_m_s=config.model.cruise_airspeed_m_s,
+                              planning_bank_limit_rad=config.bank_limit_rad))
+            scalar.append(simulate(mission, config, wind))
+    result = run_lanes(mission, load_config(), lanes, record=True, engine=engine)  # the base config's airframe
+    assert_lanes_fly_the_scalar_flights(result, scalar)
+    rms = result.metrics["path_rms_m"]
+    assert len({round(float(v), 6) for v in rms}) == len(rms)  # the airframes really differ
+
+
+def test_the_numpy_engine_over_two_processes_gives_every_lane_bit_for_bit_what_one_gives():
+    mission, config = load_mission(ROOT / "missions/holdout/loiter_ccw.yaml"), load_config()
+    lanes = lanes_from(config, [{"k1": 0.7}, {"k1": 1.2, "orbit_tangent": False}, {"lookahead_time_s": 2.5}],
+                       [Wind(), Wind.from_meteo(6.0, 1.0), Wind.from_meteo(9.0, 3.5)])
+    one = run_lanes(mission, config, lanes, record=True)
+    two = run_lanes(mission, config, lanes, record=True, workers=2)
+    assert two.steps == one.steps and two.lane_steps == one.lane_steps
+    assert np.array_equal(two.north_m, one.north_m, equal_nan=True)
+    assert np.array_equal(two.east_m, one.east_m, equal_nan=True)
+    for key, values in one.metrics.items():
+        assert np.array_equal(two.metrics[key], values, equal_nan=True), key
+
+
+def test_without_numba_the_sweep_runs_on_numpy_and_asking_for_numba_says_how_to_get_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, "numba", None)  # import numba now raises ImportError
+    mission, config = load_mission(ROOT / "missions/bench/corner_060.yaml"), load_config()
+    lanes = lanes_from(config, [{}], [Wind(), Wind.from_meteo(5.0, 1.0)])
+    assert not numba_available()
+    auto = run_lanes(mission, config, lanes, engine="auto")
+    assert np.array_equal(auto.metrics["path_rms_m"], run_lanes(mission, config, lanes).metrics["path_rms_m"])
+    assert auto.metrics["completed"].all()
+    with pytest.raises(RuntimeError, match=r"pip install 'carrot-mav\[fast\]'"):
+        run_lanes(mission, config, lanes, engine="numba")
+    with pytest.raises(ValueError, match="engine"):
+        run_lanes(mission, config, lanes, engine="cuda")
 
 
 def test_sweep_cli_prints_the_best_settings_as_json_with_progress_on_stderr(tmp_path):

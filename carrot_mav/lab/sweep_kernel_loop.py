@@ -1,7 +1,7 @@
 """The compiled sweep kernel, continued: the carrot law (sweep_step.guide_lanes), the model
 (sweep_step.step_lanes), the metrics (sweep_numpy._record_step, sweep_numpy.metrics_block) and
 one lane's whole flight (sweep_numpy.run_numpy's loop), lanes dealt out in turn to the threads.
-The small helpers are inlined by numba (``inline="always"``): about 2.5 x faster than calls.
+The bigger helpers are inlined by numba (``inline="always"``): about 1.5 x faster than calls.
 """
 
 from __future__ import annotations

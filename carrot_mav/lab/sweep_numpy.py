@@ -86,22 +86,41 @@ def metrics_block(st: LaneState, buf_n, buf_e, buf_cap, shapes) -> None:
     st.p_count += np.sum(on, axis=0)
 
 
+DISTANCE_ROWS = 16
+"""Steps of a block the path distance is computed on at once: its temporaries stay in the cache."""
+
+
 def _distance_to_path(n: np.ndarray, e: np.ndarray, shapes) -> np.ndarray:
-    """metrics.distance_to_path, on squared distances for the segments (one square root)."""
+    """metrics.distance_to_path, on squared distances for the segments (one square root), a few
+    rows (steps) at a time; element by element, so the rows' grouping changes no bit."""
+    out = np.empty(n.shape)
+    for lo in range(0, n.shape[0], DISTANCE_ROWS):
+        rows = slice(lo, lo + DISTANCE_ROWS)
+        out[rows] = _distance_rows(n[rows], e[rows], shapes)
+    return out
+
+
+def _distance_rows(n: np.ndarray, e: np.ndarray, shapes) -> np.ndarray:
+    """The distance of every point of ``n``, ``e`` to the nearest shape, with in-place steps."""
     best2 = np.full(n.shape, np.inf)
     circle = np.full(n.shape, np.inf)
+    tmp = np.empty(n.shape)
     for shape in shapes:
         if isinstance(shape, Line):
             a_n, a_e = shape.start.north_m, shape.start.east_m
             d_n, d_e = shape.end.north_m - a_n, shape.end.east_m - a_e
             length2 = d_n * d_n + d_e * d_e
-            r_n, r_e = n - a_n, e - a_e
-            if length2 < 1e-12:
-                q_n, q_e = r_n, r_e
-            else:
-                t = np.clip((r_n * d_n + r_e * d_e) / length2, 0.0, 1.0)
-                q_n, q_e = r_n - t * d_n, r_e - t * d_e
-            np.minimum(best2, q_n * q_n + q_e * q_e, out=best2)
+            q_n, q_e = n - a_n, e - a_e  # from the start; then from the nearest point of the segment
+            if length2 >= 1e-12:
+                t = np.multiply(q_n, d_n)
+                t += np.multiply(q_e, d_e, out=tmp)
+                t /= length2
+                np.minimum(np.maximum(t, 0.0, out=t), 1.0, out=t)
+                q_n -= np.multiply(t, d_n, out=tmp)
+                q_e -= np.multiply(t, d_e, out=tmp)
+            q_n *= q_n
+            q_n += np.multiply(q_e, q_e, out=tmp)
+            np.minimum(best2, q_n, out=best2)
         else:
             np.minimum(circle, np.abs(np.hypot(n - shape.centre.north_m, e - shape.centre.east_m) - shape.radius_m),
                        out=circle)

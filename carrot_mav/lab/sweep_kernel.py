@@ -2,10 +2,11 @@
 scalar loop, lanes shared among threads. Step for step the numpy engine (the reference):
 the sequencer of carrot_mav.lab.sweep_sequencing, the law and the model of
 carrot_mav.lab.sweep_step, the metrics of carrot_mav.lab.sweep_numpy, in the same order, with
-no fast-math. Three shortcuts, each within rounding: square roots for hypot, the heading's
+no fast-math. Four shortcuts, each within rounding: square roots for hypot; the heading's
 cosine and sine turned by a short series each step (recomputed every 64 steps) instead of
-four library calls, and cos(course - heading) from the velocity. The two engines agree to
-about 1e-12 (tests/test_sweep_numba.py).
+four library calls; cos(course - heading) from the velocity; on a line leg the course error
+as one atan2 in the leg's frame instead of the course, the bearing to the carrot and three
+wraps (``_line_error``). The two engines agree to about 1e-12 (tests/test_sweep_numba.py).
 
 Lane state, lane settings and legs are rows of float matrices; the column numbers are the
 names below. Imported only through carrot_mav.lab.sweep_numba, when numba is installed.
@@ -27,14 +28,15 @@ STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", 
 LANE = ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad", "intercept_limit_rad",
         "min_ground_speed_m_s", "limit", "curvature_feedforward", "orbit_tangent", "wind_rate_correction",
         "reversal_upwind", "ta", "oe", "la", "wn", "we", "m_bank_limit", "m_bank_tau", "m_bank_lag",
-        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k")
+        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k", "cos_icpt", "sin_icpt")
 LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "c_n", "c_e", "radius", "dir",
        "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing")
 (NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, VN, VE, CH, SH, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI,
  TURNED, COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
  EFFORT, LAST_T, LANE_STEPS) = range(len(STATE))
 (LOOK_M, LOOK_T, K1, K2, ORB_LAM, ICPT, MIN_GS, LIMIT, CFF, TANGENT, WRC, REV, TA, OE, LA, WN, WE,
- M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K) = range(len(LANE))
+ M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K, COS_ICPT,
+ SIN_ICPT) = range(len(LANE))
 (IS_LINE, A_N, A_E, B_N, B_E, LENGTH, THETA, COS, SIN, C_N, C_E, RADIUS, DIR, ACC, L_ALT, SPEED, EXIT,
  EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING) = range(len(LEG))
 TURNS, TIME, ALTITUDE, NEVER = 1.0, 2.0, 3.0, 4.0  # sweep_lanes.EXIT_CODES
@@ -71,11 +73,16 @@ def _norm(x, y):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _ground(S, P, i):
-    """LaneState.ground, from the heading's cosine and sine in ``s`` (CH, SH)."""
+    """LaneState.ground, from the heading's cosine and sine (CH, SH); the course only where
+    the law asks for it (``_course``)."""
     vn = S[i, AIRSPEED] * S[i, CH] + P[i, WN]
     ve = S[i, AIRSPEED] * S[i, SH] + P[i, WE]
     S[i, VN], S[i, VE], S[i, GS] = vn, ve, _norm(vn, ve)
-    S[i, COURSE] = S[i, HEADING] if S[i, GS] < 1e-9 else math.atan2(ve, vn)
+
+
+@njit(cache=True, error_model="numpy")
+def _course(S, i):
+    return S[i, HEADING] if S[i, GS] < 1e-9 else math.atan2(S[i, VE], S[i, VN])
 
 
 @njit(cache=True, error_model="numpy")

@@ -31,7 +31,7 @@ from carrot_mav.lab.sweep_kernel import (
     COMPLETE,
     COMPLETE_AT,
     COS,
-    COURSE,
+    COS_ICPT,
     CRUISE,
     DIR,
     EAST,
@@ -69,6 +69,7 @@ from carrot_mav.lab.sweep_kernel import (
     REV,
     SH,
     SIN,
+    SIN_ICPT,
     SPEED,
     TANGENT,
     THETA,
@@ -81,6 +82,7 @@ from carrot_mav.lab.sweep_kernel import (
     X_COUNT,
     X_MAX,
     X_SUM2,
+    _course,
     _ground,
     _norm,
     _sequence,
@@ -104,6 +106,23 @@ def _line_law(S, P, i, legs, g, psi, speed):
         psi_d = math.atan2(to_e, to_n) if _norm(to_n, to_e) > 1e-6 else psi
         e = 0.0
     return psi_d, e
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _line_error(S, P, i, legs, g, fast, speed):
+    """(course error, cross-track) on a line leg of some length: the angle from the direction
+    of motion to the (capped) direction to the carrot, both in the leg's frame, one atan2 for
+    the two bearings and their difference of ``_line_law`` (equal to rounding)."""
+    d_n, d_e = S[i, NORTH] - legs[g, A_N], S[i, EAST] - legs[g, A_E]
+    c, sn = legs[g, COS], legs[g, SIN]
+    e = -d_n * sn + d_e * c
+    delta = max(P[i, LOOK_M], P[i, LOOK_T] * speed)  # the carrot: delta along, -e across
+    m_n, m_e = (S[i, VN], S[i, VE]) if fast and S[i, GS] >= 1e-9 else (S[i, CH], S[i, SH])
+    v_along, v_across = m_n * c + m_e * sn, -m_n * sn + m_e * c
+    to_along, to_across = delta, -e
+    if P[i, ICPT] < PI and abs(e) * P[i, COS_ICPT] > delta * P[i, SIN_ICPT]:  # beyond the intercept cap
+        to_along, to_across = P[i, COS_ICPT], -math.copysign(P[i, SIN_ICPT], e)
+    return math.atan2(v_along * to_across - v_across * to_along, v_along * to_along + v_across * to_across), e
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -137,17 +156,21 @@ def _orbit_law(S, P, i, legs, g, psi, speed):
 def _guide(S, P, i, legs, g):
     """(u, rate, cross-track) of the carrot law."""
     fast = S[i, GS] >= P[i, MIN_GS]
-    psi = S[i, COURSE] if fast else S[i, HEADING]
     speed = S[i, GS] if fast else max(max(S[i, AIRSPEED], S[i, GS]), 0.0)
-    if legs[g, IS_LINE] != 0.0:
-        psi_d, e = _line_law(S, P, i, legs, g, psi, speed)
-        ff = 0.0
+    ff = 0.0
+    if legs[g, IS_LINE] != 0.0 and legs[g, LENGTH] >= 1e-6:
+        error, e = _line_error(S, P, i, legs, g, fast, speed)
     else:
-        psi_d, e, ff = _orbit_law(S, P, i, legs, g, psi, speed)
-    error = _wrap(psi_d - psi)
+        psi = _course(S, i) if fast else S[i, HEADING]
+        if legs[g, IS_LINE] != 0.0:
+            psi_d, e = _line_law(S, P, i, legs, g, psi, speed)
+        else:
+            psi_d, e, ff = _orbit_law(S, P, i, legs, g, psi, speed)
+        error = _wrap(psi_d - psi)
     if P[i, REV] != 0.0 and abs(error) > REVERSAL_ERROR_RAD:
-        wind_n = S[i, GS] * math.cos(S[i, COURSE]) - S[i, AIRSPEED] * math.cos(S[i, HEADING])
-        wind_e = S[i, GS] * math.sin(S[i, COURSE]) - S[i, AIRSPEED] * math.sin(S[i, HEADING])
+        psi = _course(S, i) if fast else S[i, HEADING]
+        wind_n = S[i, VN] - S[i, AIRSPEED] * S[i, CH]  # gs cos(course) - airspeed cos(heading)
+        wind_e = S[i, VE] - S[i, AIRSPEED] * S[i, SH]
         cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)
         if cross > REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
             error = error - TWO_PI

@@ -34,6 +34,7 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
     numba.set_num_threads(threads)
     st = start_state(flight, config, lanes)
     st.ch, st.sh = np.cos(st.heading), np.sin(st.heading)
+    st.cos_icpt, st.sin_icpt = np.cos(st.g["intercept_limit_rad"]), np.sin(st.g["intercept_limit_rad"])
     state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG)
     wind = st.wind_table.T.copy() if st.wind_turns else np.full((st.n, st.table.n), np.nan)
     lines, circles = _shapes(flight.shapes)

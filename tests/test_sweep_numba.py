@@ -25,7 +25,7 @@ SETS = [
 ]
 WINDS = [Wind(), Wind.from_meteo(6.0, math.radians(200.0)), Wind.from_meteo(10.0, math.radians(75.0))]
 MISSIONS = ["bench/corner_150.yaml", "bench/orbit_outside.yaml", "holdout/do_jump.yaml", "holdout/rtl.yaml",
-            "holdout2/loiter_between.yaml", "holdout2/mixed_speeds.yaml"]
+            "holdout2/loiter_between.yaml", "holdout2/mixed_speeds.yaml", "paper/fig3.yaml"]  # fig3: a fixed duration
 SAME = ("completed", "legs_completed", "legs_total", "flight_time_s", "capture_time_s")
 CLOSE = ("path_rms_m", "path_max_m", "xtrack_rms_m", "xtrack_max_m", "effort")
 

@@ -132,3 +132,19 @@ def test_a_setting_that_cannot_be_swept_is_bad_input():
     done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
                            "--param", "model.bank_tau_s=0:1:3"], capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 2 and "model.bank_tau_s" in done.stderr
+
+
+def test_sweep_cli_engines_and_workers_give_the_same_results():
+    base = [sys.executable, "-m", "carrot_mav.app.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
+            "--param", "k1=0.4:1.6:3", "--winds", "0@0,8@90", "--json"]
+    runs = {}
+    for extra in (["--engine", "numpy"], ["--engine", "numpy", "--workers", "2"], ["--engine", "auto"]):
+        done = subprocess.run(base + extra, capture_output=True, text=True, timeout=180, check=False)
+        assert done.returncode == 0, done.stderr
+        runs[" ".join(extra)] = [r["path_rms_m_mean"] for r in json.loads(done.stdout)["results"]]
+    reference = runs["--engine numpy"]
+    assert len(reference) == 3 and all(math.isfinite(v) for v in reference)
+    for rms in runs.values():
+        assert rms == pytest.approx(reference, rel=1e-9)
+    bad = subprocess.run(base + ["--workers", "0"], capture_output=True, text=True, timeout=60, check=False)
+    assert bad.returncode == 2 and "--workers" in bad.stderr and "Traceback" not in bad.stderr

@@ -27,7 +27,7 @@ from carrot_mav.core.model import Wind
 from carrot_mav.files.config import SCHEMA, load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.compare import suite_files
-from carrot_mav.lab.sweep import lanes_from, run_lanes
+from carrot_mav.lab.sweep import ENGINES, lanes_from, run_lanes
 
 _SEQ_KEYS = ("turn_anticipation", "orbit_entry_anticipation")
 
@@ -43,6 +43,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--winds", metavar="S@D,...", help="several wind cases (speed m/s @ from deg)")
     parser.add_argument("--top", type=int, default=5, help="settings listed (default 5)")
     parser.add_argument("--plot", metavar="PNG", help="heat map of the first two parameters")
+    parser.add_argument("--engine", choices=ENGINES, default="auto",
+                        help="numpy (the reference), numba (the 'fast' extra) or auto (numba when installed)")
+    parser.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="processes (numpy) or threads (numba); results do not depend on it (default 1)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
@@ -109,6 +113,8 @@ def run(args: argparse.Namespace) -> int:
     if not params:
         raise UsageError("give at least one --param")
     winds = parse_winds(args)
+    if not 1 <= args.workers <= 64:
+        raise UsageError(f"--workers: expected 1..64, got {args.workers}")
     target = Path(args.mission)
     files = suite_files(target) if target.is_dir() else [target]
     keys = [k for k, _ in params]
@@ -120,7 +126,8 @@ def run(args: argparse.Namespace) -> int:
         mission = load_mission(path)
         config = load_config(args.config, mission.config_overrides, overrides_source=f"{path} config")
         lanes = lanes_from(config, [gain_overrides(c) for c in combos], winds)
-        result = run_lanes(mission, config, lanes, progress=_progress(m_i, len(files), len(lanes)))
+        result = run_lanes(mission, config, lanes, progress=_progress(m_i, len(files), len(lanes)),
+                           engine=args.engine, workers=args.workers)
         lane_steps += result.lane_steps
         rms = result.metrics["path_rms_m"].reshape(len(combos), len(winds))
         scores[m_i] = np.where(np.isnan(rms), np.inf, rms)

@@ -18,11 +18,13 @@ from carrot_mav.lab.simulate import model_params, simulate
 from carrot_mav.lab.sweep import Lane, lanes_from, numba_available, run_lanes
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = [
-    {},  # the defaults
+CASES = [  # the sweep engine flies the fixed plan: the adaptive law off
+    {"adaptive": {"enabled": False}},  # the defaults
     {"guidance": {"orbit_tangent": False, "wind_rate_correction": False, "k1": 1.3, "lookahead_time_s": 0.0},
-     "sequencer": {"turn_anticipation": False, "orbit_entry_anticipation": False, "loiter_exit_alignment": False}},
-    {"guidance": {"intercept_limit_deg": 180.0, "curvature_feedforward": False, "k2": 0.01}},
+     "sequencer": {"turn_anticipation": False, "orbit_entry_anticipation": False, "loiter_exit_alignment": False},
+     "adaptive": {"enabled": False}},
+    {"guidance": {"intercept_limit_deg": 180.0, "curvature_feedforward": False, "k2": 0.01},
+     "adaptive": {"enabled": False}},
 ]
 
 

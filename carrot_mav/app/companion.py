@@ -355,6 +355,8 @@ class Companion:
             self.record.stop_reason = "hand-over failed" if "error" in self.handed_over else "handed-over"
             return True
         sent = self.sender.send(sample, out)
+        if sent.bank_rad is not None:
+            self.follower.note_bank_command(sent.bank_rad)
         self._record(sample, out, sent, writer)
         return out.complete
 

@@ -73,11 +73,16 @@ class FlyOptions:
 def planning_choice(config: Config, vehicle: telemetry.VehicleInfo) -> LawChoice:
     """The law as configured, planning its turns with the acceleration the airframe can
     really give: g tan(bank limit) x the turn efficiency (the bank command itself still
-    goes up to the bank limit; the turn-rate loop trims it to the rate asked for)."""
+    goes up to the bank limit; the turn-rate loop trims it to the rate asked for). The
+    adaptive carrot law instead starts its efficiency estimate from that figure."""
     choice = law_choice(config)
     efficiency = config.companion.planning_turn_efficiency
     if efficiency is None:
         efficiency = ARDUPILOT_TURN_EFFICIENCY if vehicle.autopilot is telemetry.AutopilotKind.ARDUPILOT else 1.0
+    if choice.adaptive is not None:
+        # the adaptive law starts its efficiency estimate here and plans with what it learns
+        log.info("the adaptive law starts from %.0f %% turn efficiency", efficiency * 100)
+        return replace(choice, adaptive=replace(choice.adaptive, turn_efficiency=efficiency))
     if efficiency >= 1.0:
         return choice
     bank = math.atan(efficiency * math.tan(choice.gains.bank_limit_rad))

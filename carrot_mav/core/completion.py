@@ -28,6 +28,7 @@ sweep (numpy arrays of lanes) applies the very same expression. Pure: no clock, 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from carrot_mav.core.geo import PointNE
@@ -64,25 +65,30 @@ def finish_verdict(to_n: Any, to_e: Any, cos_t: Any, sin_t: Any, cap_m: Any, acc
     return in_zone | inside | circle
 
 
-def orbit_reach_m(leg: Leg, following: Leg | None, speed_m_s: float, bank_limit_rad: float) -> float:
-    """For a line into an orbit: that orbit's radius + max(D, turn radius at this speed) [m]; else 0."""
+def orbit_reach_m(leg: Leg, following: Leg | None, speed_m_s: float, bank_limit_rad: float,
+                  turn_radius: Callable[[float], float] | None = None) -> float:
+    """For a line into an orbit: that orbit's radius + max(D, turn radius at this speed) [m]; else 0.
+    ``turn_radius``: speed [m/s] -> turn radius [m] when the law plans with another than the
+    bank limit's (the adaptive law's learnt one)."""
     if not orbit_follows(leg, following):
         return 0.0
     assert following is not None and following.orbit is not None
-    rho = turn_radius_m(speed_m_s, bank_limit_rad)
+    rho = turn_radius_m(speed_m_s, bank_limit_rad) if turn_radius is None else turn_radius(speed_m_s)
     return following.orbit.radius_m + max(finish_half_width_m(leg.acceptance_radius_m), rho)
 
 
 class Completion:
-    """The verdict on every finished leg, as the sequencer reports its ends (see the module doc).
+    """The verdict on every finished leg, as the sequencer reports its ends (see the module doc);
+    ``turn_radius``: as for ``orbit_reach_m``.
 
     reached / missed: the item seqs of waypoints reached / missed, in flying order (a
     repeat of the last one is not listed twice); legs_done, legs_missed: counts. At most one
     finished line is pending at a time (not reached at its end, its window still open).
     """
 
-    def __init__(self, bank_limit_rad: float) -> None:
+    def __init__(self, bank_limit_rad: float, turn_radius: Callable[[float], float] | None = None) -> None:
         self.bank_limit_rad = bank_limit_rad
+        self.turn_radius = turn_radius
         self.reached: list[int] = []
         self.missed: list[int] = []
         self.legs_done = 0
@@ -121,7 +127,7 @@ class Completion:
                             math.cos(theta), math.sin(theta), anticipation_cap_m(leg, following),
                             leg.acceptance_radius_m, centre.north_m - position.north_m,
                             centre.east_m - position.east_m,
-                            orbit_reach_m(leg, following, speed_m_s, self.bank_limit_rad))
+                            orbit_reach_m(leg, following, speed_m_s, self.bank_limit_rad, self.turn_radius))
         if ok:
             self._credit(leg)
         elif following is not None and following.endless:

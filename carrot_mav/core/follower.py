@@ -18,13 +18,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from carrot_mav.core.actions import DoCommand, HandOver
-from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.airframe_estimate import AirframeEstimator
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.leg import AltitudeTarget
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
-from carrot_mav.core.pilot import LawChoice, make_pilot, wind_hold_of
+from carrot_mav.core.pilot import LawChoice, airframe_plan_of, make_pilot, wind_hold_of
 from carrot_mav.core.strong_wind import WindRecord
 
 
@@ -105,10 +105,22 @@ class Follower:
                                     wind_m_s=wind)
         nav = NavState(position=sample.position, course_rad=sample.course_rad,
                        ground_speed_m_s=sample.ground_speed_m_s, heading_rad=sample.heading_rad,
-                       airspeed_m_s=sample.airspeed_or_ground_m_s, wind_m_s=wind)
+                       airspeed_m_s=sample.airspeed_or_ground_m_s, wind_m_s=wind, roll_rad=sample.roll_rad)
         guidance = self._steer(nav, leg, sample.time_s)
         return StepOutput(leg=leg, guidance=guidance, alt_m=leg.alt_m, speed_m_s=leg.speed_m_s,
                           complete=self.sequencer.finished, actions=tuple(self.sequencer.take_actions()))
+
+    def note_bank_command(self, bank_rad: float) -> None:
+        """The bank [rad] the output profile really sent for the last step (the adaptive law's
+        roll fit uses it instead of the ideal bank of the commanded rate)."""
+        plan = airframe_plan_of(self._steer)
+        if plan is not None:
+            plan.command_bank(bank_rad)
+
+    def airframe_summary(self) -> dict[str, Any] | None:
+        """The adaptive law's estimates (roll time constant, turn efficiency), None without it."""
+        plan = airframe_plan_of(self._steer)
+        return None if plan is None else plan.estimator.summary()
 
     def wind_summary(self) -> dict[str, Any]:
         """The flight's wind keys for the summary (carrot_mav.core.strong_wind.WindRecord.summary)."""
@@ -121,62 +133,58 @@ class TurnRateLoop:
     gain_per_s: integral gain on the relative rate error [1/s], >= 0 (0 = open loop)
     trim_limit: |trim| <= this (a fraction of the commanded rate), in [0, 1)
     bank_limit_rad: the bank command never exceeds this [rad]
+    estimator: the airframe estimator it learns the turn efficiency with (default: its own,
+        from efficiency 1 and roll time constant 0.5 s); ``estimator.command`` is told every bank.
     The trim only learns while the commanded rate is well away from zero (0.03 rad/s)
     and the bank is not at its limit, so straight flight and saturation do not wind it up.
     """
 
     _MIN_RATE_RAD_S = 0.03
-    _MIN_ROLL_RAD = math.radians(10.0)
-    _FILTER_S = 0.3
-    _LEARN_S = 1.0
 
-    def __init__(self, *, gain_per_s: float, trim_limit: float, bank_limit_rad: float) -> None:
+    def __init__(self, *, gain_per_s: float, trim_limit: float, bank_limit_rad: float,
+                 estimator: AirframeEstimator | None = None) -> None:
         if gain_per_s < 0.0 or not 0.0 <= trim_limit < 1.0 or not 0.0 < bank_limit_rad < 1.5:
             raise ValueError("gain_per_s >= 0, trim_limit in [0, 1), bank_limit_rad in (0, 1.5)")
         self.gain_per_s = gain_per_s
         self.trim_limit = trim_limit
         self.bank_limit_rad = bank_limit_rad
+        self.estimator = estimator if estimator is not None else AirframeEstimator(
+            roll_tau_s=0.5, turn_efficiency=1.0, bank_limit_rad=bank_limit_rad)
         self.trim = 0.0
-        self.measured_rate_rad_s = 0.0
-        self.measured_roll_rad = 0.0
-        self._last: tuple[float, float] | None = None  # (time_s, course_rad)
         self._last_command = 0.0
         self._saturated = False
+
+    @property
+    def measured_rate_rad_s(self) -> float:
+        """The filtered measured heading rate [rad/s] (the estimator's)."""
+        return self.estimator.measured_rate_rad_s
+
+    @property
+    def measured_roll_rad(self) -> float:
+        """The filtered measured bank [rad] (the estimator's)."""
+        return self.estimator.measured_roll_rad
 
     def observe(self, time_s: float, heading_rad: float, *, roll_rad: float | None = None,
                 airspeed_m_s: float | None = None) -> None:
         """Feed the heading (yaw) and, when known, the measured roll and airspeed.
 
         The trim learns from the measured turn rate: with roll and airspeed, directly from
-        the airframe's turn efficiency eta = r V / (g tan(roll)) whenever the bank is over
-        10 degrees (trim -> 1/eta - 1, a 1 s filter; this works at the bank limit too);
-        otherwise by integrating the relative error between commanded and measured rate.
+        the airframe's turn efficiency eta = r V / (g tan(roll)) that the estimator learns
+        whenever the bank is over 10 degrees (trim = 1/eta - 1; this works at the bank limit
+        too); otherwise by integrating the relative error between commanded and measured rate.
         """
-        if self._last is not None:
-            dt = time_s - self._last[0]
-            if dt <= 0.0 or dt > 1.0:  # repeated, reordered or after a gap: start again
-                self._last = (time_s, heading_rad)
-                return
-            raw = wrap_pi(heading_rad - self._last[1]) / dt
-            alpha = dt / (self._FILTER_S + dt)
-            self.measured_rate_rad_s += alpha * (raw - self.measured_rate_rad_s)
-            if roll_rad is not None and airspeed_m_s is not None:
-                self.measured_roll_rad += alpha * (roll_rad - self.measured_roll_rad)
-                self._learn_from_roll(dt, airspeed_m_s)
-            else:
-                self._learn_from_command(dt)
-        self._last = (time_s, heading_rad)
-
-    def _learn_from_roll(self, dt: float, airspeed_m_s: float) -> None:
-        roll = self.measured_roll_rad
-        if abs(roll) < self._MIN_ROLL_RAD or airspeed_m_s < 1.0 or self.gain_per_s == 0.0:
+        estimator = self.estimator
+        before = estimator.efficiency_samples
+        last = estimator.last_time_s
+        estimator.observe(time_s, heading_rad, roll_rad=roll_rad, airspeed_m_s=airspeed_m_s)
+        if last is None or not 0.0 < time_s - last <= 1.0:
             return
-        ideal = GRAVITY_M_S2 * math.tan(roll) / airspeed_m_s
-        efficiency = self.measured_rate_rad_s / ideal
-        if not 0.2 < efficiency < 2.0:
-            return  # rolling through a reversal: the ratio means nothing
-        target = min(max(1.0 / efficiency - 1.0, -self.trim_limit), self.trim_limit)
-        self.trim += min(1.0, dt / self._LEARN_S) * (target - self.trim)
+        if roll_rad is not None and airspeed_m_s is not None:
+            if estimator.efficiency_samples > before and self.gain_per_s > 0.0:
+                target = 1.0 / estimator.turn_efficiency - 1.0
+                self.trim = min(max(target, -self.trim_limit), self.trim_limit)
+        else:
+            self._learn_from_command(time_s - last)
 
     def _learn_from_command(self, dt: float) -> None:
         commanded = self._last_command
@@ -191,4 +199,6 @@ class TurnRateLoop:
         wanted = math.atan(max(airspeed_m_s, 0.0) * rate_rad_s * (1.0 + self.trim) / GRAVITY_M_S2)
         limit = self.bank_limit_rad
         self._saturated = abs(wanted) >= limit
-        return min(max(wanted, -limit), limit)
+        bank = min(max(wanted, -limit), limit)
+        self.estimator.command(bank)
+        return bank

@@ -50,7 +50,8 @@ class NavState:
     ground_speed_m_s [m/s]; heading_rad: nose direction [rad] (used when the ground speed
     is below the fallback threshold); airspeed_m_s [m/s]; wind_m_s: the wind estimate
     (north, east) [m/s], None when unknown (no measured airspeed): the strong-wind hold
-    (carrot_mav.core.strong_wind) needs it, the law itself does not.
+    (carrot_mav.core.strong_wind) needs it, the law itself does not; roll_rad: the measured
+    bank [rad] (ATTITUDE roll), None when unknown: the adaptive law learns the airframe from it.
     """
 
     position: PointNE
@@ -59,6 +60,7 @@ class NavState:
     heading_rad: float
     airspeed_m_s: float
     wind_m_s: tuple[float, float] | None = None
+    roll_rad: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

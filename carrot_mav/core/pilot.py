@@ -2,8 +2,9 @@
 
 ``LAWS`` is the one list of law names (the config, the command line and compare use it).
 ``carrot`` and ``carrot-paper`` use the plain sequencer and the carrot chaser (``carrot``
-with the strong-wind hold of carrot_mav.core.strong_wind; ``carrot-paper`` is the paper's
-law as it stands); ``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1
+with the strong-wind hold of carrot_mav.core.strong_wind and, when ``LawChoice.adaptive`` is
+enabled, the plan learnt from the airframe of carrot_mav.core.airframe_plan; ``carrot-paper``
+is the paper's law as it stands); ``l1`` uses ArduPlane's waypoint switching (``L1Sequencer``) and its L1
 controller; ``npfg`` the NPFG-like follower that stands in for PX4's mission mode
 (carrot_mav.core.npfg), with PX4's waypoint switching.
 Shared by the offline simulator, the companion's follower and the fake vehicle's AUTO,
@@ -12,11 +13,14 @@ so that a law behaves the same in all three. Pure: no clock, no I/O.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+from carrot_mav.core.airframe_plan import AdaptiveSettings, AirframePlan
+from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GeoPoint, PointNE
-from carrot_mav.core.guidance import CarrotGains, Guidance, NavState, follow_line, follow_orbit
+from carrot_mav.core.guidance import REVERSAL_ERROR_RAD, CarrotGains, Guidance, NavState, follow_line, follow_orbit
 from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
@@ -36,13 +40,14 @@ Steer = Callable[[NavState, Leg, float], Guidance]
 @dataclass(frozen=True, kw_only=True, slots=True)
 class LawChoice:
     """Everything that selects and tunes a law (``npfg``: the NPFG tuning, PX4's defaults
-    unless given)."""
+    unless given; ``adaptive``: how the ``carrot`` law learns the airframe, None = it does not)."""
 
     law: str
     gains: CarrotGains
     settings: SequencerSettings
     l1: L1Params
     npfg: NpfgParams = NpfgParams()
+    adaptive: AdaptiveSettings | None = None
 
     def __post_init__(self) -> None:
         if self.law not in LAWS:
@@ -63,25 +68,59 @@ def make_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: 
         return l1_sequencer, lambda nav, leg, t: pilot.guide(nav, leg, l1_sequencer.peek_next(), t)
     if choice.law == "npfg":
         return _npfg_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m, start_seq=start_seq)
+    plan = None
+    if choice.law == "carrot" and choice.adaptive is not None and choice.adaptive.enabled:
+        plan = AirframePlan(choice.adaptive, bank_limit_rad=choice.gains.bank_limit_rad,
+                            cruise_speed_m_s=choice.settings.cruise_speed_m_s)
     sequencer = Sequencer(mission, origin, choice.settings, start=start, start_alt_m=start_alt_m,
-                          start_seq=start_seq)
-    return sequencer, CarrotPilot(choice.gains, strong_wind=choice.law == "carrot")
+                          start_seq=start_seq, plan=plan)
+    return sequencer, CarrotPilot(choice.gains, strong_wind=choice.law == "carrot", plan=plan)
 
 
 class CarrotPilot:
     """The carrot chaser as a ``Steer``, with the strong-wind hold when ``strong_wind``
-    (``hold``: the ``WindHold``, or None)."""
+    (``hold``: the ``WindHold``, or None) and, with a ``plan``, learning the airframe from each
+    ``NavState`` (its roll) and the turn rates it commands, and flying with the plan's lookahead."""
 
-    def __init__(self, gains: CarrotGains, *, strong_wind: bool) -> None:
+    def __init__(self, gains: CarrotGains, *, strong_wind: bool, plan: AirframePlan | None = None) -> None:
         self.gains = gains
+        self.plan = plan
+        self._turn_sign = 0.0  # the side a reversal turn is committed to (adaptive law), 0 = none
         self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
 
     def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
         """The law's output for ``leg`` at ``time_s`` [s] (held when the wind says so)."""
-        guidance = carrot_steer(nav, leg, self.gains)
-        if self.hold is None:
+        gains = self.gains
+        if self.plan is not None:
+            self.plan.observe(time_s, nav.heading_rad, nav.roll_rad, nav.airspeed_m_s)
+            gains = self.plan.gains(gains)
+        guidance = carrot_steer(nav, leg, gains)
+        if self.plan is not None:
+            guidance = self._committed(nav, guidance, gains)
+        if self.hold is not None:
+            guidance = self.hold.apply(nav, guidance, time_s, leg.line.end if leg.line is not None else None)
+        if self.plan is not None:
+            self.plan.command_rate(guidance.yaw_rate_rad_s, nav.airspeed_m_s)
+        return guidance
+
+    def _committed(self, nav: NavState, guidance: Guidance, gains: CarrotGains) -> Guidance:
+        """In a reversal (course error over 150 degrees) keep turning the way the turn began, at
+        the limit: near 180 degrees the error's sign flips with every wobble, and a turn that
+        changes its mind swings wide."""
+        error = wrap_pi(guidance.desired_course_rad - nav.course_rad)
+        if abs(error) <= REVERSAL_ERROR_RAD or guidance.lateral_accel_m_s2 == 0.0:
+            self._turn_sign = 0.0
             return guidance
-        return self.hold.apply(nav, guidance, time_s, leg.line.end if leg.line is not None else None)
+        if self._turn_sign == 0.0:
+            self._turn_sign = math.copysign(1.0, guidance.lateral_accel_m_s2)
+        u = self._turn_sign * gains.accel_limit_m_s2
+        rate = guidance.yaw_rate_rad_s * u / guidance.lateral_accel_m_s2
+        return replace(guidance, lateral_accel_m_s2=u, yaw_rate_rad_s=rate)
+
+
+def airframe_plan_of(steer: Steer) -> AirframePlan | None:
+    """The adaptive law's ``AirframePlan`` inside a steering function from ``make_pilot``, if any."""
+    return steer.plan if isinstance(steer, CarrotPilot) else None
 
 
 def wind_hold_of(steer: Steer) -> WindHold | None:

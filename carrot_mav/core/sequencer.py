@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from carrot_mav.core.actions import DoCommand
+from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import Completion
 from carrot_mav.core.geo import GRAVITY_M_S2, GeoPoint, PointNE
@@ -119,10 +120,14 @@ class CarrotSwitching:
     """The carrot laws' line rule: inside the acceptance radius, or past the perpendicular
     at the end, moved earlier by turn anticipation (``turn_anticipation``,
     ``anticipation_*``) and ended within a turn radius of the orbit the line leads into
-    (``orbit_entry_anticipation``) when ``settings`` ask for it."""
+    (``orbit_entry_anticipation``) when ``settings`` ask for it. With an ``AirframePlan``
+    (the adaptive law) the turns are planned from the airframe's estimates, and a line's end
+    is anticipated only after the line was captured (no chaining from corner to corner)."""
 
-    def __init__(self, settings: SequencerSettings) -> None:
+    def __init__(self, settings: SequencerSettings, plan: AirframePlan | None = None) -> None:
         self.settings = settings
+        self.plan = plan
+        self._captured: int | None = None  # index of the last line captured
 
     def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
                   following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
@@ -140,6 +145,11 @@ class CarrotSwitching:
             return True
         theta = line.bearing_rad
         remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
+        if self.plan is not None and self._captured != leg.index:
+            across = to_n * math.sin(theta) - to_e * math.cos(theta)
+            if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)):
+                return remaining <= 0.0  # not captured yet: no anticipation
+            self._captured = leg.index
         return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
@@ -151,7 +161,7 @@ class CarrotSwitching:
             return False
         assert following is not None and following.orbit is not None
         centre = following.orbit.centre
-        radius = turn_radius_m(self._speed_m_s(leg, ground_speed_m_s), self.settings.bank_limit_rad)
+        radius = self._turn_radius_m(self._speed_m_s(leg, ground_speed_m_s))
         dist = math.hypot(position.north_m - centre.north_m, position.east_m - centre.east_m)
         return dist <= following.orbit.radius_m + radius
 
@@ -164,6 +174,11 @@ class CarrotSwitching:
             return 0.0
         return min(self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after))
 
+    def _turn_radius_m(self, speed_m_s: float) -> float:
+        if self.plan is not None:
+            return self.plan.turn_radius_m(speed_m_s)
+        return turn_radius_m(speed_m_s, self.settings.bank_limit_rad)
+
     def _turn_anticipation_m(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
                              wind_m_s: tuple[float, float] | None) -> float:
         """The distance before the corner the turn onto ``after`` should begin, before the cap [m]."""
@@ -173,14 +188,15 @@ class CarrotSwitching:
         accel = GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad)
         speed = self._speed_m_s(leg, ground_speed_m_s)
         lead = self.settings.anticipation_lead_s * speed
+        if self.plan is not None:
+            accel, lead = self.plan.accel_m_s2, self.plan.lead_m(speed)
         if self.settings.anticipation_wind and wind_m_s is not None:
             airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
             x = wind_turn_anticipation_m(leg.line.bearing_rad, after.line.bearing_rad, airspeed, accel,
                                          *wind_m_s)
             if x is not None:
                 return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
-        radius = turn_radius_m(speed, self.settings.bank_limit_rad)
-        return lead + radius * math.tan(capped / 2.0)
+        return lead + speed * speed / accel * math.tan(capped / 2.0)
 
 
 class Sequencer:
@@ -191,16 +207,19 @@ class Sequencer:
     ``CarrotSwitching(settings)``); ``completion`` judges each ended leg on the track
     (carrot_mav.core.completion): ``reached``, ``missed``, ``legs_completed`` come from it.
     ``finished``: the final, endless leg has been entered; ``complete``: finished with
-    no leg missed.
+    no leg missed. ``plan`` (the adaptive carrot law's ``AirframePlan``): orbits tighter than the
+    airframe can fly are flown on the tightest feasible circle, with a note.
     The DO commands of every leg entered wait in ``take_actions()``, in order, so none is
     lost when several legs end in one update.
     """
 
     def __init__(self, mission: Mission, origin: GeoPoint, settings: SequencerSettings, *,
                  start: PointNE, start_alt_m: float, start_seq: int = 1,
-                 switching: LineSwitching | None = None, loiter_exit: LoiterExit | None = None) -> None:
+                 switching: LineSwitching | None = None, loiter_exit: LoiterExit | None = None,
+                 plan: AirframePlan | None = None) -> None:
         self.settings = settings
-        self.switching: LineSwitching = switching if switching is not None else CarrotSwitching(settings)
+        self.plan = plan
+        self.switching: LineSwitching = switching if switching is not None else CarrotSwitching(settings, plan)
         self.loiter_exit = loiter_exit
         self._course: float | None = None
         self._last_position: PointNE | None = None
@@ -208,8 +227,9 @@ class Sequencer:
         self.builder = LegBuilder(mission, origin, settings)
         self._legs = self.builder.legs(start, start_alt_m, start_seq)
         self._next: Leg | None = None
-        self.leg = next(self._legs)
-        self.completion = Completion(settings.bank_limit_rad)
+        self._leg_as_planned = next(self._legs)
+        self.leg = self._feasible(self._leg_as_planned)
+        self.completion = Completion(settings.bank_limit_rad, None if plan is None else plan.turn_radius_m)
         self._actions: list[DoCommand] = list(self.leg.actions)
         self._leg_start_s: float | None = None
         self._orbit_phi: float | None = None
@@ -264,7 +284,18 @@ class Sequencer:
             return None
         if self._next is None:
             self._next = next(self._legs, None)
-        return self._next
+        return None if self._next is None else self._feasible(self._next)
+
+    def _feasible(self, leg: Leg) -> Leg:
+        """``leg`` as the airframe can fly it (``plan``), with the estimates of now; an orbit
+        widened is noted (one note per item, the latest radius)."""
+        if self.plan is None:
+            return leg
+        flown, note = self.plan.feasible(leg)
+        if note is not None:
+            prefix = f"item {leg.item_seq}: orbit radius"
+            self.notes[:] = [n for n in self.notes if not n.startswith(prefix)] + [note]
+        return flown
 
     def update(self, position: PointNE, alt_m: float, time_s: float,
                ground_speed_m_s: float | None = None, wind_m_s: tuple[float, float] | None = None,
@@ -277,6 +308,8 @@ class Sequencer:
         self._wind = wind_m_s
         self._track_course(position, course_rad)
         self.completion.observe(position)
+        if self.plan is not None and self.leg.orbit is not None:
+            self.leg = self._feasible(self._leg_as_planned)  # what is learnt in the turn counts at once
         for _ in range(16):  # several short legs can end in one step
             if self._leg_start_s is None:
                 self._leg_start_s = time_s
@@ -295,11 +328,11 @@ class Sequencer:
 
     def _advance(self, position: PointNE, ground_speed_m_s: float | None) -> None:
         finished = self.leg
-        following = self.peek_next()
+        following = self.peek_next()  # the orbit widened with the estimates of now
         speed = ground_speed_m_s or finished.speed_m_s or self.settings.cruise_speed_m_s
         self.completion.leg_ended(finished, following, position, speed)
-        self._next = None
-        assert following is not None
+        assert following is not None and self._next is not None
+        self._leg_as_planned, self._next = self._next, None
         self.leg = following
         self._actions.extend(following.actions)
         self._leg_start_s = None
@@ -349,6 +382,7 @@ class Sequencer:
         if bearing is None:
             return True
         speed = ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
-        rho = turn_radius_m(speed, self.settings.bank_limit_rad)
+        rho = (turn_radius_m(speed, self.settings.bank_limit_rad) if self.plan is None
+               else self.plan.turn_radius_m(speed))
         ahead = wrap_pi(orbit.direction * (bearing - phi))
         return -LOITER_EXIT_LATE_RAD <= ahead <= min(rho / orbit.radius_m, 0.5 * math.pi)

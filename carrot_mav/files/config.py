@@ -23,6 +23,7 @@ from typing import Any
 
 import yaml
 
+from carrot_mav.core.airframe_plan import AdaptiveSettings
 from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.l1 import L1Params
@@ -34,6 +35,7 @@ from carrot_mav.core.vehicle_clock import ClockLimits
 from carrot_mav.files.config_schema import (
     SCHEMA,
     SECTIONS,
+    AdaptiveSection,
     CompanionSection,
     GuidanceSection,
     L1Section,
@@ -57,6 +59,7 @@ class Config:
     guidance: GuidanceSection = field(default_factory=GuidanceSection)
     l1: L1Section = field(default_factory=L1Section)
     sequencer: SequencerSection = field(default_factory=SequencerSection)
+    adaptive: AdaptiveSection = field(default_factory=AdaptiveSection)
     model: ModelSection = field(default_factory=ModelSection)
     simulation: SimulationSection = field(default_factory=SimulationSection)
     companion: CompanionSection = field(default_factory=CompanionSection)
@@ -121,6 +124,18 @@ class Config:
         )
 
     @property
+    def adaptive_settings(self) -> AdaptiveSettings | None:
+        """How the ``carrot`` law learns the airframe (section ``adaptive``), None when it does not."""
+        a = self.adaptive
+        if not a.enabled or self.guidance.law != "carrot":
+            return None
+        return AdaptiveSettings(enabled=True, roll_tau_s=a.roll_tau_s, turn_efficiency=a.turn_efficiency,
+                                efficiency_learn_s=a.efficiency_learn_s, roll_window_s=a.roll_window_s,
+                                lead_per_tau=a.lead_per_tau, lookahead_per_tau=a.lookahead_per_tau,
+                                capture_m=a.capture_m, orbit_margin=a.orbit_margin,
+                                reversal_upwind=a.reversal_upwind)
+
+    @property
     def plausibility_limits(self) -> PlausibilityLimits:
         """What telemetry the companion believes; the speed limit defaults to three times the
         cruise airspeed plus the wind limit."""
@@ -136,7 +151,8 @@ class Config:
 def law_choice(config: Config) -> LawChoice:
     """The pilot selection (law, gains, sequencer settings, L1 parameters) of a config."""
     return LawChoice(law=config.guidance.law, gains=config.gains, settings=config.sequencer_settings,
-                     l1=config.l1_params, npfg=NpfgParams(bank_limit_rad=config.bank_limit_rad))
+                     l1=config.l1_params, npfg=NpfgParams(bank_limit_rad=config.bank_limit_rad),
+                     adaptive=config.adaptive_settings)
 
 
 def load_config(path: str | Path | None = None, overrides: Mapping | None = None,

@@ -1,6 +1,6 @@
 """The config schema: every setting's type, unit, range, default and meaning, in one place.
 
-One frozen dataclass per YAML section (``guidance``, ``l1``, ``sequencer``, ``model``,
+One frozen dataclass per YAML section (``guidance``, ``l1``, ``sequencer``, ``adaptive``, ``model``,
 ``simulation``, ``companion``, ``plausibility``); each field is one setting, ``section.key`` in YAML. The field's
 annotation is its type (``X | None`` where null is allowed), its default is the program's only
 default for it (the core's parameter classes take none; ``carrot_mav.files.config`` builds
@@ -159,6 +159,23 @@ class SequencerSection(_Section):
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
+class AdaptiveSection(_Section):
+    """``adaptive``: the carrot law learning the airframe it flies (carrot_mav.core.airframe_plan)."""
+
+    enabled: bool = _flag(True, "carrot: learn roll lag and turn efficiency in flight and plan turns from them")
+    roll_tau_s: float = _num(0.5, "s", "(0, 3]", "nominal roll time constant: the estimate starts here")
+    turn_efficiency: float = _num(1.0, "-", "(0, 1.5]", "nominal achieved / ideal turn rate: the estimate starts "
+                                                       "here (the companion: companion.planning_turn_efficiency)")
+    efficiency_learn_s: float = _num(5.0, "s", "> 0", "filter time of the turn efficiency estimate")
+    roll_window_s: float = _num(30.0, "s", "> 0", "memory of the roll fit, in seconds of turning")
+    lead_per_tau: float = _num(1.0, "-", ">= 0", "turn lead = this x roll tau x ground speed")
+    lookahead_per_tau: float = _num(3.6, "-", ">= 0", "lookahead time at least this x roll tau")
+    capture_m: float = _num(10.0, "m", "> 0", "a line's end is anticipated only once within max(this, 0.1 R) of it")
+    orbit_margin: float = _num(1.1, "-", "[1, 5]", "orbits flown no tighter than this x the minimum turn radius")
+    reversal_upwind: bool = _flag(True, "in a reversal (course error > 150 deg) turn toward the wind's side")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
 class ModelSection(_Section):
     """``model``: the point-mass airframe the offline lab flies."""
 
@@ -221,7 +238,8 @@ class PlausibilitySection(_Section):
 
 
 SECTIONS: dict[str, type[_Section]] = {
-    "guidance": GuidanceSection, "l1": L1Section, "sequencer": SequencerSection, "model": ModelSection,
+    "guidance": GuidanceSection, "l1": L1Section, "sequencer": SequencerSection, "adaptive": AdaptiveSection,
+    "model": ModelSection,
     "simulation": SimulationSection, "companion": CompanionSection, "plausibility": PlausibilitySection,
 }
 """Section name -> its class, in file order."""

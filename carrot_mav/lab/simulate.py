@@ -20,7 +20,7 @@ from carrot_mav.core.legs import Leg, Plan, plan_legs
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
-from carrot_mav.core.pilot import carrot_steer, wind_hold_of
+from carrot_mav.core.pilot import airframe_plan_of, carrot_steer, wind_hold_of
 from carrot_mav.core.strong_wind import WindRecord
 from carrot_mav.files.config import Config, law_choice
 
@@ -147,7 +147,8 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         if sequencer.finished and complete_at is None:
             complete_at = t
         nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
-                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s, wind_m_s=wind_estimate)
+                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s, wind_m_s=wind_estimate,
+                       roll_rad=state.bank_rad)
         g = law(nav, leg, t)
         rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,
                      g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
@@ -181,6 +182,8 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "law": config.guidance.law,
         "notes": list(sequencer.notes),
     }
+    if (plan := airframe_plan_of(law)) is not None:
+        summary["airframe"] = plan.estimator.summary()
     return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))
 
 

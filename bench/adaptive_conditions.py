@@ -1,0 +1,99 @@
+"""Carrot / faithful L1 path RMS under the airframe conditions issue 13 found carrot losing in.
+
+Each condition changes the default airframe (cruise 22 m/s, bank 45 deg, roll tau 0.5 s,
+efficiency 1.0) in one way, or all at once ("all"), and is flown in calm air and in 8 m/s of
+wind from 4 directions; the wind conditions fly 12 and 15 m/s from 8 directions (only where
+the wind is below the mission's slowest airspeed). Prints one JSON line per suite: per
+condition and overall, mean / worst ratio and flights worse than 1.2 x L1.
+
+    python bench/adaptive_conditions.py missions/bench [--extra-json '{"adaptive": {"enabled": false}}']
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from carrot_mav.core.model import Wind
+from carrot_mav.files.mission_files import load_mission
+from carrot_mav.lab.compare import run_law, suite_files
+
+CONDITIONS = {
+    "airspeed35": {"model": {"cruise_airspeed_m_s": 35.0}},
+    "bank30": {"guidance": {"bank_limit_deg": 30.0}},
+    "tau1.0": {"model": {"bank_tau_s": 1.0}},
+    "eff0.74": {"model": {"turn_efficiency": 0.74}},
+    "wind": {},
+    "all": {"model": {"cruise_airspeed_m_s": 35.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74},
+            "guidance": {"bank_limit_deg": 30.0}},
+}
+
+
+def winds(condition: str) -> list[Wind]:
+    """The winds a condition is flown in."""
+    if condition == "wind":
+        return [Wind.from_meteo(s, math.radians(d)) for s in (12.0, 15.0) for d in range(0, 360, 45)]
+    return [Wind()] + [Wind.from_meteo(8.0, math.radians(d)) for d in (0, 90, 180, 270)]
+
+
+def merged(a: dict, b: dict) -> dict:
+    out = {k: dict(v) for k, v in a.items()}
+    for k, v in b.items():
+        out.setdefault(k, {}).update(v)
+    return out
+
+
+def slowest_airspeed(mission, cruise: float) -> float:
+    speeds = [cruise] + [float(i.param2) for i in mission.items if int(i.command) == 178 and i.param2 > 0]
+    if mission.start is not None and mission.start.airspeed_m_s is not None:
+        speeds.append(mission.start.airspeed_m_s)
+    return min(speeds)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("suite")
+    parser.add_argument("--extra-json", default="{}")
+    parser.add_argument("--conditions", default=",".join(CONDITIONS))
+    parser.add_argument("--detail", action="store_true")
+    args = parser.parse_args()
+    extra_carrot = json.loads(args.extra_json)
+    out: dict = {"suite": args.suite, "conditions": {}}
+    every: list[float] = []
+    for name in args.conditions.split(","):
+        cond = CONDITIONS[name]
+        ratios, rows = [], []
+        for path in suite_files(Path(args.suite)):
+            mission = load_mission(path)
+            cruise = cond.get("model", {}).get("cruise_airspeed_m_s", 22.0)
+            for wind in winds(name):
+                if wind.speed_m_s >= 0.95 * slowest_airspeed(mission, cruise):
+                    continue
+                l1, _ = run_law(mission, "l1", wind, extra=cond)
+                carrot, _ = run_law(mission, "carrot", wind, extra=merged(cond, extra_carrot))
+                ratio = carrot["path_rms_m"] / l1["path_rms_m"]
+                ratios.append(ratio)
+                rows.append({"mission": path.stem, "wind": [round(wind.north_m_s, 2), round(wind.east_m_s, 2)],
+                             "ratio": round(ratio, 3), "carrot": round(carrot["path_rms_m"], 2),
+                             "l1": round(l1["path_rms_m"], 2), "missed": carrot["waypoints_missed"],
+                             "completed": carrot["completed"]})
+        every += ratios
+        entry = {"flights": len(ratios), "mean": round(sum(ratios) / len(ratios), 3),
+                 "worst": round(max(ratios), 3), "over_1_2": sum(r > 1.2 for r in ratios),
+                 "over_1": sum(r > 1.0 for r in ratios),
+                 "missed": sum(bool(r["missed"]) for r in rows),
+                 "not_completed": sum(not r["completed"] for r in rows)}
+        if args.detail:
+            entry["worst_rows"] = sorted(rows, key=lambda r: -r["ratio"])[:6]
+        out["conditions"][name] = entry
+        print(name, json.dumps(entry), file=sys.stderr)
+    out["all_flights"] = {"flights": len(every), "mean": round(sum(every) / len(every), 3),
+                          "worst": round(max(every), 3), "over_1_2": sum(r > 1.2 for r in every)}
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,145 @@
+"""Turns planned from the airframe the carrot law is really flying: the adaptive law's plan.
+
+``AirframePlan`` holds an ``AirframeEstimator`` (carrot_mav.core.airframe_estimate) and gives
+the sequencer and the law what they plan with, from the estimates, the bank limit and the
+speed:
+
+- the lateral acceleration the airframe really gives at the bank limit,
+  a = g tan(bank limit) x eta, and so the minimum turn radius R = V^2 / a;
+- the turn lead: anticipated turns start ``lead_per_tau`` x tau x V earlier (the distance
+  flown while the bank builds up);
+- the lookahead time: at least ``lookahead_per_tau`` x tau seconds of ground speed (a slow
+  roll needs a farther carrot, or the loop overshoots);
+- capture before anticipation: the end of a line is anticipated only once the aircraft has
+  captured that line (|cross-track| <= max(``capture_m``, 0.1 R)), so anticipation never
+  chains from one corner into the next;
+- feasible orbits: an orbit whose radius is below ``orbit_margin`` x R (at its airspeed) is
+  flown on that radius instead, with a note.
+
+Pure: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from carrot_mav.core.airframe_estimate import AirframeEstimator
+from carrot_mav.core.geo import GRAVITY_M_S2
+from carrot_mav.core.guidance import CarrotGains
+from carrot_mav.core.leg import Leg
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class AdaptiveSettings:
+    """How the adaptive carrot law learns and plans (no defaults: the config gives them).
+
+    enabled: learn and plan from the airframe (False: the fixed plan of the settings)
+    roll_tau_s: nominal roll time constant, the estimate's start [s], > 0
+    turn_efficiency: nominal turn efficiency, the estimate's start [-], (0, 1.5]
+    efficiency_learn_s: filter time of the efficiency estimate [s], > 0
+    roll_window_s: memory of the roll fit, in seconds of valid samples [s], > 0
+    lead_per_tau: turn lead = this x tau x ground speed [-], >= 0
+    lookahead_per_tau: lookahead time >= this x tau [-], >= 0
+    capture_m: a line counts as captured within max(this, 0.1 R) of it [m], > 0
+    orbit_margin: orbits are flown no tighter than this x the minimum turn radius [-], >= 1
+    reversal_upwind: in a reversal (course error over 150 degrees) turn toward the side the wind
+        comes from (``CarrotGains.reversal_upwind``), whatever the gains say
+    """
+
+    enabled: bool
+    roll_tau_s: float
+    turn_efficiency: float
+    efficiency_learn_s: float
+    roll_window_s: float
+    lead_per_tau: float
+    lookahead_per_tau: float
+    capture_m: float
+    orbit_margin: float
+    reversal_upwind: bool
+
+    def __post_init__(self) -> None:
+        for name in ("roll_tau_s", "turn_efficiency", "efficiency_learn_s", "roll_window_s", "capture_m"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0.0:
+                raise ValueError(f"{name} must be > 0, got {value}")
+        for name in ("lead_per_tau", "lookahead_per_tau"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value < 0.0:
+                raise ValueError(f"{name} must be >= 0, got {value}")
+        if not math.isfinite(self.orbit_margin) or self.orbit_margin < 1.0:
+            raise ValueError(f"orbit_margin must be >= 1, got {self.orbit_margin}")
+
+
+class AirframePlan:
+    """The estimator and what is planned from it (see the module doc); ``bank_limit_rad`` [rad]
+    is the bank the airframe may use, ``cruise_speed_m_s`` [m/s] the airspeed before any change."""
+
+    def __init__(self, settings: AdaptiveSettings, *, bank_limit_rad: float, cruise_speed_m_s: float) -> None:
+        self.settings = settings
+        self.bank_limit_rad = bank_limit_rad
+        self.cruise_speed_m_s = cruise_speed_m_s
+        self.estimator = AirframeEstimator(roll_tau_s=settings.roll_tau_s, turn_efficiency=settings.turn_efficiency,
+                                           bank_limit_rad=bank_limit_rad,
+                                           efficiency_learn_s=settings.efficiency_learn_s,
+                                           roll_window_s=settings.roll_window_s)
+        self.widened: dict[int, float] = {}
+        """Orbit item seq -> the radius it was flown at, for the orbits below the minimum [m]."""
+
+    @property
+    def accel_m_s2(self) -> float:
+        """Lateral acceleration at the bank limit, g tan(bank limit) x eta [m/s^2]."""
+        return GRAVITY_M_S2 * math.tan(self.bank_limit_rad) * self.estimator.turn_efficiency
+
+    def turn_radius_m(self, speed_m_s: float) -> float:
+        """Minimum turn radius at this speed, V^2 / a [m]."""
+        return speed_m_s * speed_m_s / self.accel_m_s2
+
+    def lead_m(self, speed_m_s: float) -> float:
+        """How much earlier an anticipated turn starts: lead_per_tau x tau x V [m]."""
+        return self.settings.lead_per_tau * self.estimator.roll_tau_s * speed_m_s
+
+    def capture_m(self, speed_m_s: float) -> float:
+        """A line is captured within this of it [m]: max(capture_m, 0.1 R)."""
+        return max(self.settings.capture_m, 0.1 * self.turn_radius_m(speed_m_s))
+
+    def gains(self, gains: CarrotGains) -> CarrotGains:
+        """``gains`` with the lookahead time raised to lookahead_per_tau x tau when that is longer
+        (and the upwind reversal when ``reversal_upwind``)."""
+        floor = self.settings.lookahead_per_tau * self.estimator.roll_tau_s
+        if self.settings.reversal_upwind and not gains.reversal_upwind:
+            gains = replace(gains, reversal_upwind=True)
+        if floor <= gains.lookahead_time_s:
+            return gains
+        return replace(gains, lookahead_time_s=floor)
+
+    def observe(self, time_s: float, heading_rad: float, roll_rad: float | None, airspeed_m_s: float) -> None:
+        """Feed the estimator a sample: vehicle time [s], heading [rad], measured bank [rad] or
+        None, airspeed [m/s]."""
+        self.estimator.observe(time_s, heading_rad, roll_rad=roll_rad, airspeed_m_s=airspeed_m_s)
+
+    def command_rate(self, rate_rad_s: float, airspeed_m_s: float) -> None:
+        """The law's turn rate [rad/s] just commanded: taken as the ideal coordinated bank
+        atan(V r / g) until the output stage says what bank it sent (``command_bank``)."""
+        self.estimator.command(math.atan(max(airspeed_m_s, 0.0) * rate_rad_s / GRAVITY_M_S2))
+
+    def command_bank(self, bank_rad: float) -> None:
+        """The bank [rad] the output stage really sent for the last command."""
+        self.estimator.command(bank_rad)
+
+    def feasible(self, leg: Leg) -> tuple[Leg, str | None]:
+        """``leg``, or for an orbit tighter than orbit_margin x R at its airspeed, the same orbit on
+        that radius and a note saying so."""
+        orbit = leg.orbit
+        if orbit is None:
+            return leg, None
+        speed = leg.speed_m_s or self.cruise_speed_m_s
+        tightest = self.settings.orbit_margin * self.turn_radius_m(speed)
+        if orbit.radius_m >= tightest:
+            return leg, None
+        self.widened[leg.item_seq] = tightest
+        note = (f"item {leg.item_seq}: orbit radius {orbit.radius_m:.0f} m is below the minimum turn radius "
+                f"{self.turn_radius_m(speed):.0f} m at {speed:.1f} m/s (bank limit "
+                f"{math.degrees(self.bank_limit_rad):.0f} deg, turn efficiency {self.estimator.turn_efficiency:.2f}): "
+                f"flown on {tightest:.0f} m")
+        return replace(leg, orbit=replace(orbit, radius_m=tightest)), note

@@ -1,0 +1,149 @@
+"""The carrot law that adapts to the airframe (issue 13 item 3): it learns the roll lag and the
+turn efficiency in flight, never anticipates more than a leg allows nor before it has captured
+the leg, and flies an orbit tighter than it can turn as the tightest circle it can, with a note."""
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from carrot_mav.core.airframe_estimate import AirframeEstimator
+from carrot_mav.core.airframe_plan import AdaptiveSettings, AirframePlan
+from carrot_mav.core.geo import PointNE
+from carrot_mav.core.mission import Cmd
+from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
+from carrot_mav.core.sequencer import CarrotSwitching, Sequencer
+from carrot_mav.files.config import load_config
+from carrot_mav.lab.simulate import simulate
+from tests.mission_builders import HOME, mission
+
+BANK_30 = math.radians(30.0)
+
+
+def _adaptive(**overrides) -> AdaptiveSettings:
+    values = dict(enabled=True, roll_tau_s=0.5, turn_efficiency=1.0, efficiency_learn_s=5.0, roll_window_s=30.0,
+                  lead_per_tau=1.0, lookahead_per_tau=3.6, capture_m=10.0, orbit_margin=1.1, reversal_upwind=True)
+    values.update(overrides)
+    return AdaptiveSettings(**values)
+
+
+def _fly_turns(estimator: AirframeEstimator, params: ModelParams, seconds: float, *, dt_s: float = 0.05) -> None:
+    """Bank commands alternating +-25 degrees every 4 s on the model; the estimator sees what
+    a companion sees (heading, roll, airspeed) and the bank it commanded."""
+    state = AircraftState(north_m=0.0, east_m=0.0, alt_m=100.0, heading_rad=0.0, airspeed_m_s=22.0)
+    for k in range(int(seconds / dt_s)):
+        t = k * dt_s
+        estimator.observe(t, state.heading_rad, roll_rad=state.bank_rad, airspeed_m_s=state.airspeed_m_s)
+        bank = math.radians(25.0) * (1.0 if (t // 4.0) % 2 == 0 else -1.0)
+        estimator.command(bank)
+        state = step(state, Command(bank_rad=bank), params, Wind(), dt_s)
+
+
+@pytest.mark.parametrize(("tau_s", "efficiency"), [(1.0, 0.74), (0.2, 1.0), (0.8, 0.85)])
+def test_the_estimator_learns_roll_lag_and_turn_efficiency_within_20_percent_in_a_minute_of_turns(tau_s, efficiency):
+    estimator = AirframeEstimator(roll_tau_s=0.5, turn_efficiency=1.0, bank_limit_rad=math.radians(45.0),
+                                  efficiency_learn_s=5.0)
+    params = ModelParams(bank_tau_s=tau_s, turn_efficiency=efficiency)
+    _fly_turns(estimator, params, 60.0)
+    assert estimator.roll_tau_s == pytest.approx(tau_s, rel=0.2)
+    assert estimator.turn_efficiency == pytest.approx(efficiency, rel=0.2)
+    assert estimator.roll_samples > 100 and estimator.efficiency_samples > 100
+
+
+def test_the_estimator_keeps_its_nominal_values_in_straight_flight_and_ignores_nan():
+    estimator = AirframeEstimator(roll_tau_s=0.6, turn_efficiency=0.9, bank_limit_rad=math.radians(45.0))
+    for k in range(400):
+        estimator.observe(k * 0.05, 0.3, roll_rad=math.nan if k % 7 == 0 else 0.001, airspeed_m_s=22.0)
+        estimator.command(0.0)
+    assert (estimator.roll_tau_s, estimator.turn_efficiency) == (0.6, 0.9)
+    assert estimator.roll_samples == 0 and estimator.efficiency_samples == 0
+
+
+def test_a_slow_roll_and_a_poor_turn_plan_longer_turns_than_the_nominal_airframe():
+    plan = AirframePlan(_adaptive(), bank_limit_rad=BANK_30, cruise_speed_m_s=35.0)
+    nominal = (plan.turn_radius_m(35.0), plan.lead_m(35.0))
+    _fly_turns(plan.estimator, ModelParams(bank_tau_s=1.0, turn_efficiency=0.74, bank_limit_rad=BANK_30), 60.0)
+    assert plan.turn_radius_m(35.0) == pytest.approx(nominal[0] / 0.74, rel=0.05)
+    assert plan.lead_m(35.0) == pytest.approx(35.0 * 1.0, rel=0.2) and plan.lead_m(35.0) > 1.5 * nominal[1]
+
+
+def _sequencer(legs_m: tuple[float, float], turn_rad: float, plan: AirframePlan) -> Sequencer:
+    first, second = legs_m
+    corner = (first, 0.0)
+    after = (first + second * math.cos(turn_rad), second * math.sin(turn_rad))
+    m = mission((Cmd.NAV_WAYPOINT, *corner), (Cmd.NAV_WAYPOINT, *after), (Cmd.NAV_WAYPOINT, after[0] + 5000.0, after[1]))
+    settings = load_config(None, {"guidance": {"bank_limit_deg": 30.0},
+                                  "model": {"cruise_airspeed_m_s": 35.0}}).sequencer_settings
+    return Sequencer(m, HOME, settings, start=PointNE(north_m=0.0, east_m=0.0), start_alt_m=100.0, plan=plan)
+
+
+@settings(max_examples=60, deadline=None)
+@given(first=st.floats(40.0, 1500.0), second=st.floats(40.0, 1500.0), turn_deg=st.floats(10.0, 175.0),
+       tau_s=st.floats(0.05, 3.0), efficiency=st.floats(0.4, 1.0))
+def test_anticipation_never_takes_more_than_half_the_shorter_leg(first, second, turn_deg, tau_s, efficiency):
+    plan = AirframePlan(_adaptive(), bank_limit_rad=BANK_30, cruise_speed_m_s=35.0)
+    plan.estimator.roll_tau_s, plan.estimator.turn_efficiency = tau_s, efficiency
+    seq = _sequencer((first, second), math.radians(turn_deg), plan)
+    cap = 0.5 * min(first, second)
+    for k in range(int(first) + 2):  # on the first line, 1 m a step
+        if seq.update(PointNE(north_m=float(k), east_m=0.0), 100.0, k * 0.03, 35.0).index != 0:
+            break
+    remaining = first - k
+    acceptance = seq.settings.acceptance_radius_m
+    assert remaining <= max(cap, acceptance) + 1.0
+    assert seq.missed == []
+
+
+def test_the_end_of_a_line_is_not_anticipated_before_the_line_is_captured():
+    plan = AirframePlan(_adaptive(), bank_limit_rad=BANK_30, cruise_speed_m_s=35.0)
+    seq = _sequencer((600.0, 600.0), math.radians(90.0), plan)
+    assert isinstance(seq.switching, CarrotSwitching)
+    # 200 m before the corner, 60 m off the line (well inside the anticipation, not captured): flown on
+    assert seq.update(PointNE(north_m=400.0, east_m=60.0), 100.0, 0.0, 35.0).index == 0
+    assert seq.update(PointNE(north_m=420.0, east_m=40.0), 100.0, 0.5, 35.0).index == 0
+    # captured (within 10 m, or a tenth of the 216 m turn radius), then anticipated at once
+    assert seq.update(PointNE(north_m=440.0, east_m=5.0), 100.0, 1.0, 35.0).index == 1
+
+
+def _config(**sections):
+    overrides = {"guidance": {"bank_limit_deg": 30.0},
+                 "model": {"cruise_airspeed_m_s": 35.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74}}
+    for name, values in sections.items():
+        overrides.setdefault(name, {}).update(values)
+    return load_config(None, overrides)
+
+
+def test_a_loiter_tighter_than_the_airframe_can_turn_is_flown_on_the_tightest_circle_with_a_note():
+    m = mission((Cmd.NAV_WAYPOINT, 1500.0, 0.0),
+                (Cmd.NAV_LOITER_TURNS, 2500.0, 0.0, {"p1": 2.0, "p3": 60.0}),
+                (Cmd.NAV_WAYPOINT, 2500.0, 2500.0))
+    result = simulate(m, _config(), Wind.from_meteo(5.0, math.radians(200.0)))
+    summary = result.summary
+    assert summary["completed"] and summary["waypoints_missed"] == []
+    note = next(n for n in summary["notes"] if n.startswith("item 2: orbit radius 60 m is below"))
+    assert "flown on" in note
+    flown = float(note.rsplit("flown on ", 1)[1].split(" m")[0])
+    radius = 35.0 ** 2 / (9.80665 * math.tan(BANK_30) * 0.74)
+    assert flown >= 1.1 * radius * 0.95  # the learnt efficiency is close to 0.74
+    # no divergence: while on the loiter the aircraft stays near the widened circle
+    on_loiter = result.trace["item_seq"] == 2
+    dist = ((result.trace["north_m"][on_loiter] - 2500.0) ** 2 + result.trace["east_m"][on_loiter] ** 2) ** 0.5
+    late = dist[len(dist) // 2:]
+    assert abs(float(late.mean()) - flown) < 40.0 and float(late.max()) < flown + 120.0
+
+
+def test_short_legs_at_35_m_s_are_all_flown_and_every_waypoint_reached():
+    """A zigzag of 250 m legs and 60 degree turns at 35 m/s with a 1 s roll lag: the fixed plan
+    misses waypoints 4 and 5 in calm air (its anticipation chains from one corner into the next)."""
+    rows, north, east, bearing = [], 0.0, 0.0, 0.0
+    for k in range(6):
+        north, east = north + 250.0 * math.cos(bearing), east + 250.0 * math.sin(bearing)
+        rows.append((Cmd.NAV_WAYPOINT, north, east))
+        bearing += math.radians(60.0) * (1.0 if k % 2 == 0 else -1.0)
+    m = mission(*rows)
+    config = load_config(None, {"model": {"cruise_airspeed_m_s": 35.0, "bank_tau_s": 1.0}})
+    for wind in (Wind(), Wind.from_meteo(8.0, math.radians(90.0)), Wind.from_meteo(8.0, math.radians(0.0))):
+        summary = simulate(m, config, wind).summary
+        assert summary["waypoints_missed"] == [], wind
+        assert summary["completed"] and summary["waypoints_reached"] == [1, 2, 3, 4, 5, 6]

@@ -2,9 +2,12 @@
 
 Each condition changes the default airframe (cruise 22 m/s, bank 45 deg, roll tau 0.5 s,
 efficiency 1.0) in one way, or all at once ("all"), and is flown in calm air and in 8 m/s of
-wind from 4 directions; the wind conditions fly 12 and 15 m/s from 8 directions (only where
-the wind is below the mission's slowest airspeed). Prints one JSON line per suite: per
-condition and overall, mean / worst ratio and flights worse than 1.2 x L1.
+wind from 4 directions; "wind" flies 12 and 15 m/s from 8 directions (only where the wind is
+below 95 % of the mission's slowest airspeed); "nominal" (only with ``--conditions nominal``)
+is the default airframe in calm air and 8 m/s from 8 directions, README "Tuning"'s set.
+``--extra-json`` is laid over the carrot law's config (L1 flies the condition as it is).
+Prints one JSON line per suite: per condition and overall, mean / worst ratio and the
+flights worse than 1.2 x and 1 x L1, with or without a waypoint skipped.
 
     python bench/adaptive_conditions.py missions/bench [--extra-json '{"adaptive": {"enabled": false}}']
 """
@@ -22,6 +25,7 @@ from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.compare import run_law, suite_files
 
 CONDITIONS = {
+    "nominal": {},
     "airspeed35": {"model": {"cruise_airspeed_m_s": 35.0}},
     "bank30": {"guidance": {"bank_limit_deg": 30.0}},
     "tau1.0": {"model": {"bank_tau_s": 1.0}},
@@ -36,10 +40,13 @@ def winds(condition: str) -> list[Wind]:
     """The winds a condition is flown in."""
     if condition == "wind":
         return [Wind.from_meteo(s, math.radians(d)) for s in (12.0, 15.0) for d in range(0, 360, 45)]
+    if condition == "nominal":
+        return [Wind()] + [Wind.from_meteo(8.0, math.radians(d)) for d in range(0, 360, 45)]
     return [Wind()] + [Wind.from_meteo(8.0, math.radians(d)) for d in (0, 90, 180, 270)]
 
 
 def merged(a: dict, b: dict) -> dict:
+    """Config overrides ``a`` with ``b`` laid over them, section by section."""
     out = {k: dict(v) for k, v in a.items()}
     for k, v in b.items():
         out.setdefault(k, {}).update(v)
@@ -47,6 +54,7 @@ def merged(a: dict, b: dict) -> dict:
 
 
 def slowest_airspeed(mission, cruise: float) -> float:
+    """The slowest airspeed the mission flies [m/s]: cruise, its speed changes, its start."""
     speeds = [cruise] + [float(i.param2) for i in mission.items if int(i.command) == 178 and i.param2 > 0]
     if mission.start is not None and mission.start.airspeed_m_s is not None:
         speeds.append(mission.start.airspeed_m_s)
@@ -54,10 +62,11 @@ def slowest_airspeed(mission, cruise: float) -> float:
 
 
 def main() -> None:
+    """Fly every mission of the suite under each condition with carrot and L1; print the JSON."""
     parser = argparse.ArgumentParser()
     parser.add_argument("suite")
     parser.add_argument("--extra-json", default="{}")
-    parser.add_argument("--conditions", default=",".join(CONDITIONS))
+    parser.add_argument("--conditions", default=",".join(c for c in CONDITIONS if c != "nominal"))
     parser.add_argument("--detail", action="store_true")
     args = parser.parse_args()
     extra_carrot = json.loads(args.extra_json)

@@ -121,7 +121,7 @@ def test_a_loiter_tighter_than_the_airframe_can_turn_is_flown_on_the_tightest_ci
     result = simulate(m, _config(), Wind.from_meteo(5.0, math.radians(200.0)))
     summary = result.summary
     assert summary["completed"] and summary["waypoints_missed"] == []
-    note = next(n for n in summary["notes"] if n.startswith("item 2: orbit radius 60 m is below"))
+    note = next(n for n in summary["notes"] if n.startswith("item 2: orbit radius 60 m is below 1.1 x the minimum turn radius"))
     assert "flown on" in note
     flown = float(note.rsplit("flown on ", 1)[1].split(" m")[0])
     radius = 35.0 ** 2 / (9.80665 * math.tan(BANK_30) * 0.74)

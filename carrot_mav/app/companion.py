@@ -396,7 +396,8 @@ class Companion:
             self.control.hand_back(self.link, self.options.on_exit)
 
     def summary(self) -> dict:
-        """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters)."""
+        """The flight's summary (DESIGN.md keys, plus profile, pauses, skipped samples, link counters,
+        and the adaptive law's estimates of the airframe in ``airframe``, None without it)."""
         summary = flight_summary(self.record, self.outline,
                                  self.follower.sequencer if self.follower is not None else None,
                                  profile=self.profile, log_csv=str(self.log_csv) if self.log_csv else None,
@@ -408,5 +409,6 @@ class Companion:
                        other_autopilots=[f"{s}/{c}" for s, c in sorted(state.other_autopilots)])
         summary["commands"] = [result.as_dict() for result in self.commands.results]
         summary["handed_over"] = self.handed_over
+        summary["airframe"] = self.follower.airframe_summary() if self.follower is not None else None
         summary["completed"] = summary["completed"] and not (self.handed_over or {}).get("error")
         return summary

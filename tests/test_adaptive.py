@@ -3,6 +3,7 @@ turn efficiency in flight, never anticipates more than a leg allows nor before i
 the leg, and flies an orbit tighter than it can turn as the tightest circle it can, with a note."""
 
 import math
+import random
 
 import pytest
 from hypothesis import given, settings
@@ -147,3 +148,24 @@ def test_short_legs_at_35_m_s_are_all_flown_and_every_waypoint_reached():
         summary = simulate(m, config, wind).summary
         assert summary["waypoints_missed"] == [], wind
         assert summary["completed"] and summary["waypoints_reached"] == [1, 2, 3, 4, 5, 6]
+
+
+def test_the_estimates_hold_within_20_percent_with_noisy_telemetry_and_a_jittery_clock():
+    """Roll noise 1 degree, heading noise 0.3 degree, airspeed noise 0.5 m/s, +-5 ms of sample
+    jitter, random bank steps of 0 / 15 / 30 degrees every 4 s for 90 s."""
+    rng = random.Random(1)
+    estimator = AirframeEstimator(roll_tau_s=0.5, turn_efficiency=1.0, bank_limit_rad=math.radians(45.0),
+                                  efficiency_learn_s=5.0)
+    params = ModelParams(bank_tau_s=1.0, turn_efficiency=0.74)
+    state = AircraftState(north_m=0.0, east_m=0.0, alt_m=100.0, heading_rad=0.0, airspeed_m_s=22.0)
+    bank = 0.0
+    for k in range(1800):
+        estimator.observe(k * 0.05 + rng.uniform(-0.005, 0.005), state.heading_rad + rng.gauss(0.0, math.radians(0.3)),
+                          roll_rad=state.bank_rad + rng.gauss(0.0, math.radians(1.0)),
+                          airspeed_m_s=state.airspeed_m_s + rng.gauss(0.0, 0.5))
+        if k % 80 == 0:
+            bank = math.radians(rng.choice([-30.0, -15.0, 0.0, 15.0, 30.0]))
+        estimator.command(bank)
+        state = step(state, Command(bank_rad=bank), params, Wind(), 0.05)
+    assert estimator.roll_tau_s == pytest.approx(1.0, rel=0.2)
+    assert estimator.turn_efficiency == pytest.approx(0.74, rel=0.2)

@@ -11,6 +11,9 @@ The legs come from carrot_mav.core.legs. A leg ends when its exit is met:
   or, with a ``LoiterExit`` rule (ArduPlane's is carrot_mav.core.l1_pilot.ArduPlaneLoiterExit),
   held until that rule says so once the exit condition has been met.
 Turn anticipation never takes more than half the shorter of the two lines at the corner.
+With the adaptive carrot law's ``AirframePlan`` (carrot_mav.core.airframe_plan) the turns are
+planned from the learnt roll lag and turn efficiency, a line's end is anticipated only once the
+line is captured, and an orbit tighter than the airframe can fly is widened, with a note.
 Whether an ended leg was really flown, and its waypoint reached, is judged on the track
 by carrot_mav.core.completion (the same rule for every switching rule and law).
 Pure: fed positions and times, no clock, no I/O.

@@ -34,7 +34,7 @@ def scalar_flights(mission, k1_values, sets_n: int):
     and its steps per second."""
     out, steps, t0 = {}, 0, time.perf_counter()
     for s in (0, sets_n - 1):
-        config = load_config(None, {"guidance": {"k1": float(k1_values[s])}})
+        config = load_config(None, {"guidance": {"k1": float(k1_values[s])}, "adaptive": {"enabled": False}})
         for w, (speed, direction) in enumerate(WINDS):
             sim = simulate(mission, config, Wind.from_meteo(speed, direction))
             out[s * len(WINDS) + w] = sim.summary["path_rms_m"]
@@ -61,7 +61,7 @@ def timed(mission, config, lanes, engine: str, workers: int):
 
 def main() -> None:
     lanes_n = int(sys.argv[1]) if len(sys.argv) > 1 else 4096
-    mission, config = load_mission(MISSION), load_config()
+    mission, config = load_mission(MISSION), load_config(None, {"adaptive": {"enabled": False}})
     k1_values = np.linspace(0.4, 2.0, max(lanes_n // len(WINDS), 2))
     lanes = lanes_from(config, [{"k1": float(k)} for k in k1_values], [Wind.from_meteo(s, d) for s, d in WINDS])
     scalar, scalar_rate = scalar_flights(mission, k1_values, len(k1_values))

@@ -61,10 +61,11 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
     assert_lanes_fly_the_scalar_flights(result, scalar)
 
 
+OFF = {"adaptive": {"enabled": False}}  # the sweep flies the fixed plan
 AIRFRAMES = [  # config overrides the scalar simulator flies; the sweep flies them as lane airframes
-    {"model": {"cruise_airspeed_m_s": 30.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74}},
-    {"model": {"cruise_airspeed_m_s": 16.0, "bank_tau_s": 0.2}, "guidance": {"bank_limit_deg": 30.0}},
-    {"model": {"bank_tau_s": 0.0, "turn_efficiency": 0.85}, "guidance": {"bank_limit_deg": 50.0}},
+    {"model": {"cruise_airspeed_m_s": 30.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74}, **OFF},
+    {"model": {"cruise_airspeed_m_s": 16.0, "bank_tau_s": 0.2}, "guidance": {"bank_limit_deg": 30.0}, **OFF},
+    {"model": {"bank_tau_s": 0.0, "turn_efficiency": 0.85}, "guidance": {"bank_limit_deg": 50.0}, **OFF},
 ]
 
 

@@ -142,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     out = {"params": {k: v for k, v in params}, "winds": [_wind(w) for w in winds],
            "missions": [str(f) for f in files], "lanes": len(combos) * len(winds) * len(files),
            "lane_steps": lane_steps, "elapsed_s": elapsed, "lane_steps_per_s": lane_steps / max(elapsed, 1e-9),
-           "best": results[0], "results": results}
+           "best": results[0], "results": results,
+           "adaptive_plan": False}  # the engine flies the fixed plan, never the adaptive law's estimates
     if args.plot and len(params) >= 2:
         _heat_map(params, combos, mean, args.plot)
         out["plot"] = args.plot
@@ -169,7 +170,8 @@ def _progress(index: int, total: int, lanes: int):
 def _print(out: dict, top: int) -> None:
     sys.stdout.write(f"{out['lanes']} lanes, {out['lane_steps']} lane-steps in {out['elapsed_s']:.1f} s "
                      f"({out['lane_steps_per_s'] / 1e6:.2f} M lane-steps/s)\n")
-    sys.stdout.write("best settings (mean path RMS over missions and winds):\n")
+    sys.stdout.write("best settings (mean path RMS over missions and winds; the fixed plan: the sweep does not\n"
+                     "fly the adaptive law's airframe estimates, simulate and compare do):\n")
     for r in out["results"][:top]:
         settings = ", ".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in r["settings"].items())
         sys.stdout.write(f"  {r['path_rms_m_mean']:8.3f} m (worst {r['path_rms_m_max']:.3f})"

@@ -14,7 +14,8 @@ from carrot_mav.core.airframe_plan import AdaptiveSettings, AirframePlan
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.mission import Cmd
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
-from carrot_mav.core.sequencer import CarrotSwitching, Sequencer
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.switching import CarrotSwitching
 from carrot_mav.files.config import load_config
 from carrot_mav.lab.simulate import simulate
 from tests.mission_builders import HOME, mission

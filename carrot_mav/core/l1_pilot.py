@@ -104,7 +104,7 @@ class ArduPlaneSwitching:
 
     def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
                   following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
-        """See ``carrot_mav.core.sequencer.LineSwitching.line_done`` (the wind is not used)."""
+        """See ``carrot_mav.core.switching.LineSwitching.line_done`` (the wind is not used)."""
         del wind_m_s
         line = leg.line
         assert line is not None
@@ -154,7 +154,7 @@ class ArduPlaneLoiterExit:
 
     def loiter_done(self, leg: Leg, position: PointNE, course_rad: float | None, turned_since_met_rad: float,
                     following: Leg | None) -> bool:
-        """See ``carrot_mav.core.sequencer.LoiterExit.loiter_done``."""
+        """See ``carrot_mav.core.switching.LoiterExit.loiter_done``."""
         orbit = leg.orbit
         assert orbit is not None
         if following is None or following.end or course_rad is None:

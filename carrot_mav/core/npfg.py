@@ -183,7 +183,7 @@ class NpfgSwitching:
 
     def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
                   following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
-        """See ``carrot_mav.core.sequencer.LineSwitching.line_done`` (wind and the next leg unused)."""
+        """See ``carrot_mav.core.switching.LineSwitching.line_done`` (wind and the next leg unused)."""
         del following, wind_m_s
         line = leg.line
         assert line is not None

@@ -1,0 +1,178 @@
+"""When a leg ends: the sequencer's hooks for the rules that end legs, and the carrot laws'
+own line rule.
+
+``LineSwitching`` (when a line leg is finished) and ``LoiterExit`` (when a loiter whose exit
+condition is met may be left) are what ``Sequencer(..., switching=, loiter_exit=)`` takes;
+ArduPlane's rules are carrot_mav.core.l1_pilot's. ``CarrotSwitching`` is the default: a line
+ends inside its acceptance radius or past the perpendicular at its end, moved earlier by turn
+anticipation, ``r tan(dchi/2)`` (at most half the shorter of the two lines at the corner;
+through the wind when ``anticipation_wind``), and within a turn radius of the orbit it leads
+into (``orbit_entry_anticipation``). With the adaptive carrot law's ``AirframePlan``
+(carrot_mav.core.airframe_plan) the turn radius and lead come from the learnt roll lag and
+turn efficiency, and a line's end is anticipated only once the line is captured.
+
+This module owns the line rule and its state (the last line captured); which leg is active is
+carrot_mav.core.sequencer. Pure: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Protocol
+
+from carrot_mav.core.airframe_plan import AirframePlan
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.leg import Leg
+from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m, wind_turn_anticipation_m
+
+
+class SwitchSettings(Protocol):
+    """The settings the carrot line rule reads (``SequencerSettings`` provides them; units and
+    meanings there)."""
+
+    @property
+    def turn_anticipation(self) -> bool:
+        """End line legs r tan(dchi/2) early."""
+        ...
+
+    @property
+    def bank_limit_rad(self) -> float:
+        """Bank used for the anticipation radius [rad]."""
+        ...
+
+    @property
+    def cruise_speed_m_s(self) -> float:
+        """Speed used for the anticipation radius before any speed change [m/s]."""
+        ...
+
+    @property
+    def orbit_entry_anticipation(self) -> bool:
+        """End a line within a turn radius of the orbit it leads into."""
+        ...
+
+    @property
+    def anticipation_max_turn_rad(self) -> float:
+        """Turn anticipation uses at most this turn angle [rad]."""
+        ...
+
+    @property
+    def anticipation_wind(self) -> bool:
+        """Anticipate the turn as flown through the wind estimate."""
+        ...
+
+    @property
+    def anticipation_lead_s(self) -> float:
+        """Start anticipated turns this much earlier, in seconds of ground speed [s]."""
+        ...
+
+
+class LineSwitching(Protocol):
+    """The rule that says when a line leg is finished: the sequencer's hook for laws that
+    switch waypoints their own way (``Sequencer(..., switching=...)``)."""
+
+    def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
+                  following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
+        """True once the aircraft at ``position`` [m] has finished line ``leg``.
+
+        ground_speed_m_s: present ground speed [m/s] or None (unknown); following(): the
+        leg after this one, built on first call (None after an endless leg); wind_m_s:
+        the wind estimate (north, east) [m/s] or None.
+        """
+        ...
+
+
+class LoiterExit(Protocol):
+    """When a loiter whose exit condition has been met may be left: the sequencer's hook for
+    laws that leave loiters their own way (``Sequencer(..., loiter_exit=...)``)."""
+
+    def loiter_done(self, leg: Leg, position: PointNE, course_rad: float | None, turned_since_met_rad: float,
+                    following: Leg | None) -> bool:
+        """True once the aircraft at ``position`` [m] on course ``course_rad`` [rad] (None =
+        unknown) may leave orbit ``leg``; ``turned_since_met_rad``: angle flown round the
+        centre since the exit condition was met [rad]; ``following``: the next leg or None."""
+        ...
+
+
+class CarrotSwitching:
+    """The carrot laws' line rule: inside the acceptance radius, or past the perpendicular
+    at the end, moved earlier by turn anticipation (``turn_anticipation``,
+    ``anticipation_*``) and ended within a turn radius of the orbit the line leads into
+    (``orbit_entry_anticipation``) when ``settings`` ask for it. With an ``AirframePlan``
+    (the adaptive law) the turns are planned from the airframe's estimates, and a line's end
+    is anticipated only after the line was captured (no chaining from corner to corner)."""
+
+    def __init__(self, settings: SwitchSettings, plan: AirframePlan | None = None) -> None:
+        self.settings = settings
+        self.plan = plan
+        self._captured: int | None = None  # index of the last line captured
+
+    def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
+                  following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
+        """See ``LineSwitching.line_done``."""
+        line = leg.line
+        assert line is not None
+        to_n, to_e = line.end.north_m - position.north_m, line.end.east_m - position.east_m
+        if math.hypot(to_n, to_e) <= leg.acceptance_radius_m:
+            return True
+        length = line.length_m
+        if length < 1e-6:
+            return True
+        if self.settings.orbit_entry_anticipation and self._near_orbit_entry(leg, following(), position,
+                                                                             ground_speed_m_s):
+            return True
+        theta = line.bearing_rad
+        remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
+        if self.plan is not None and self._captured != leg.index:
+            across = to_n * math.sin(theta) - to_e * math.cos(theta)
+            if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)):
+                return remaining <= 0.0  # not captured yet: no anticipation
+            self._captured = leg.index
+        return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)
+
+    def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
+        return ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
+
+    def _near_orbit_entry(self, leg: Leg, following: Leg | None, position: PointNE,
+                          ground_speed_m_s: float | None) -> bool:
+        if not orbit_follows(leg, following):
+            return False
+        assert following is not None and following.orbit is not None
+        centre = following.orbit.centre
+        radius = self._turn_radius_m(self._speed_m_s(leg, ground_speed_m_s))
+        dist = math.hypot(position.north_m - centre.north_m, position.east_m - centre.east_m)
+        return dist <= following.orbit.radius_m + radius
+
+    def _anticipation_m(self, leg: Leg, following: Callable[[], Leg | None], ground_speed_m_s: float | None,
+                        wind_m_s: tuple[float, float] | None) -> float:
+        if not self.settings.turn_anticipation or leg.line is None:
+            return 0.0
+        after = following()
+        if after is None or after.line is None or after.line.length_m < 1e-6:
+            return 0.0
+        return min(self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after))
+
+    def _turn_radius_m(self, speed_m_s: float) -> float:
+        if self.plan is not None:
+            return self.plan.turn_radius_m(speed_m_s)
+        return turn_radius_m(speed_m_s, self.settings.bank_limit_rad)
+
+    def _turn_anticipation_m(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
+                             wind_m_s: tuple[float, float] | None) -> float:
+        """The distance before the corner the turn onto ``after`` should begin, before the cap [m]."""
+        assert leg.line is not None and after.line is not None
+        turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
+        capped = min(turn, self.settings.anticipation_max_turn_rad)
+        accel = GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad)
+        speed = self._speed_m_s(leg, ground_speed_m_s)
+        lead = self.settings.anticipation_lead_s * speed
+        if self.plan is not None:
+            accel, lead = self.plan.accel_m_s2, self.plan.lead_m(speed)
+        if self.settings.anticipation_wind and wind_m_s is not None:
+            airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
+            x = wind_turn_anticipation_m(leg.line.bearing_rad, after.line.bearing_rad, airspeed, accel,
+                                         *wind_m_s)
+            if x is not None:
+                return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
+        return lead + speed * speed / accel * math.tan(capped / 2.0)

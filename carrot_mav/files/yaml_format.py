@@ -14,8 +14,12 @@ Top-level keys, all but ``items`` optional; any other key is an error:
 - ``fence: {...}``, ``rally_points: [...]``: a geofence and rally points, see ``yaml_fence``.
 
 YAML anchors/aliases are refused (a mission does not need them, and they allow
-"billion laughs" files). The writer writes positions as lat/lon and raw params with
-shortest round-trip floats, so that reading back gives equal items.
+"billion laughs" files; the loader is carrot_mav.files.yaml_lines). The writer writes
+positions as lat/lon and raw params with shortest round-trip floats, so that reading back
+gives equal items.
+
+This module owns the top-level keys (origin, start, options) and the writer; the items are
+``yaml_items``, the fence and rally points ``yaml_fence``.
 """
 
 from __future__ import annotations
@@ -47,69 +51,12 @@ from carrot_mav.files.mission_common import (
 )
 from carrot_mav.files.yaml_fence import fence_yaml, load_fence_yaml, load_rally_yaml
 from carrot_mav.files.yaml_items import MAX_LOCAL_M, ItemContext, decode_item
+from carrot_mav.files.yaml_lines import line_of, parse_yaml
 
 _TOP_KEYS = ("origin", "start", "hold_last_leg", "first_item_is_leg_start", "duration_s", "config",
              "items", "fence", "rally_points")
 _ORIGIN_KEYS = ("lat_deg", "lon_deg", "alt_m", "current")
 _START_KEYS = ("north_m", "east_m", "course_deg", "alt_m", "airspeed_m_s")
-
-
-class _LineMap(dict):
-    """A mapping that remembers the line it starts on and the line of each key."""
-
-    __slots__ = ("key_lines", "line")
-
-
-def line_of(mapping: object, key: object = None) -> int | None:
-    """The line of ``key`` in a loaded mapping, else of the mapping itself."""
-    key_lines = getattr(mapping, "key_lines", {})
-    if key is not None and key in key_lines:
-        return key_lines[key]
-    return getattr(mapping, "line", None)
-
-
-class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
-    """Safe YAML loader (libyaml's parser when present): no aliases, no duplicate keys,
-    mappings carry their lines."""
-
-    def construct_object(self, node, deep=False):  # type: ignore[no-untyped-def]
-        # An alias is the same node met a second time.
-        if node in self.constructed_objects or node in self.recursive_objects:
-            raise yaml.constructor.ConstructorError(
-                None, None, "aliases (*name) are not allowed; this anchored value is used again",
-                node.start_mark)
-        return super().construct_object(node, deep)
-
-
-def _construct_map(loader: _Loader, node: yaml.MappingNode) -> _LineMap:
-    loader.flatten_mapping(node)
-    data = _LineMap()
-    data.line, data.key_lines = node.start_mark.line + 1, {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        try:
-            duplicate = key in data
-        except TypeError:
-            raise yaml.constructor.ConstructorError(None, None, "a key must be a plain value",
-                                                    key_node.start_mark) from None
-        if duplicate:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
-        data[key] = loader.construct_object(value_node, deep=True)
-        data.key_lines[key] = key_node.start_mark.line + 1
-    return data
-
-
-_Loader.add_constructor("tag:yaml.org,2002:map", _construct_map)
-
-
-def _parse(text: str, source: str) -> object:
-    try:
-        return yaml.load(text, Loader=_Loader)  # a safe loader: plain data only
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        fail(f"YAML syntax error: {exc.problem or exc.context}", source, line=mark.line + 1 if mark else None)
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError, RecursionError) as exc:
-        fail(f"YAML error: {type(exc).__name__}: {str(exc)[:100]}", source)
 
 
 def _mapping(parent: Mapping, key: str, source: str, keys: tuple[str, ...]) -> Mapping:
@@ -219,7 +166,7 @@ def _items(document: Mapping, source: str, origin: GeoPoint | None,
 
 def loads_yaml(data: str | bytes, source: str = "<string>") -> Mission:
     """Read a YAML mission (text or bytes) into a Mission."""
-    document = _parse(decode_text(data, source), source)
+    document = parse_yaml(decode_text(data, source), source)
     if document is None:
         fail("the file is empty", source)
     if not isinstance(document, Mapping):

@@ -33,7 +33,8 @@ from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Cmd, Mission, MissionItem
 from carrot_mav.core.model import AircraftState
 from carrot_mav.core.pilot import LawChoice, make_pilot
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.mavlink.kept_params import ardupilot_read_back, as_flown
 from sitl.params import Tuning
 

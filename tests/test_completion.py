@@ -14,7 +14,8 @@ from carrot_mav.core.completion import REACH_MIN_M
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.mission import Cmd
 from carrot_mav.core.model import Wind
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.files.config import load_config
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.simulate import simulate

@@ -10,7 +10,7 @@ from carrot_mav.core.errors import ConfigError
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.model import ModelParams
-from carrot_mav.core.sequencer import SequencerSettings
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.files.config import Config, apply_overrides, load_config
 from carrot_mav.files.config_schema import SCHEMA, SECTIONS
 from carrot_mav.lab.simulate import model_params

@@ -8,7 +8,8 @@ import pytest
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.legs import plan_legs
 from carrot_mav.core.mission import Cmd
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from tests.mission_builders import HOME, mission
 
 ORIGIN_START = PointNE(north_m=0.0, east_m=0.0)

@@ -32,7 +32,8 @@ from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.l1 import L1Controller, L1Params
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Cmd, Mission
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.shapes import Line
 
 LOITER_WAYPOINT_LAW_RADII = 3.0

@@ -26,7 +26,8 @@ from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
-from carrot_mav.core.sequencer import Sequencer, SequencerSettings
+from carrot_mav.core.sequencer import Sequencer
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.strong_wind import WindHold
 
 LAWS = ("carrot", "carrot-paper", "l1", "npfg")

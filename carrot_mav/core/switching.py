@@ -26,46 +26,7 @@ from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m, wind_turn_anticipation_m
-
-
-class SwitchSettings(Protocol):
-    """The settings the carrot line rule reads (``SequencerSettings`` provides them; units and
-    meanings there)."""
-
-    @property
-    def turn_anticipation(self) -> bool:
-        """End line legs r tan(dchi/2) early."""
-        ...
-
-    @property
-    def bank_limit_rad(self) -> float:
-        """Bank used for the anticipation radius [rad]."""
-        ...
-
-    @property
-    def cruise_speed_m_s(self) -> float:
-        """Speed used for the anticipation radius before any speed change [m/s]."""
-        ...
-
-    @property
-    def orbit_entry_anticipation(self) -> bool:
-        """End a line within a turn radius of the orbit it leads into."""
-        ...
-
-    @property
-    def anticipation_max_turn_rad(self) -> float:
-        """Turn anticipation uses at most this turn angle [rad]."""
-        ...
-
-    @property
-    def anticipation_wind(self) -> bool:
-        """Anticipate the turn as flown through the wind estimate."""
-        ...
-
-    @property
-    def anticipation_lead_s(self) -> float:
-        """Start anticipated turns this much earlier, in seconds of ground speed [s]."""
-        ...
+from carrot_mav.core.sequencer_settings import SequencerSettings
 
 
 class LineSwitching(Protocol):
@@ -103,7 +64,7 @@ class CarrotSwitching:
     (the adaptive law) the turns are planned from the airframe's estimates, and a line's end
     is anticipated only after the line was captured (no chaining from corner to corner)."""
 
-    def __init__(self, settings: SwitchSettings, plan: AirframePlan | None = None) -> None:
+    def __init__(self, settings: SequencerSettings, plan: AirframePlan | None = None) -> None:
         self.settings = settings
         self.plan = plan
         self._captured: int | None = None  # index of the last line captured

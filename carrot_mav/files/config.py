@@ -30,7 +30,7 @@ from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.npfg import NpfgParams
 from carrot_mav.core.pilot import LawChoice
 from carrot_mav.core.plausibility import PlausibilityLimits
-from carrot_mav.core.sequencer import SequencerSettings
+from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.vehicle_clock import ClockLimits
 from carrot_mav.files.config_schema import (
     SCHEMA,

@@ -19,7 +19,8 @@ import pytest
 
 from carrot_mav.app.cli import main
 from carrot_mav.core.errors import MissionFileError
-from carrot_mav.core.mission import Cmd, FenceCircle, FencePolygon, GeoFence, Mission, MissionItem, RallyPoint
+from carrot_mav.core.geofence import FenceCircle, FencePolygon, GeoFence, RallyPoint
+from carrot_mav.core.mission import Cmd, Mission, MissionItem
 from carrot_mav.files.mission_files import (
     dumps_plan,
     dumps_wpl,

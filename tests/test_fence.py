@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 from carrot_mav.core.fence import Zone, breaches, inside_polygon, leg_breaches, segments_cross, zones_on_plane
 from carrot_mav.core.geo import GeoPoint, PointNE, ne_to_geodetic
+from carrot_mav.core.geofence import FenceCircle, FencePolygon, GeoFence
 from carrot_mav.core.legs import Leg
-from carrot_mav.core.mission import FenceCircle, FencePolygon, GeoFence
 from carrot_mav.core.shapes import Line, Orbit
 
 

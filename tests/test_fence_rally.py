@@ -18,7 +18,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from carrot_mav.core.errors import MissionFileError, ProtocolError
-from carrot_mav.core.mission import FenceCircle, GeoFence, RallyPoint
+from carrot_mav.core.geofence import FenceCircle, GeoFence, RallyPoint
 from carrot_mav.files.mission_files import dropped_by_format, load_mission, loads_mission, save_mission
 from carrot_mav.mavlink.fence_items import (
     MISSION_TYPE_FENCE,

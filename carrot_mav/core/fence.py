@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.mission import GeoFence
+from carrot_mav.core.geofence import GeoFence
 
 if TYPE_CHECKING:
     from carrot_mav.core.legs import Leg

@@ -5,9 +5,9 @@ in degrees and metres, parameters as given (NaN only where MAVLink lets a parame
 "not given", e.g. a waypoint's yaw; the file loaders settle every other ``null``).
 Numbering follows DESIGN.md: item 0 is home, items 1..N are the mission.
 This module owns ``MissionItem``, ``Mission`` (items plus what a file adds: start state,
-duration, config overrides, and what a ground station plans beside the items: a
-geofence of inclusion and exclusion polygons and circles, rally points), the ``Cmd``
-and ``Frame`` numbers the core interprets, altitude references, and command names.
+duration, config overrides, and what a ground station plans beside the items: a geofence
+and rally points, whose values are carrot_mav.core.geofence), the ``Cmd`` and ``Frame``
+numbers the core interprets, altitude references, and command names.
 Pure data: no I/O.
 """
 
@@ -18,6 +18,7 @@ from dataclasses import dataclass, fields, replace
 from enum import IntEnum
 from typing import Any
 
+from carrot_mav.core.geofence import GeoFence, RallyPoint
 from carrot_mav.core.mav_cmd import MAV_CMD_NAMES
 
 
@@ -239,71 +240,3 @@ class StartState:
     course_rad: float | None = None
     alt_m: float | None = None
     airspeed_m_s: float | None = None
-
-
-def _check_lat_lon(lat_deg: float, lon_deg: float) -> None:
-    if not (math.isfinite(lat_deg) and -90.0 <= lat_deg <= 90.0):
-        raise ValueError(f"latitude must be within [-90, 90] deg, got {lat_deg!r}")
-    if not (math.isfinite(lon_deg) and -180.0 <= lon_deg <= 180.0):
-        raise ValueError(f"longitude must be within [-180, 180] deg, got {lon_deg!r}")
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class FencePolygon:
-    """A geofence polygon: ``vertices`` as (lat_deg, lon_deg) in order, at least three, the
-    last not repeating the first. ``inclusion`` True = the aircraft must stay inside it,
-    False = it must keep out."""
-
-    inclusion: bool
-    vertices: tuple[tuple[float, float], ...]
-
-    def __post_init__(self) -> None:
-        if len(self.vertices) < 3:
-            raise ValueError(f"a fence polygon needs at least 3 vertices, got {len(self.vertices)}")
-        for lat_deg, lon_deg in self.vertices:
-            _check_lat_lon(lat_deg, lon_deg)
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class FenceCircle:
-    """A geofence circle: centre [deg], ``radius_m`` [m] > 0; ``inclusion`` as for polygons."""
-
-    inclusion: bool
-    lat_deg: float
-    lon_deg: float
-    radius_m: float
-
-    def __post_init__(self) -> None:
-        _check_lat_lon(self.lat_deg, self.lon_deg)
-        if not (math.isfinite(self.radius_m) and self.radius_m > 0.0):
-            raise ValueError(f"a fence circle radius must be a finite number > 0 m, got {self.radius_m!r}")
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class RallyPoint:
-    """A rally point: where to go instead of home. ``alt_m`` is above home (QGroundControl
-    sends rally points in MAV_FRAME_GLOBAL_RELATIVE_ALT)."""
-
-    lat_deg: float
-    lon_deg: float
-    alt_m: float
-
-    def __post_init__(self) -> None:
-        _check_lat_lon(self.lat_deg, self.lon_deg)
-        if not math.isfinite(self.alt_m):
-            raise ValueError(f"altitude must be finite, got {self.alt_m!r}")
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class GeoFence:
-    """A mission's geofence: inclusion/exclusion polygons and circles, and the point to fly
-    to on a breach (``breach_return``, altitude above home) when one is set."""
-
-    polygons: tuple[FencePolygon, ...] = ()
-    circles: tuple[FenceCircle, ...] = ()
-    breach_return: RallyPoint | None = None
-
-    @property
-    def empty(self) -> bool:
-        """True when the fence holds no polygon, circle or return point."""
-        return not (self.polygons or self.circles or self.breach_return)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import NoReturn
 
-from carrot_mav.core.mission import FenceCircle, FencePolygon, GeoFence, RallyPoint
+from carrot_mav.core.geofence import FenceCircle, FencePolygon, GeoFence, RallyPoint
 from carrot_mav.files.mission_common import as_float, fail
 
 _MAX_VERTICES = 10_000

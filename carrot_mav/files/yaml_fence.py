@@ -23,7 +23,7 @@ import math
 from collections.abc import Mapping
 from typing import NoReturn
 
-from carrot_mav.core.mission import FenceCircle, FencePolygon, GeoFence, RallyPoint
+from carrot_mav.core.geofence import FenceCircle, FencePolygon, GeoFence, RallyPoint
 from carrot_mav.files.mission_common import as_float, fail
 
 _FENCE_KEYS = ("polygons", "circles", "breach_return")

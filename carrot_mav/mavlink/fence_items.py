@@ -32,7 +32,8 @@ import math
 from collections.abc import Sequence
 
 from carrot_mav.core.errors import ProtocolError
-from carrot_mav.core.mission import FenceCircle, FencePolygon, Frame, GeoFence, MissionItem, RallyPoint
+from carrot_mav.core.geofence import FenceCircle, FencePolygon, GeoFence, RallyPoint
+from carrot_mav.core.mission import Frame, MissionItem
 
 MISSION_TYPE_FENCE = 1
 """MAV_MISSION_TYPE_FENCE."""

@@ -17,7 +17,8 @@ import logging
 from dataclasses import dataclass
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
-from carrot_mav.core.mission import GeoFence, Mission, RallyPoint
+from carrot_mav.core.geofence import GeoFence, RallyPoint
+from carrot_mav.core.mission import Mission
 from carrot_mav.mavlink.fence_items import (
     MISSION_TYPE_FENCE,
     MISSION_TYPE_RALLY,

@@ -15,7 +15,8 @@ import logging
 import sys
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
-from carrot_mav.core.mission import GeoFence, Mission, RallyPoint
+from carrot_mav.core.geofence import GeoFence, RallyPoint
+from carrot_mav.core.mission import Mission
 from carrot_mav.mavlink.fence_items import fence_items
 from carrot_mav.mavlink.fence_transfer import download_fence_and_rally, upload_fence_and_rally
 

@@ -41,6 +41,7 @@ from carrot_mav.core.follower import Sample, StepOutput, TurnRateLoop
 from carrot_mav.core.geo import GeoPoint
 from carrot_mav.core.leg import AltitudeTarget
 from carrot_mav.core.mission import TERRAIN_FRAMES, Mission
+from carrot_mav.files.config import Config
 from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.telemetry import AutopilotKind, VehicleInfo
 
@@ -265,3 +266,13 @@ class ProfileSender:
         if last is None or last[0] != out.speed_m_s or sample.time_s - last[1] >= 5 * _REFRESH_S:
             self.link.change_speed(out.speed_m_s)
             self._speed_sent = (out.speed_m_s, sample.time_s)
+
+
+def sender_for(profile: str, link, config: Config, origin: GeoPoint) -> ProfileSender:
+    """The companion's sender in ``profile``, its limits and gains from ``config`` (gains, companion)."""
+    gains, companion = config.gains, config.companion
+    course = CourseSetpointParams(time_constant_s=companion.course_time_constant_s,
+                                  trim_gain_per_s=companion.turn_rate_gain, trim_limit=companion.turn_trim_limit)
+    return ProfileSender(profile, link, bank_limit_rad=gains.bank_limit_rad, accel_limit_m_s2=gains.accel_limit_m_s2,
+                         turn_rate_gain=companion.turn_rate_gain, trim_limit=companion.turn_trim_limit,
+                         origin=origin, course=course)

@@ -5,9 +5,10 @@ PX4's OFFBOARD), and the hand-over back (the landing, or RTL / loiter at the mis
 The same steps on either autopilot, in its own modes and numbering
 (carrot_mav.app.mission_modes): the take-off in its mission mode (ArduPilot AUTO, PX4
 AUTO.MISSION) at the take-off item; the control mode once the item is done and the
-aircraft is at the safe height (PX4: the setpoint stream runs first, carrot_mav.app.session
-.take_control); the hand-over as DO_SET_MISSION_CURRENT at the item (PX4: its seq without
-the home item) and the mission mode, after which nothing more is sent.
+aircraft is at the safe height (PX4: the setpoint stream runs first,
+carrot_mav.app.control_mode.take_control); the hand-over as DO_SET_MISSION_CURRENT at the
+item (PX4: its seq without the home item) and the mission mode, after which nothing more is
+sent.
 
 Functions of an open link (carrot_mav.mavlink.link.Link); what to do and when is decided
 by the core (carrot_mav.core.lifecycle, carrot_mav.core.actions). Every wait is bounded.
@@ -19,8 +20,9 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
+from carrot_mav.app.control_mode import ControlMode, wait_for_control
 from carrot_mav.app.mission_modes import MissionModes
-from carrot_mav.app.session import ControlMode, current_mode, wait_for_control
+from carrot_mav.app.session import current_mode
 from carrot_mav.core.actions import HandOver
 from carrot_mav.core.errors import CarrotMavError, LinkTimeout, ProtocolError
 from carrot_mav.core.follower import StepOutput

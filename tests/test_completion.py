@@ -31,9 +31,9 @@ BARE = SequencerSettings(acceptance_radius_m=20.0, loiter_radius_m=60.0, turn_an
                          anticipation_lead_s=0.0, hand_over_landing=False)
 
 
-def _bank_30(speed_m_s: float, *, adaptive: bool = True):
+def _bank_30(speed_m_s: float, *, adaptive: bool = True, law_inputs: str = "estimated"):
     return load_config(None, {"guidance": {"bank_limit_deg": 30.0}, "model": {"cruise_airspeed_m_s": speed_m_s},
-                              "adaptive": {"enabled": adaptive}})
+                              "adaptive": {"enabled": adaptive}, "simulation": {"law_inputs": law_inputs}})
 
 
 def _closest_m(result, leg) -> float:
@@ -133,7 +133,8 @@ def test_a_leg_ended_early_counts_only_if_the_track_then_passes_within_d_of_its_
 
 @pytest.mark.parametrize("speed_m_s", [22.0, 30.0])
 def test_the_sweep_engine_clips_anticipation_and_judges_the_legs_as_the_scalar_simulator(speed_m_s):
-    config = _bank_30(speed_m_s, adaptive=False)  # the sweep engine flies the fixed plan
+    config = _bank_30(speed_m_s, adaptive=False, law_inputs="truth")  # the sweep engine flies the fixed plan
+    # and feeds the law the truth
     m = load_mission(GRIPPER)
     winds = [Wind(), Wind.from_meteo(6.0, math.radians(120.0))]
     settings = config.sequencer_settings

@@ -59,6 +59,14 @@ def test_the_heading_found_makes_good_the_reachable_course_nearest_the_one_wante
         assert abs(math.remainder(math.atan2(g_e, g_n) - reachable, 2 * math.pi)) < 1e-5
 
 
+def _bias_bound_m_s(summary, airspeed_m_s: float) -> float:
+    """How far the mean wind estimate may be off: the flight's simulated airspeed bias plus what
+    its heading bias makes of the airspeed (carrot_mav.core.wind_estimate), plus 0.1 m/s of noise."""
+    sensors = summary["sensors"]
+    return (abs(sensors["airspeed_bias_m_s"]) + airspeed_m_s * abs(math.sin(math.radians(sensors["heading_bias_deg"])))
+            + 0.1)
+
+
 def _holds(trace) -> list[tuple[int, int]]:
     """(first, past-the-last) index of every continuous hold in a simulate trace."""
     held = np.concatenate([[0.0], trace["wind_hold"], [0.0]])
@@ -80,7 +88,7 @@ def test_in_wind_1_2x_the_airspeed_carrot_holds_within_the_drift_the_wind_forces
     holds = _holds(tr)
     assert holds and s["wind_exceeds_airspeed"] and s["wind_exceeds_airspeed_s"] > 30.0
     assert s["wind_hold_s"] == pytest.approx(float(np.sum(tr["wind_hold"])) * 0.05, abs=0.2)
-    assert s["wind_estimate"]["speed_m_s"] == pytest.approx(14.4, abs=0.05)
+    assert s["wind_estimate"]["speed_m_s"] == pytest.approx(14.4, abs=_bias_bound_m_s(s, 12.0))
     longest = 0.0
     for start, end in holds:
         t = tr["time_s"][start:end] - tr["time_s"][start]
@@ -113,7 +121,10 @@ def test_12_m_s_of_wind_on_a_10_m_s_segment_is_flown_not_circled():
 
 def test_below_the_hold_ratio_nothing_changes_and_the_wind_is_reported():
     m = load_mission(SLOW_SQUARE)
-    s = simulate(m, law_config(m, "carrot"), Wind.from_meteo(10.0, math.radians(0.0))).summary
+    # the law fed the truth: with the simulated sensors' airspeed bias (up to 1 m/s) a 10 m/s
+    # wind on a 12 m/s aircraft can read as 0.9 x the airspeed, where the hold begins
+    truth = {"simulation": {"law_inputs": "truth"}}
+    s = simulate(m, law_config(m, "carrot", extra=truth), Wind.from_meteo(10.0, math.radians(0.0))).summary
     assert s["completed"] and not s["wind_exceeds_airspeed"] and s["wind_hold_s"] == 0.0
     assert s["wind_estimate"]["speed_m_s"] == pytest.approx(10.0, abs=0.01)
 

@@ -51,7 +51,7 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
     winds = [Wind(), Wind.from_meteo(8.0, math.radians(200.0))]
     lanes, scalar = [], []
     for overrides in CASES:
-        config = load_config(None, overrides)
+        config = load_config(None, {**overrides, "simulation": {"law_inputs": "truth"}})  # as the sweep flies
         for wind in winds:
             lanes.append(Lane(gains=config.gains, turn_anticipation=config.sequencer_settings.turn_anticipation,
                               orbit_entry_anticipation=config.sequencer_settings.orbit_entry_anticipation,

@@ -26,6 +26,7 @@ from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LawChoice, airframe_plan_of, make_pilot, wind_hold_of
 from carrot_mav.core.strong_wind import WindRecord
+from carrot_mav.core.wind_estimate import WindEstimator, wind_triangle
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -53,11 +54,12 @@ class Sample:
         return self.ground_speed_m_s if self.airspeed_m_s is None else self.airspeed_m_s
 
     def wind_estimate(self) -> tuple[float, float] | None:
-        """Wind (north, east) [m/s] = ground velocity - air velocity along the heading."""
+        """This sample's raw wind (north, east) [m/s] = ground velocity - air velocity along the
+        heading (carrot_mav.core.wind_estimate.wind_triangle); None without airspeed."""
         if self.airspeed_m_s is None:
             return None
-        return (self.ground_speed_m_s * math.cos(self.course_rad) - self.airspeed_m_s * math.cos(self.heading_rad),
-                self.ground_speed_m_s * math.sin(self.course_rad) - self.airspeed_m_s * math.sin(self.heading_rad))
+        return wind_triangle(self.ground_speed_m_s * math.cos(self.course_rad),
+                             self.ground_speed_m_s * math.sin(self.course_rad), self.airspeed_m_s, self.heading_rad)
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -96,10 +98,14 @@ class Follower:
         self.sequencer, self._steer = make_pilot(mission, origin, choice, start=start, start_alt_m=start_alt_m,
                                                  start_seq=start_seq)
         self.wind = WindRecord()
+        self.wind_estimator = WindEstimator()
 
     def step(self, sample: Sample) -> StepOutput:
-        """Advance the sequencer to ``sample`` and run the law on the active leg."""
-        wind = sample.wind_estimate()
+        """Advance the sequencer to ``sample`` and run the law on the active leg (the law and
+        the sequencer get the filtered wind estimate, carrot_mav.core.wind_estimate)."""
+        wind = self.wind_estimator.update(sample.time_s, sample.ground_speed_m_s * math.cos(sample.course_rad),
+                                          sample.ground_speed_m_s * math.sin(sample.course_rad),
+                                          sample.airspeed_m_s, sample.heading_rad)
         self.wind.observe(sample.time_s, wind, sample.airspeed_m_s)
         leg = self.sequencer.update(sample.position, sample.alt_m, sample.time_s, sample.ground_speed_m_s,
                                     wind_m_s=wind)

@@ -36,6 +36,7 @@ from typing import Any
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
+from carrot_mav.core.wind_estimate import LowPassWind
 
 ENTER_RATIO = 0.9
 """Headings instead of course rates once the wind is this fraction of the airspeed [-]."""
@@ -46,7 +47,8 @@ MIN_PROGRESS_M_S = 1.0
 RESUME_PROGRESS_M_S = 3.0
 """... and go on again once one closes this fast [m/s]."""
 WIND_FILTER_S = 2.0
-"""Time constant of the wind estimate's low-pass filter [s]."""
+"""Time constant of the hold's own low-pass filter of the wind estimate [s]
+(carrot_mav.core.wind_estimate.LowPassWind)."""
 _MAX_GAP_S = 5.0  # a longer gap between steps restarts the filter
 
 
@@ -87,28 +89,6 @@ def hold_drift_bound_m(wind_speed_m_s: float, airspeed_m_s: float, bank_limit_ra
             + 2.0 * airspeed_m_s * airspeed_m_s / accel)
 
 
-class _WindFilter:
-    """First-order low-pass filter of the wind estimate, on the vehicle's time."""
-
-    def __init__(self) -> None:
-        self.wind: tuple[float, float] | None = None
-        self._time_s: float | None = None
-
-    def update(self, time_s: float, wind_m_s: tuple[float, float] | None) -> tuple[float, float] | None:
-        if wind_m_s is None:
-            self.wind, self._time_s = None, None
-            return None
-        dt = None if self._time_s is None else time_s - self._time_s
-        if self.wind is None or dt is None or not 0.0 <= dt <= _MAX_GAP_S:
-            self.wind = wind_m_s
-        else:
-            alpha = dt / (WIND_FILTER_S + dt)
-            self.wind = (self.wind[0] + alpha * (wind_m_s[0] - self.wind[0]),
-                         self.wind[1] + alpha * (wind_m_s[1] - self.wind[1]))
-        self._time_s = time_s
-        return self.wind
-
-
 class WindHold:
     """The strong-wind wrapper of the carrot law's output (see the module doc).
 
@@ -125,7 +105,7 @@ class WindHold:
         self.active_s = 0.0
         self.hold_s = 0.0
         self.hold_began_s: float | None = None
-        self._filter = _WindFilter()
+        self._filter = LowPassWind(WIND_FILTER_S)
         self._last_s: float | None = None
 
     def apply(self, nav: NavState, guidance: Guidance, time_s: float, target: PointNE | None = None) -> Guidance:

@@ -197,6 +197,10 @@ class SimulationSection(_Section):
     end_of_mission: str = _word("rtl", ("rtl", "orbit"),
                                 "after the last item: rtl (ArduPlane's AUTO: a line home and its loiter) "
                                 "or orbit (an orbit round the last point)")
+    law_inputs: str = _word("estimated", ("estimated", "truth"),
+                            "what the law is fed: estimated (noisy sensors and the estimated wind, "
+                            "carrot_mav.lab.sensors) or truth (the model's exact state and wind)")
+    sensor_seed: int = _num(0, "-", ">= 0", "seed of the simulated sensor noise (law_inputs: estimated)")
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)

@@ -1,8 +1,17 @@
 """Offline closed loop: mission -> sequencer -> law -> point-mass model, no MAVLink.
 
 Owns the scalar simulator and its start state; used by ``carrot-mav simulate``, the
-comparison (carrot_mav.lab.compare) and, as its reference, the vectorised sweep.
-Simulated time only.
+comparison (carrot_mav.lab.compare), the evaluation grid (carrot_mav.lab.grid) and, as its
+reference, the vectorised sweep. Simulated time only.
+
+What the law knows (``simulation.law_inputs``): ``estimated``, the default, feeds the law and
+the sequencer what a companion would have: course, ground speed, airspeed and heading measured
+with noise (carrot_mav.lab.sensors) and the wind estimated from them
+(carrot_mav.core.wind_estimate, the companion's estimator); ``truth`` feeds the model's exact
+state and wind (the paper's figures; the vectorised sweep flies that). Either way the law plans
+with the config's bank limit (the autopilot's ROLL_LIMIT_DEG, which a companion can read) and
+ideal turns (efficiency 1): the airframe it flies, ``airframe`` (default: the ``model``
+section), may have another roll time constant and turn efficiency, which the law is not told.
 """
 
 from __future__ import annotations
@@ -22,15 +31,18 @@ from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 from carrot_mav.core.pilot import airframe_plan_of, carrot_steer, wind_hold_of
 from carrot_mav.core.strong_wind import WindRecord
+from carrot_mav.core.wind_estimate import WindEstimator
 from carrot_mav.files.config import Config, law_choice
+from carrot_mav.lab.sensors import Measured, SensorNoise, Sensors
 
 TRACE_FIELDS = (
     "time_s", "north_m", "east_m", "alt_m", "course_rad", "ground_speed_m_s", "yaw_rate_rad_s",
     "lateral_accel_m_s2", "xtrack_m", "along_track_m", "leg", "item_seq", "vtp_north_m",
-    "vtp_east_m", "wind_hold", "path_m",
+    "vtp_east_m", "wind_hold", "wind_est_north_m_s", "wind_est_east_m_s", "path_m",
 )
-"""The per-step trace; ``wind_hold``: 1 while the carrot law holds against a wind it cannot beat
-(carrot_mav.core.strong_wind), else 0."""
+"""The per-step trace (position, course and ground speed are the model's truth); ``wind_hold``: 1
+while the carrot law holds against a wind it cannot beat (carrot_mav.core.strong_wind), else 0;
+``wind_est_*``: the wind the law was given (NaN: none)."""
 
 
 def model_params(config: Config) -> ModelParams:
@@ -114,10 +126,49 @@ def lab_mission(mission: Mission, config: Config) -> Mission:
     return replace(mission, end_of_mission=config.simulation.end_of_mission)
 
 
-def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimResult:
+class LawInputs:
+    """What the law and the sequencer are given each step (``simulation.law_inputs``):
+    ``read(time_s, state, wind)`` -> (the measurements, the wind estimate or None).
+
+    ``truth``: the model's exact velocity, airspeed and heading and the exact wind;
+    ``estimated``: carrot_mav.lab.sensors' measurements and the companion's wind estimator
+    (carrot_mav.core.wind_estimate) on them. ``sensors``: None in truth mode.
+    """
+
+    def __init__(self, mode: str, noise: SensorNoise, seed: int) -> None:
+        if mode not in ("estimated", "truth"):
+            raise ValueError(f"law inputs must be estimated or truth, got {mode!r}")
+        self.mode = mode
+        self.sensors = Sensors(noise, seed) if mode == "estimated" else None
+        self.estimator = WindEstimator()
+
+    def read(self, time_s: float, state: AircraftState, wind: Wind) -> tuple[Measured, tuple[float, float] | None]:
+        """This step's measurements and wind estimate [m/s] (north, east)."""
+        if self.sensors is None:
+            vn, ve = state.ground_velocity(wind)
+            exact = Measured(ground_north_m_s=vn, ground_east_m_s=ve, airspeed_m_s=state.airspeed_m_s,
+                             heading_rad=state.heading_rad)
+            return exact, (vn - state.airspeed_m_s * math.cos(state.heading_rad),
+                           ve - state.airspeed_m_s * math.sin(state.heading_rad))
+        m = self.sensors.measure(state, wind)
+        return m, self.estimator.update(time_s, m.ground_north_m_s, m.ground_east_m_s, m.airspeed_m_s, m.heading_rad)
+
+    def summary(self) -> dict:
+        """``law_inputs`` and, when estimated, ``sensors``: the noise model and this flight's biases."""
+        if self.sensors is None:
+            return {"law_inputs": self.mode, "sensors": None}
+        return {"law_inputs": self.mode, "sensors": {
+            **self.sensors.noise.as_dict(), "airspeed_bias_m_s": round(self.sensors.airspeed_bias_m_s, 6),
+            "heading_bias_deg": round(math.degrees(self.sensors.heading_bias_rad), 6)}}
+
+
+def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airframe: ModelParams | None = None,
+             noise: SensorNoise | None = None) -> SimResult:
     """Fly ``mission`` from its start (home by default) until it is complete and has
     settled on its final leg, its fixed duration has passed, or the time limit; the end
-    of the mission is the config's ``simulation.end_of_mission``."""
+    of the mission is the config's ``simulation.end_of_mission``. ``airframe``: the true
+    airframe (default: ``model_params(config)``); ``noise``: the sensors' noise model
+    (default ``SensorNoise()``) when ``simulation.law_inputs`` is ``estimated``."""
     wind = wind or Wind()
     mission = lab_mission(mission, config)
     origin, start_point, plan = start_plan(mission, config)
@@ -125,7 +176,8 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     state = start_aircraft_state(mission, legs, config)
     sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
     hold, record = wind_hold_of(law), WindRecord()
-    params = model_params(config)
+    inputs = LawInputs(config.simulation.law_inputs, noise or SensorNoise(), config.simulation.sensor_seed)
+    params = airframe or model_params(config)
     dt = config.simulation.dt_s
     limit_s = mission.duration_s or config.simulation.max_time_s
     settle_s = config.simulation.settle_time_s
@@ -136,23 +188,22 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
     steps = math.ceil(limit_s / dt - 1e-9)
     for k in range(steps + 1):
         t = k * dt
-        vn, ve = state.ground_velocity(wind)
-        ground_speed = math.hypot(vn, ve)
         position = PointNE(north_m=state.north_m, east_m=state.east_m)
-        wind_estimate = (vn - state.airspeed_m_s * math.cos(state.heading_rad),
-                         ve - state.airspeed_m_s * math.sin(state.heading_rad))
-        course = state.course_rad(wind)
-        record.observe(t, wind_estimate, state.airspeed_m_s)
+        measured, wind_estimate = inputs.read(t, state, wind)
+        ground_speed, course = measured.ground_speed_m_s, measured.course_rad
+        record.observe(t, wind_estimate, measured.airspeed_m_s)
         leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
         if sequencer.finished and complete_at is None:
             complete_at = t
         nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
-                       heading_rad=state.heading_rad, airspeed_m_s=state.airspeed_m_s, wind_m_s=wind_estimate,
+                       heading_rad=measured.heading_rad, airspeed_m_s=measured.airspeed_m_s, wind_m_s=wind_estimate,
                        roll_rad=state.bank_rad)
         g = law(nav, leg, t)
-        rows.append((t, state.north_m, state.east_m, state.alt_m, nav.course_rad, ground_speed,
+        west = wind_estimate or (math.nan, math.nan)
+        rows.append((t, state.north_m, state.east_m, state.alt_m, state.course_rad(wind), state.ground_speed_m_s(wind),
                      g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
-                     leg.item_seq, g.vtp.north_m, g.vtp.east_m, float(hold is not None and hold.holding)))
+                     leg.item_seq, g.vtp.north_m, g.vtp.east_m, float(hold is not None and hold.holding),
+                     west[0], west[1]))
         if k == steps:
             break
         if mission.duration_s is None and complete_at is not None and t - complete_at >= settle_s:
@@ -179,12 +230,24 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None) -> SimR
         "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
         "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
         **record.summary(hold),
+        "wind_estimate_error_rms_m_s": _wind_error_rms(trace, wind),
+        **inputs.summary(),
         "law": config.guidance.law,
         "notes": list(sequencer.notes),
     }
     if (plan := airframe_plan_of(law)) is not None:
         summary["airframe"] = plan.estimator.summary()
     return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))
+
+
+def _wind_error_rms(trace: dict[str, np.ndarray], wind: Wind) -> float | None:
+    """RMS over the flight of |wind estimate - true wind| [m/s] (None: no estimate)."""
+    dn = trace["wind_est_north_m_s"] - wind.north_m_s
+    de = trace["wind_est_east_m_s"] - wind.east_m_s
+    ok = np.isfinite(dn) & np.isfinite(de)
+    if not np.any(ok):
+        return None
+    return round(float(np.sqrt(np.mean(dn[ok] ** 2 + de[ok] ** 2))), 6)
 
 
 def write_log(result: SimResult, path) -> None:

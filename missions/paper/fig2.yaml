@@ -11,7 +11,7 @@ duration_s: 60.0
 config:
   guidance: {law: carrot-paper, k1: 3.5, k2: 0.0, lookahead_m: 5.0, bank_limit_deg: 45.0}
   model: {bank_tau_s: 0.0, cruise_airspeed_m_s: 25.0}
-  simulation: {dt_s: 0.05}
+  simulation: {dt_s: 0.05, law_inputs: truth}
 items:
   - {command: NAV_WAYPOINT, north_m: 12.0, east_m: 6.0, alt_m: 100.0}
   - {command: NAV_WAYPOINT, north_m: 65.0, east_m: 35.0, alt_m: 100.0}

@@ -14,6 +14,9 @@ waypoint switching). Each result carries the simulate summary keys (DESIGN.md) p
   ``{path_rms_m, path_max_m, time_s, sq_share}``, and ``path_rms_legs_m``,
   ``path_rms_loiters_m``, ``path_rms_end_m`` (None for a phase not flown).
 
+The law in every flight works from noisy measurements and the estimated wind
+(``simulation.law_inputs: estimated``, the default; carrot_mav.lab.simulate), every law with
+the same sensor seed; ``truth`` feeds it the model's exact state and wind.
 Every flight ends as the lab's config says (``simulation.end_of_mission``, default "rtl":
 ArduPlane's RTL home and its loiter), and the whole-flight figures include that end.
 """
@@ -31,7 +34,7 @@ import numpy as np
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.mission import Mission
-from carrot_mav.core.model import Wind
+from carrot_mav.core.model import ModelParams, Wind
 from carrot_mav.core.pilot import LAWS
 from carrot_mav.files.config import Config, load_config
 from carrot_mav.lab.phases import PHASES, phase_metrics
@@ -98,10 +101,11 @@ def corner_metrics(result: SimResult, bank_limit_rad: float) -> list[dict[str, f
 
 
 def run_law(mission: Mission, law: str, wind: Wind, *, config_path: str | Path | None = None,
-            extra: dict | None = None) -> tuple[dict[str, Any], SimResult]:
-    """One law on one mission: the compare row and the simulation."""
+            extra: dict | None = None, airframe: ModelParams | None = None) -> tuple[dict[str, Any], SimResult]:
+    """One law on one mission: the compare row and the simulation (``airframe``: the true
+    airframe, default the config's ``model`` section; the law is not told it)."""
     config = law_config(mission, law, config_path, extra)
-    result = simulate(mission, config, wind)
+    result = simulate(mission, config, wind, airframe=airframe)
     corners = corner_metrics(result, config.bank_limit_rad)
     row = {"law": law, **{k: v for k, v in result.summary.items() if k not in _SUMMARY_DROP}}
     row["corner_peaks_m"] = [c["peak_m"] for c in corners]

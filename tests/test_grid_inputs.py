@@ -40,7 +40,7 @@ def _estimate_errors(noise: SensorNoise, seed: int, wind: Wind, turn_rate_rad_s:
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("turn_rate_rad_s", [0.0, 0.15])
 def test_without_biases_the_estimate_is_within_0_3_m_s_of_the_true_wind(seed, turn_rate_rad_s):
-    """GPS velocity noise 0.2 m/s per axis, airspeed 0.5 m/s, yaw 1 degree, all white at 20 Hz,
+    """GPS velocity noise 0.2 m/s per axis, airspeed 0.5 m/s, yaw 0.3 degree, all white at 20 Hz,
     no bias: after 5 time constants the estimate is within 0.3 m/s, straight or turning."""
     noise = SensorNoise(airspeed_bias_max_m_s=0.0, heading_bias_max_rad=0.0)
     wind = Wind.from_meteo(4.0 + 3.0 * seed, math.radians(70.0 * seed))

@@ -9,7 +9,8 @@ MAVLink, not the model's state (``simulation.law_inputs: estimated``, the defaul
 - airspeed (VFR_HUD airspeed): truth + a bias drawn once per flight, uniform within
   +-``airspeed_bias_max_m_s``, + white noise ``airspeed_sigma_m_s`` (never below 0);
 - heading (ATTITUDE yaw): truth + a bias drawn once per flight, uniform within
-  +-``heading_bias_max_rad``, + white noise ``heading_sigma_rad``;
+  +-``heading_bias_max_rad``, + white noise ``heading_sigma_rad`` (an autopilot's EKF yaw is
+  smooth from sample to sample; its error is mostly the slowly varying offset);
 - position and roll (ATTITUDE roll, which the adaptive law learns from): the truth (GPS position
   noise is not modelled; the metrics use the truth too).
 
@@ -44,7 +45,7 @@ class SensorNoise:
     ground_velocity_sigma_m_s: float = 0.2
     airspeed_sigma_m_s: float = 0.5
     airspeed_bias_max_m_s: float = 1.0
-    heading_sigma_rad: float = math.radians(1.0)
+    heading_sigma_rad: float = math.radians(0.3)
     heading_bias_max_rad: float = math.radians(3.0)
 
     def __post_init__(self) -> None:

@@ -80,6 +80,18 @@ def test_a_sluggish_inefficient_airframe_is_flown_as_such():
     assert b["divergence_bound_m"] > a["divergence_bound_m"]
 
 
+def test_with_the_turn_loop_the_law_learns_the_turn_efficiency_in_flight():
+    """An airframe turning at 70 % of the ideal rate: the companion's turn-rate loop, fed the
+    measured heading and roll, learns a trim near 1 / 0.7 - 1 = 0.43; without it there is none;
+    L1 flies the same either way."""
+    cell = _cell(0, CORNER, efficiency=0.7, wind_m_s=0.0)
+    looped, plain = grid.fly_cell(cell, turn_loop=True), grid.fly_cell(cell)
+    assert looped["law_turn_trim"] == pytest.approx(1.0 / 0.7 - 1.0, abs=0.08)
+    assert plain["law_turn_trim"] is None and not plain["turn_loop"]
+    assert looped["l1_path_rms_m"] == plain["l1_path_rms_m"]
+    assert looped["law_path_rms_m"] != plain["law_path_rms_m"]
+
+
 def test_an_unreadable_mission_is_an_error_record_not_a_crash(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("items: [\n")

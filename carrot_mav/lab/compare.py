@@ -101,11 +101,13 @@ def corner_metrics(result: SimResult, bank_limit_rad: float) -> list[dict[str, f
 
 
 def run_law(mission: Mission, law: str, wind: Wind, *, config_path: str | Path | None = None,
-            extra: dict | None = None, airframe: ModelParams | None = None) -> tuple[dict[str, Any], SimResult]:
+            extra: dict | None = None, airframe: ModelParams | None = None,
+            turn_loop: bool = False) -> tuple[dict[str, Any], SimResult]:
     """One law on one mission: the compare row and the simulation (``airframe``: the true
-    airframe, default the config's ``model`` section; the law is not told it)."""
+    airframe, default the config's ``model`` section, which the law is not told; ``turn_loop``:
+    bank commands through the companion's turn-rate loop, carrot_mav.lab.simulate.BankOutput)."""
     config = law_config(mission, law, config_path, extra)
-    result = simulate(mission, config, wind, airframe=airframe)
+    result = simulate(mission, config, wind, airframe=airframe, turn_loop=turn_loop)
     corners = corner_metrics(result, config.bank_limit_rad)
     row = {"law": law, **{k: v for k, v in result.summary.items() if k not in _SUMMARY_DROP}}
     row["corner_peaks_m"] = [c["peak_m"] for c in corners]

@@ -186,12 +186,14 @@ def _ratio(a: float | None, b: float | None) -> float | None:
     return None if a is None or not b else a / b
 
 
-def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW) -> dict[str, Any]:
+def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW, turn_loop: bool = False) -> dict[str, Any]:
     """Fly ``law`` and the L1 baseline on ``cell``: the record (the cell's fields, per law its
     ``path_rms_m``, ``path_max_m``, ``path_rms_legs_m``, ``completed``, ``missed`` (waypoints
     skipped), ``diverged``, ``wind_hold_s``, ``wind_error_rms_m_s``, ``flight_time_s``; the
     ``ratio`` and ``ratio_legs`` of path RMS law / L1, the ``divergence_bound_m``; ``error``
-    instead when the flight could not be flown)."""
+    instead when the flight could not be flown). ``turn_loop``: ``law`` banks through the
+    companion's turn-rate loop (its attitude profile; ``law_turn_trim`` the trim it learnt);
+    L1 always turns as ArduPlane's does, bank = atan(u / g)."""
     record: dict[str, Any] = asdict(cell)
     try:
         mission = _mission(cell.mission)
@@ -199,11 +201,13 @@ def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW) -> dict
         airframe = cell_airframe(cell, config_path)
         bound = divergence_bound_m(cell, mission)
         rows = {name: run_law(mission, name, wind, config_path=config_path, extra=cell_extra(cell),
-                              airframe=airframe)[0] for name in (law, BASELINE)}
+                              airframe=airframe, turn_loop=turn_loop and name == law)[0] for name in (law, BASELINE)}
     except Exception as exc:  # a flight that cannot be flown is recorded, not fatal to the grid
         record["error"] = f"{type(exc).__name__}: {exc}"
         return record
     record["law"] = law
+    record["turn_loop"] = turn_loop
+    record["law_turn_trim"] = rows[law]["turn_trim"]
     record["divergence_bound_m"] = round(bound, 3)
     for name, key in ((law, "law"), (BASELINE, "l1")):
         for k, v in _law_fields(rows[name], bound).items():
@@ -213,12 +217,13 @@ def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW) -> dict
     return record
 
 
-def _fly_packed(args: tuple[Cell, str | None, str]) -> dict[str, Any]:
+def _fly_packed(args: tuple[Cell, str | None, str, bool]) -> dict[str, Any]:
     return fly_cell(*args)
 
 
-def run_cells(cells: Iterable[Cell], *, config_path: str | None = None, law: str = LAW, jobs: int = 1,
-              progress: Callable[[int, int], None] | None = None) -> tuple[list[dict[str, Any]], list[Cell]]:
+def run_cells(cells: Iterable[Cell], *, config_path: str | None = None, law: str = LAW, turn_loop: bool = False,
+              jobs: int = 1, progress: Callable[[int, int], None] | None = None
+              ) -> tuple[list[dict[str, Any]], list[Cell]]:
     """Fly every feasible cell (on ``jobs`` processes): (records in cell order, the cells
     skipped because the wind reaches ``WIND_RATIO_MAX`` of the slowest airspeed)."""
     cells = list(cells)
@@ -228,7 +233,7 @@ def run_cells(cells: Iterable[Cell], *, config_path: str | None = None, law: str
             (flown if feasible(cell) else skipped).append(cell)
         except Exception:  # an unreadable mission: flown, and its record says why
             flown.append(cell)
-    work = [(c, config_path, law) for c in flown]
+    work = [(c, config_path, law, turn_loop) for c in flown]
     records: list[dict[str, Any]] = []
     if jobs <= 1:
         for item in work:

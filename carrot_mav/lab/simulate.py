@@ -23,6 +23,7 @@ import numpy as np
 
 from carrot_mav.core import pilot
 from carrot_mav.core.errors import MissionError
+from carrot_mav.core.follower import TurnRateLoop
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.legs import Leg, Plan, plan_legs
@@ -162,13 +163,31 @@ class LawInputs:
             "heading_bias_deg": round(math.degrees(self.sensors.heading_bias_rad), 6)}}
 
 
+class BankOutput:
+    """The companion's attitude profile in the loop: the law's turn rate becomes a bank command
+    through carrot_mav.core.follower.TurnRateLoop (the ``companion`` section's gain and trim
+    limit), which learns the airframe's turn efficiency from the measured heading and roll."""
+
+    def __init__(self, config: Config) -> None:
+        c = config.companion
+        self.loop = TurnRateLoop(gain_per_s=c.turn_rate_gain, trim_limit=c.turn_trim_limit,
+                                 bank_limit_rad=config.bank_limit_rad)
+
+    def bank_rad(self, time_s: float, measured: Measured, roll_rad: float, rate_rad_s: float) -> float:
+        """The bank to command [rad] for the law's ``rate_rad_s`` after this step's measurements."""
+        self.loop.observe(time_s, measured.heading_rad, roll_rad=roll_rad, airspeed_m_s=measured.airspeed_m_s)
+        return self.loop.bank_for(rate_rad_s, measured.airspeed_m_s)
+
+
 def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airframe: ModelParams | None = None,
-             noise: SensorNoise | None = None) -> SimResult:
+             noise: SensorNoise | None = None, turn_loop: bool = False) -> SimResult:
     """Fly ``mission`` from its start (home by default) until it is complete and has
     settled on its final leg, its fixed duration has passed, or the time limit; the end
     of the mission is the config's ``simulation.end_of_mission``. ``airframe``: the true
     airframe (default: ``model_params(config)``); ``noise``: the sensors' noise model
-    (default ``SensorNoise()``) when ``simulation.law_inputs`` is ``estimated``."""
+    (default ``SensorNoise()``) when ``simulation.law_inputs`` is ``estimated``;
+    ``turn_loop``: command bank through the companion's turn-rate loop (``BankOutput``)
+    instead of handing the model the turn rate."""
     wind = wind or Wind()
     mission = lab_mission(mission, config)
     origin, start_point, plan = start_plan(mission, config)
@@ -178,6 +197,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airf
     hold, record = wind_hold_of(law), WindRecord()
     inputs = LawInputs(config.simulation.law_inputs, noise or SensorNoise(), config.simulation.sensor_seed)
     params = airframe or model_params(config)
+    banker = BankOutput(config) if turn_loop else None
     dt = config.simulation.dt_s
     limit_s = mission.duration_s or config.simulation.max_time_s
     settle_s = config.simulation.settle_time_s
@@ -208,7 +228,8 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airf
             break
         if mission.duration_s is None and complete_at is not None and t - complete_at >= settle_s:
             break
-        command = Command(turn_rate_rad_s=g.yaw_rate_rad_s, alt_m=leg.alt_m,
+        bank = None if banker is None else banker.bank_rad(t, measured, state.bank_rad, g.yaw_rate_rad_s)
+        command = Command(turn_rate_rad_s=g.yaw_rate_rad_s, bank_rad=bank, alt_m=leg.alt_m,
                           airspeed_m_s=leg.speed_m_s or cruise)
         state = step(state, command, params, wind, dt)
     columns = list(zip(*rows))
@@ -232,6 +253,7 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airf
         **record.summary(hold),
         "wind_estimate_error_rms_m_s": _wind_error_rms(trace, wind),
         **inputs.summary(),
+        "turn_trim": None if banker is None else round(banker.loop.trim, 6),
         "law": config.guidance.law,
         "notes": list(sequencer.notes),
     }

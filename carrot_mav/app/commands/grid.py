@@ -7,7 +7,9 @@ only while the wind is below 0.9 x the slowest airspeed), on every mission of th
 (``--public DIR``, default ``$CARROT_MAV_CONFORMANCE_DIR`` when set). ``--sample N`` (default
 300) flies a Latin hypercube of N cells from ``--seed``; ``--full`` the whole factorial.
 
-``--json``: one object, ``{"mode", "seed", "law", "baseline", "suites", "public", "law_inputs",
+``--turn-loop``: the law banks through the companion's turn-rate loop, as its attitude profile
+does on ArduPlane (L1 never: ArduPlane's own L1 banks atan(u / g)).
+``--json``: one object, ``{"mode", "seed", "law", "baseline", "turn_loop", "suites", "public", "law_inputs",
 "noise", "jobs", "elapsed_s", "records", <carrot_mav.lab.grid_summary.summarize keys>}``;
 ``--records FILE`` writes one JSON line per flight. Exit 0 when every cell was flown, 1 when
 some could not be (or, with ``--check``, when the acceptance test fails), 2 on bad input.
@@ -49,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--jobs", type=int, default=2, help="processes (default 2)")
     parser.add_argument("--law", default=grid.LAW, choices=[x for x in LAWS if x != grid.BASELINE],
                         help=f"the law under test (default {grid.LAW}); the baseline is l1")
+    parser.add_argument("--turn-loop", action="store_true",
+                        help="the law banks through the companion's turn-rate loop (its attitude profile), "
+                             "which learns the turn efficiency; L1 turns as ArduPlane's, bank = atan(u / g)")
     parser.add_argument("--config", help="YAML config for every flight (e.g. the law's gains)")
     parser.add_argument("--records", metavar="FILE", help="write one JSON line per flight")
     parser.add_argument("--check", action="store_true", help="exit 1 unless issue 13's acceptance holds")
@@ -98,11 +103,12 @@ def run(args: argparse.Namespace) -> int:
     log.info("grid: %d cells over %d missions (%s), %d jobs", len(cells), len(missions),
              "full factorial" if args.full else "sample", args.jobs)
     started = time.monotonic()
-    records, skipped = grid.run_cells(cells, config_path=args.config, law=args.law, jobs=args.jobs,
-                                      progress=_progress(started))
+    records, skipped = grid.run_cells(cells, config_path=args.config, law=args.law, turn_loop=args.turn_loop,
+                                      jobs=args.jobs, progress=_progress(started))
     if args.records:
         _write_records(Path(args.records), records)
     out = {"mode": "full" if args.full else "sample", "seed": args.seed, "law": args.law, "baseline": grid.BASELINE,
+           "turn_loop": args.turn_loop,
            "suites": [str(d) for d in dirs], "public": str(public) if public else None,
            "law_inputs": config.simulation.law_inputs,
            "noise": SensorNoise().as_dict() if config.simulation.law_inputs == "estimated" else None,

@@ -100,6 +100,32 @@ def test_an_unreadable_mission_is_an_error_record_not_a_crash(tmp_path):
     assert summarize(records, cells=1, skipped=0)["errors"] == 1
 
 
+def _record(index: int, ratio: float, **kw) -> dict:
+    r = {"index": index, "suite": "bench", "mission": "m.yaml", "airspeed_m_s": 20.0, "bank_deg": 30.0, "tau_s": 0.5,
+         "efficiency": 0.9, "wind_m_s": 5.0, "wind_from_deg": 0.0, "ratio": ratio, "ratio_legs": ratio,
+         "law_path_rms_m": 10.0 * ratio, "l1_path_rms_m": 10.0, "law_path_max_m": 30.0, "l1_path_max_m": 30.0}
+    for law in ("law", "l1"):
+        r.update({f"{law}_diverged": False, f"{law}_missed": 0, f"{law}_completed": True})
+    r.update(kw)
+    return r
+
+
+def test_the_summary_counts_losses_and_judges_the_acceptance(capsys):
+    from carrot_mav.app.commands.grid import _print
+
+    good = [_record(0, 0.4), _record(1, 0.5, efficiency=0.75)]
+    summary = summarize(good, cells=3, skipped=1)
+    assert summary["acceptance"]["met"] and summary["overall"]["ratio_mean"] == pytest.approx(0.45)
+    bad = summarize(good + [_record(2, 1.3, law_missed=2, law_completed=False)], cells=3, skipped=0)
+    o = bad["overall"]
+    assert (o["worse_than_l1"], o["over_1_2"], o["law_missed"], o["law_incomplete"]) == (1, 1, 1, 1)
+    assert not bad["acceptance"]["met"] and not bad["acceptance"]["no_flight_over_1_2"]
+    assert bad["worst"][0]["index"] == 2
+    _print({"mode": "sample", "seed": 0, "law": "carrot", "baseline": "l1", "law_inputs": "estimated", **bad})
+    text = capsys.readouterr().out
+    assert "acceptance NOT met" in text and "1.30  m.yaml" in text
+
+
 def test_buckets_close_their_last_edge():
     assert bucket_label(35.0, BUCKETS["airspeed_m_s"]) == "30-35"
     assert bucket_label(12.0, BUCKETS["airspeed_m_s"]) == "12-18"

@@ -142,7 +142,7 @@ def _print(out: dict) -> None:
       f"{out['skipped_wind']} skipped (wind >= 0.9 x airspeed), {out['errors']} errors; law inputs "
       f"{out['law_inputs']}; {out['law']} / {out['baseline']} path RMS\n")
     w(f"  {'':<22}{'n':>6}{'mean':>7}{'median':>7}{'worst':>7}{'>1':>6}{'>1.2':>6}{'legs':>7}"
-      f"{'  div law/l1':>12}{'missed':>8}\n")
+      f"{'  div law/l1':>12}{'skipped wp':>11}\n")
     w(_line("all", out["overall"]))
     for name, groups in out["by"].items():
         if name == "mission":
@@ -152,8 +152,8 @@ def _print(out: dict) -> None:
             w(_line(label, s))
     w(" worst flights\n")
     for r in out["worst"]:
-        w(f"  {_f(r['ratio'])}  {Path(r['mission']).name}  V {r['airspeed_m_s']:g}  bank {r['bank_deg']:g}  "
-          f"tau {r['tau_s']:g}  eta {r['efficiency']:g}  wind {r['wind_m_s']:g}@{r['wind_from_deg']:g}  "
+        w(f"  {_f(r['ratio'])}  {Path(r['mission']).name}  V {r['airspeed_m_s']:.1f}  bank {r['bank_deg']:.1f}  "
+          f"tau {r['tau_s']:.2f}  eta {r['efficiency']:.2f}  wind {r['wind_m_s']:.1f}@{r['wind_from_deg']:g}  "
           f"(rms {_f(r['law_path_rms_m'])} vs {_f(r['l1_path_rms_m'])} m)\n")
     a = out["acceptance"]
     w(f" acceptance {'met' if a['met'] else 'NOT met'}: "

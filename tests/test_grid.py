@@ -56,7 +56,10 @@ def test_a_tiny_grid_flies_both_laws_skips_strong_wind_and_records_consistent_fi
     for r in records:
         assert "error" not in r
         assert r["ratio"] == pytest.approx(r["law_path_rms_m"] / r["l1_path_rms_m"], rel=1e-12)
-        assert r["ratio_legs"] == pytest.approx(r["law_path_rms_legs_m"] / r["l1_path_rms_legs_m"], rel=1e-12)
+        for phase in ("legs", "end"):
+            assert r[f"ratio_{phase}"] == pytest.approx(r[f"law_path_rms_{phase}_m"] / r[f"l1_path_rms_{phase}_m"],
+                                                        rel=1e-12)
+        assert r["ratio_loiters"] is None  # the corner has no loiter
         for law in ("law", "l1"):
             assert r[f"{law}_completed"] and r[f"{law}_missed"] == 0
             assert r[f"{law}_diverged"] == (r[f"{law}_path_max_m"] > r["divergence_bound_m"])
@@ -116,11 +119,13 @@ def test_the_summary_counts_losses_and_judges_the_acceptance(capsys):
     good = [_record(0, 0.4), _record(1, 0.5, efficiency=0.75)]
     summary = summarize(good, cells=3, skipped=1)
     assert summary["acceptance"]["met"] and summary["overall"]["ratio_mean"] == pytest.approx(0.45)
-    bad = summarize(good + [_record(2, 1.3, law_missed=2, law_completed=False)], cells=3, skipped=0)
+    bad = summarize(good + [_record(2, 1.3, law_missed=2, law_completed=False),
+                            _record(3, 1.4, ratio_legs=0.9)], cells=4, skipped=0)
     o = bad["overall"]
-    assert (o["worse_than_l1"], o["over_1_2"], o["law_missed"], o["law_incomplete"]) == (1, 1, 1, 1)
+    assert (o["worse_than_l1"], o["over_1_2"], o["law_missed"], o["law_incomplete"]) == (2, 2, 1, 1)
+    assert o["over_1_2_not_on_legs"] == 1
     assert not bad["acceptance"]["met"] and not bad["acceptance"]["no_flight_over_1_2"]
-    assert bad["worst"][0]["index"] == 2
+    assert [w["index"] for w in bad["worst"][:2]] == [3, 2]
     _print({"mode": "sample", "seed": 0, "law": "carrot", "baseline": "l1", "law_inputs": "estimated", **bad})
     text = capsys.readouterr().out
     assert "acceptance NOT met" in text and "1.30  m.yaml" in text

@@ -175,7 +175,8 @@ def feasible(cell: Cell) -> bool:
 
 def _law_fields(row: dict[str, Any], bound_m: float) -> dict[str, Any]:
     return {"path_rms_m": row["path_rms_m"], "path_max_m": row["path_max_m"],
-            "path_rms_legs_m": row["path_rms_legs_m"], "completed": bool(row["completed"]),
+            "path_rms_legs_m": row["path_rms_legs_m"], "path_rms_loiters_m": row["path_rms_loiters_m"],
+            "path_rms_end_m": row["path_rms_end_m"], "completed": bool(row["completed"]),
             "missed": len(row["waypoints_missed"]), "diverged": bool(row["path_max_m"] is None
                                                                        or row["path_max_m"] > bound_m),
             "wind_hold_s": row["wind_hold_s"], "wind_error_rms_m_s": row["wind_estimate_error_rms_m_s"],
@@ -188,9 +189,11 @@ def _ratio(a: float | None, b: float | None) -> float | None:
 
 def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW, turn_loop: bool = False) -> dict[str, Any]:
     """Fly ``law`` and the L1 baseline on ``cell``: the record (the cell's fields, per law its
-    ``path_rms_m``, ``path_max_m``, ``path_rms_legs_m``, ``completed``, ``missed`` (waypoints
-    skipped), ``diverged``, ``wind_hold_s``, ``wind_error_rms_m_s``, ``flight_time_s``; the
-    ``ratio`` and ``ratio_legs`` of path RMS law / L1, the ``divergence_bound_m``; ``error``
+    ``path_rms_m``, ``path_max_m``, ``path_rms_{legs,loiters,end}_m`` (carrot_mav.lab.phases),
+    ``completed``, ``missed`` (waypoints skipped), ``diverged``, ``wind_hold_s``,
+    ``wind_error_rms_m_s``, ``flight_time_s``; the ``ratio`` of path RMS law / L1 and the same
+    per phase, ``ratio_legs``, ``ratio_loiters``, ``ratio_end`` (None for a phase not flown),
+    the ``divergence_bound_m``; ``error``
     instead when the flight could not be flown). ``turn_loop``: ``law`` banks through the
     companion's turn-rate loop (its attitude profile; ``law_turn_trim`` the trim it learnt);
     L1 always turns as ArduPlane's does, bank = atan(u / g)."""
@@ -213,7 +216,8 @@ def fly_cell(cell: Cell, config_path: str | None = None, law: str = LAW, turn_lo
         for k, v in _law_fields(rows[name], bound).items():
             record[f"{key}_{k}"] = v
     record["ratio"] = _ratio(record["law_path_rms_m"], record["l1_path_rms_m"])
-    record["ratio_legs"] = _ratio(record["law_path_rms_legs_m"], record["l1_path_rms_legs_m"])
+    for phase in ("legs", "loiters", "end"):
+        record[f"ratio_{phase}"] = _ratio(record[f"law_path_rms_{phase}_m"], record[f"l1_path_rms_{phase}_m"])
     return record
 
 

@@ -4,6 +4,8 @@ by condition bucket, the worst flights, and the issue's acceptance test.
 Per group of flights (``group_stats``): ``flights``; the law / L1 path RMS ratio's ``ratio_mean``,
 ``ratio_median``, ``ratio_max``; ``worse_than_l1`` (ratio > 1) and ``over_1_2`` (ratio > 1.2);
 ``ratio_legs_mean`` (the same ratio over the mission's line legs only, carrot_mav.lab.phases);
+``over_1_2_not_on_legs`` (flights over 1.2 whose legs ratio is at most 1: lost in the loiters
+or the end);
 per law (``law_`` the law under test, ``l1_`` the baseline) the flights that ``diverged``
 (farther from the path than the record's ``divergence_bound_m``), skipped a waypoint
 (``missed``) or did not complete (``incomplete``). Buckets: ``BUCKETS`` edges, the last bucket
@@ -31,8 +33,8 @@ ACCEPT_MEAN = 0.6
 ACCEPT_WORST = 1.2
 """... and no flight's ratio above this."""
 _WORST_KEYS = ("index", "suite", "mission", "airspeed_m_s", "bank_deg", "tau_s", "efficiency", "wind_m_s",
-               "wind_from_deg", "ratio", "ratio_legs", "law_path_rms_m", "l1_path_rms_m", "law_path_max_m",
-               "l1_path_max_m", "law_missed", "law_diverged")
+               "wind_from_deg", "ratio", "ratio_legs", "ratio_loiters", "ratio_end", "law_path_rms_m",
+               "l1_path_rms_m", "law_path_max_m", "l1_path_max_m", "law_missed", "law_diverged")
 
 
 def bucket_label(value: float, edges: Sequence[float]) -> str:
@@ -57,6 +59,8 @@ def group_stats(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "ratio_max": round(max(ratios), 4) if ratios else None,
         "worse_than_l1": sum(x > 1.0 for x in ratios), "over_1_2": sum(x > ACCEPT_WORST for x in ratios),
         "ratio_legs_mean": _mean(legs),
+        "over_1_2_not_on_legs": sum(r["ratio"] is not None and r["ratio"] > ACCEPT_WORST
+                                    and r.get("ratio_legs") is not None and r["ratio_legs"] <= 1.0 for r in ok),
     }
     for key in ("law", "l1"):
         out[f"{key}_diverged"] = sum(bool(r[f"{key}_diverged"]) for r in ok)

@@ -34,7 +34,8 @@ def scalar_flights(mission, k1_values, sets_n: int):
     and its steps per second."""
     out, steps, t0 = {}, 0, time.perf_counter()
     for s in (0, sets_n - 1):
-        config = load_config(None, {"guidance": {"k1": float(k1_values[s])}, "adaptive": {"enabled": False}})
+        config = load_config(None, {"guidance": {"k1": float(k1_values[s])}, "adaptive": {"enabled": False},
+                                    "simulation": {"law_inputs": "truth"}})  # as the sweep flies
         for w, (speed, direction) in enumerate(WINDS):
             sim = simulate(mission, config, Wind.from_meteo(speed, direction))
             out[s * len(WINDS) + w] = sim.summary["path_rms_m"]

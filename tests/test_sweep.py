@@ -61,7 +61,7 @@ def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name
     assert_lanes_fly_the_scalar_flights(result, scalar)
 
 
-OFF = {"adaptive": {"enabled": False}}  # the sweep flies the fixed plan
+OFF = {"adaptive": {"enabled": False}, "simulation": {"law_inputs": "truth"}}  # the sweep flies the fixed plan, fed the truth
 AIRFRAMES = [  # config overrides the scalar simulator flies; the sweep flies them as lane airframes
     {"model": {"cruise_airspeed_m_s": 30.0, "bank_tau_s": 1.0, "turn_efficiency": 0.74}, **OFF},
     {"model": {"cruise_airspeed_m_s": 16.0, "bank_tau_s": 0.2}, "guidance": {"bank_limit_deg": 30.0}, **OFF},

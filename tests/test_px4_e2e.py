@@ -55,11 +55,11 @@ def _in_offboard(msg) -> bool:
 def test_fly_auto_on_px4_picks_course_streams_before_offboard_and_flies_the_px4_demo(tmp_path):
     port = free_udp_port()
     with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *NO_LANDING_NEEDED, personality="px4",
-                      speedup=40.0, duration_s=1500.0) as (_, sitl):
+                      speedup=20.0, duration_s=1500.0) as (_, sitl):
         fly = _fly(port, tmp_path, "--upload", "--exit-on-complete", "--max-flight-s", "120")
         code, summary, _ = _summary(fly, 180.0)
         vehicle_log = sitl.log()
-    assert code == 0 and summary["completed"] is True and summary["profile"] == "course"
+    assert code == 0 and summary["completed"] is True and summary["profile"] == "course", json.dumps(summary)[:3000]
     assert summary["legs_completed"] == summary["legs_total"]
     # the section 1-6 twice (DO_JUMP to item 1, once), then RTL: file numbering, PX4's is one lower
     assert summary["waypoints_reached"] == [1, 2, 4, 5, 6, 1, 2, 4, 5, 6, 8]

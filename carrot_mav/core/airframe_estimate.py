@@ -36,6 +36,7 @@ _MIN_ROLL_RAD = math.radians(10.0)
 _MIN_ERROR_RAD = math.radians(3.0)
 _MAX_DT_S = 0.5
 _MIN_EXCITATION = 4.0  # sum of (error / 3 deg)^2 over the window before tau moves
+_MIN_ROLL_SAMPLES = 20  # and this many samples taken: a handful of big errors is no fit
 
 
 class AirframeEstimator:
@@ -122,19 +123,19 @@ class AirframeEstimator:
         assert self._command is not None
         error = self._command - roll_before
         limit = self.bank_limit_rad
-        if (abs(error) < _MIN_ERROR_RAD or max(abs(roll_before), abs(roll_now)) > 0.9 * limit
-                or (self._dt_mean > 0.0 and not 0.5 * self._dt_mean <= dt <= 2.0 * self._dt_mean)):
-            if self._dt_mean == 0.0:
-                self._dt_mean = dt
+        regular = self._dt_mean == 0.0 or 0.5 * self._dt_mean <= dt <= 2.0 * self._dt_mean
+        # the sample interval is followed on every sample, taken or not: judged only against
+        # the taken ones, one odd first interval would refuse every regular one after it
+        self._dt_mean = dt if self._dt_mean == 0.0 else self._dt_mean + 0.05 * (dt - self._dt_mean)
+        if abs(error) < _MIN_ERROR_RAD or max(abs(roll_before), abs(roll_now)) > 0.9 * limit or not regular:
             return
         keep = 1.0 - min(1.0, dt / self.roll_window_s)
         x = error * dt
         self._sxx = keep * self._sxx + x * x
         self._sxy = keep * self._sxy + x * (roll_now - roll_before)
         self._excitation = keep * self._excitation + (error / _MIN_ERROR_RAD) ** 2 * dt / 0.05
-        self._dt_mean = dt if self._dt_mean == 0.0 else self._dt_mean + 0.05 * (dt - self._dt_mean)
         self.roll_samples += 1
-        if self._excitation < _MIN_EXCITATION or self._sxx <= 0.0:
+        if self._excitation < _MIN_EXCITATION or self.roll_samples < _MIN_ROLL_SAMPLES or self._sxx <= 0.0:
             return
         slope = self._sxy / self._sxx  # = (1 - exp(-dt / tau)) / dt
         fraction = slope * self._dt_mean

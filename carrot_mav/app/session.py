@@ -59,8 +59,7 @@ def planning_choice(config: Config, vehicle: telemetry.VehicleInfo) -> LawChoice
     """The law as configured, planning its turns with the acceleration the airframe can
     really give: g tan(bank limit) x the turn efficiency (the bank command itself still
     goes up to the bank limit; the turn-rate loop trims it to the rate asked for). The
-    adaptive carrot law instead starts its efficiency estimate from that figure and caps the
-    rate it asks for with the efficiency it learns (``AdaptiveSettings.rate_loop``)."""
+    adaptive carrot law instead starts its efficiency estimate from that figure."""
     choice = law_choice(config)
     efficiency = config.companion.planning_turn_efficiency
     if efficiency is None:
@@ -68,9 +67,7 @@ def planning_choice(config: Config, vehicle: telemetry.VehicleInfo) -> LawChoice
     if choice.adaptive is not None:
         # the adaptive law starts its efficiency estimate here and plans with what it learns
         log.info("the adaptive law starts from %.0f %% turn efficiency", efficiency * 100)
-        # and asks only for the turn rate the airframe gives: the output stage's turn-rate loop
-        # trims the bank to achieve what it is asked (rate_loop), as the fixed plan's lower bank does
-        return replace(choice, adaptive=replace(choice.adaptive, turn_efficiency=efficiency, rate_loop=True))
+        return replace(choice, adaptive=replace(choice.adaptive, turn_efficiency=efficiency))
     if efficiency >= 1.0:
         return choice
     bank = math.atan(efficiency * math.tan(choice.gains.bank_limit_rad))

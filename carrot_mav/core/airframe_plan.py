@@ -45,11 +45,6 @@ class AdaptiveSettings:
     orbit_margin: orbits are flown no tighter than this x the minimum turn radius [-], >= 1
     reversal_upwind: in a reversal (course error over 150 degrees) turn toward the side the wind
         comes from (``CarrotGains.reversal_upwind``), whatever the gains say
-    rate_loop: the output stage closes a loop on the turn rate (the companion's turn-rate loop
-        trims the bank until the rate is achieved), so the law's lateral acceleration is capped
-        at what the airframe gives, g tan(bank limit) x eta (min 1); False (the offline model:
-        the rate becomes the ideal bank atan(V r / g), the efficiency acts after it): the cap
-        stays g tan(bank limit). Not a config key: the companion sets it.
     """
 
     enabled: bool
@@ -62,7 +57,6 @@ class AdaptiveSettings:
     capture_m: float
     orbit_margin: float
     reversal_upwind: bool
-    rate_loop: bool = False
 
     def __post_init__(self) -> None:
         for name in ("roll_tau_s", "turn_efficiency", "efficiency_learn_s", "roll_window_s", "capture_m"):
@@ -111,14 +105,10 @@ class AirframePlan:
 
     def gains(self, gains: CarrotGains) -> CarrotGains:
         """``gains`` with the lookahead time raised to lookahead_per_tau x tau when that is longer
-        (and the upwind reversal when ``reversal_upwind``; with ``rate_loop``, the bank limit
-        lowered to the ideal bank of the acceleration the airframe gives, atan(eta tan(limit)))."""
+        (and the upwind reversal when ``reversal_upwind``)."""
         floor = self.settings.lookahead_per_tau * self.estimator.roll_tau_s
         if self.settings.reversal_upwind and not gains.reversal_upwind:
             gains = replace(gains, reversal_upwind=True)
-        eta = min(self.estimator.turn_efficiency, 1.0)
-        if self.settings.rate_loop and eta < 1.0:  # ask only for the turn rate the airframe gives
-            gains = replace(gains, bank_limit_rad=math.atan(eta * math.tan(gains.bank_limit_rad)))
         if floor <= gains.lookahead_time_s:
             return gains
         return replace(gains, lookahead_time_s=floor)

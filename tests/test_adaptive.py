@@ -170,3 +170,26 @@ def test_the_estimates_hold_within_20_percent_with_noisy_telemetry_and_a_jittery
         state = step(state, Command(bank_rad=bank), params, Wind(), 0.05)
     assert estimator.roll_tau_s == pytest.approx(1.0, rel=0.2)
     assert estimator.turn_efficiency == pytest.approx(0.74, rel=0.2)
+
+
+def test_one_odd_first_interval_does_not_starve_the_roll_fit():
+    """Over a link the first two samples can come 5 ms apart, then every 50 ms: the fit still
+    learns from the regular samples (it once judged them against that first interval only, took
+    none, and was left with the first few)."""
+    estimator = AirframeEstimator(roll_tau_s=0.5, turn_efficiency=1.0, bank_limit_rad=math.radians(45.0),
+                                  efficiency_learn_s=5.0)
+    estimator.observe(-0.005, 0.0, roll_rad=0.0, airspeed_m_s=22.0)
+    estimator.command(math.radians(25.0))
+    _fly_turns(estimator, ModelParams(bank_tau_s=1.0, turn_efficiency=0.74), 60.0)
+    assert estimator.roll_samples > 100
+    assert estimator.roll_tau_s == pytest.approx(1.0, rel=0.2)
+
+
+def test_a_handful_of_samples_does_not_move_the_roll_time_constant():
+    """Five samples of a 40 degree error with the roll not moving (the command not yet through
+    the link) are excitation enough, but no fit: the estimate stays at its nominal value."""
+    estimator = AirframeEstimator(roll_tau_s=0.5, turn_efficiency=1.0, bank_limit_rad=math.radians(45.0))
+    for k in range(6):
+        estimator.observe(k * 0.05, 0.0, roll_rad=0.0, airspeed_m_s=22.0)
+        estimator.command(math.radians(40.0))
+    assert estimator.roll_samples == 5 and estimator.roll_tau_s == 0.5

@@ -14,7 +14,7 @@ and keeps two estimates, each starting from a nominal value and bounded:
   a least-squares fit of the bank's step change against the bank error, over a window of
   ``roll_window_s`` seconds of valid samples (the error over 3 degrees, the roll inside 90 % of the
   bank limit, where a command clamped at the limit still moves it, a regular sample interval). A pure delay shows up as
-  a longer tau. The estimate moves only once the window holds enough excitation.
+  a longer tau. The estimate moves only once the window holds enough excitation and 20 samples.
 
 Heading rate and V_air are used, not course rate and ground speed, so the wind does not
 enter the efficiency. Pure: times are the vehicle's, passed in; no clock, no I/O.

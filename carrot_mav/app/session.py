@@ -17,9 +17,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from carrot_mav.core.errors import LinkTimeout
-from carrot_mav.core.follower import Sample
-from carrot_mav.core.geo import GeoPoint, PointNE, geodetic_to_ne
-from carrot_mav.core.mission import Mission
 from carrot_mav.core.pilot import LawChoice
 from carrot_mav.files.config import Config, law_choice
 from carrot_mav.mavlink import telemetry
@@ -32,7 +29,6 @@ RESYNC_MODES = ("none", "upload", "check")  # see carrot_mav.mavlink.mission_tra
 ARDUPILOT_TURN_EFFICIENCY = 0.74
 """Achieved / ideal turn rate of a real ArduPlane at a held bank (AUTOPILOTS.md)."""
 MISSION_CURRENT_HZ = 1.0
-_AIRSPEED_STALE_S = 5.0  # VFR_HUD streams at 1 Hz by default; airspeed changes slowly
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,45 +93,7 @@ def request_streams(link, rate_hz: float) -> None:
     link.request_streams(MISSION_CURRENT_HZ, ("MISSION_CURRENT",), measure_s=0.0)
 
 
-def find_origin(link, mission: Mission) -> GeoPoint:
-    """The local frame's origin: the vehicle's home, else the mission's home (item 0), else
-    where the vehicle is now (a position must have been received)."""
-    home = link.read_home(timeout_s=3.0)
-    if home is None:
-        item0 = mission.home
-        if item0 is not None and item0.has_position:
-            home = GeoPoint(lat_deg=item0.lat_deg, lon_deg=item0.lon_deg, alt_m=item0.alt_m)
-            log.info("origin: the mission's home (the vehicle reported none)")
-        else:
-            pos = link.position
-            home = GeoPoint(lat_deg=pos.lat_deg, lon_deg=pos.lon_deg, alt_m=pos.alt_amsl_m - pos.rel_alt_m)
-            log.info("origin: where the vehicle is now (no home known)")
-    else:
-        log.info("origin: the vehicle's home")
-    log.info("origin %.7f, %.7f, %.1f m AMSL", home.lat_deg, home.lon_deg, home.alt_m)
-    return home
-
-
 def current_mode(link) -> int | None:
     """The ``custom_mode`` of the vehicle's last heartbeat; None when none is known (since a restart)."""
     beat = link.heartbeat
     return None if beat is None else beat.custom_mode
-
-
-def read_sample(link, origin: GeoPoint, *, time_offset_s: float, stale_s: float) -> Sample:
-    """The follower's input from the newest telemetry: position and course from
-    GLOBAL_POSITION_INT (time = its boot time + ``time_offset_s``), heading and roll from
-    ATTITUDE when fresher than ``stale_s``, airspeed from a fresh VFR_HUD."""
-    pos = link.position
-    north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, origin)
-    att = link.attitude
-    fresh_att = att is not None and link.age_s("ATTITUDE") <= stale_s
-    heading = att.yaw_rad if fresh_att else (pos.heading_rad if pos.heading_rad is not None else pos.course_rad)
-    hud = link.latest.get("VFR_HUD")
-    fresh_hud = hud is not None and hud.airspeed_m_s > 1.0 and link.age_s("VFR_HUD") <= _AIRSPEED_STALE_S
-    airspeed = hud.airspeed_m_s if fresh_hud else None
-    return Sample(time_s=pos.time_boot_s + time_offset_s,
-                  position=PointNE(north_m=float(north), east_m=float(east)), alt_m=pos.rel_alt_m,
-                  course_rad=pos.course_rad, ground_speed_m_s=pos.ground_speed_m_s,
-                  heading_rad=heading, airspeed_m_s=airspeed,
-                  roll_rad=att.roll_rad if fresh_att else None)

@@ -30,7 +30,9 @@ from carrot_mav.files.mission_files import (
 )
 
 CORPUS_ENV = "CARROT_MAV_CONFORMANCE_DIR"
-UNSET_REASON = f"set {CORPUS_ENV} to run the public corpus"
+UNSET_REASON = (f"the public corpus lives outside this repository (../shared/missions-public), so a "
+                f"fresh clone has none; the same quirks are covered by tests/data/conformance-like, "
+                f"which always runs; set {CORPUS_ENV} to that folder to run the corpus too")
 CONFORMANCE_LIKE = Path(__file__).resolve().parent / "data" / "conformance-like"
 
 

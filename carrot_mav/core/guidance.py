@@ -37,7 +37,10 @@ _EPS_M = 1e-6
 _MIN_SPEED_M_S = 1.0  # below this, rates are computed as if flying at 1 m/s
 _MIN_CRAB_COS = 0.5  # wind_rate_correction: crab angles beyond 60 degrees count as 60
 REVERSAL_ERROR_RAD = math.radians(150.0)
-"""``reversal_upwind``: course errors larger than this [rad] are turned toward the wind's side."""
+"""A course error larger than this [rad] is a reversal (the adaptive pilot commits its turn)."""
+UPWIND_ERROR_RAD = math.radians(172.0)
+"""``reversal_upwind``: course errors larger than this [rad] are turned toward the wind's side
+(the long way round is then at most 30 degrees longer)."""
 REVERSAL_MIN_CROSSWIND_M_S = 0.5
 """``reversal_upwind``: a crosswind weaker than this [m/s] does not choose the side."""
 
@@ -177,8 +180,8 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
     """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V
     (or, with ``wind_rate_correction`` while steering the course, u / (V_air cos crab))."""
     error = wrap_pi(psi_d - psi)
-    if gains.reversal_upwind and nav is not None and abs(error) > REVERSAL_ERROR_RAD:
-        error = _upwind_turn(error, psi, nav)
+    if gains.reversal_upwind and nav is not None and abs(error) > UPWIND_ERROR_RAD:
+        error = _upwind_turn(error, psi_d, nav)
     u = gains.k1 * error * speed - gains.k2 * e + ff
     limit = gains.accel_limit_m_s2
     u = min(max(u, -limit), limit)
@@ -188,14 +191,23 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
     return u, u / max(speed, _MIN_SPEED_M_S)
 
 
-def _upwind_turn(error: float, psi: float, nav: NavState) -> float:
-    """The course error taken the long way round when that turns into the crosswind."""
-    wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
-    wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
-    cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)  # + = blowing toward the right
-    if cross > REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
+def _upwind_turn(error: float, psi_d: float, nav: NavState) -> float:
+    """The course error taken the long way round when that turns into the crosswind.
+
+    The side is judged across the desired course ``psi_d``, which hardly moves while the
+    aircraft turns, from the filtered wind estimate when the nav state carries one (else from
+    this sample's ground velocity minus airspeed along the heading): judged across the
+    present course, as it once was, the choice turned with the aircraft and could keep it
+    circling the long way."""
+    if nav.wind_m_s is not None:
+        wind_n, wind_e = nav.wind_m_s
+    else:
+        wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
+        wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
+    cross = -wind_n * math.sin(psi_d) + wind_e * math.cos(psi_d)  # + = blowing toward psi_d's right
+    if cross < -REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
         return error - 2.0 * math.pi
-    if cross < -REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
+    if cross > REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
         return error + 2.0 * math.pi
     return error
 

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from carrot_mav.core.geo import GRAVITY_M_S2 as G
-from carrot_mav.core.guidance import REVERSAL_ERROR_RAD, REVERSAL_MIN_CROSSWIND_M_S
+from carrot_mav.core.guidance import REVERSAL_MIN_CROSSWIND_M_S, UPWIND_ERROR_RAD
 from carrot_mav.core.metrics import CAPTURE_M
 from carrot_mav.lab.sweep_kernel import (
     A_E,
@@ -167,14 +167,14 @@ def _guide(S, P, i, legs, g):
         else:
             psi_d, e, ff = _orbit_law(S, P, i, legs, g, psi, speed)
         error = _wrap(psi_d - psi)
-    if P[i, REV] != 0.0 and abs(error) > REVERSAL_ERROR_RAD:
-        psi = _course(S, i) if fast else S[i, HEADING]
+    if P[i, REV] != 0.0 and abs(error) > UPWIND_ERROR_RAD:
+        psi_d = (_course(S, i) if fast else S[i, HEADING]) + error  # the desired course
         wind_n = S[i, VN] - S[i, AIRSPEED] * S[i, CH]  # gs cos(course) - airspeed cos(heading)
         wind_e = S[i, VE] - S[i, AIRSPEED] * S[i, SH]
-        cross = -wind_n * math.sin(psi) + wind_e * math.cos(psi)
-        if cross > REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
+        cross = -wind_n * math.sin(psi_d) + wind_e * math.cos(psi_d)
+        if cross < -REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
             error = error - TWO_PI
-        if cross < -REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
+        if cross > REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
             error = error + TWO_PI
     u = P[i, K1] * error * speed - P[i, K2] * e + ff
     u = min(max(u, -P[i, LIMIT]), P[i, LIMIT])

@@ -12,7 +12,7 @@ import numpy as np
 
 from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.geo import GRAVITY_M_S2
-from carrot_mav.core.guidance import REVERSAL_ERROR_RAD, REVERSAL_MIN_CROSSWIND_M_S
+from carrot_mav.core.guidance import REVERSAL_MIN_CROSSWIND_M_S, UPWIND_ERROR_RAD
 from carrot_mav.lab.sweep_lanes import LaneState
 
 
@@ -32,13 +32,13 @@ def guide_lanes(st: LaneState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if idx.size:
         psi_d[idx], e[idx], ff[idx] = _orbit_law(st, leg[idx], idx, psi[idx], speed[idx])
     error = wrap_pi_array(psi_d - psi)
-    rev = g["reversal_upwind"] & (np.abs(error) > REVERSAL_ERROR_RAD)
-    if rev.any():
+    rev = g["reversal_upwind"] & (np.abs(error) > UPWIND_ERROR_RAD)
+    if rev.any():  # guidance._upwind_turn: the crosswind across the desired course
         wind_n = st.gs * np.cos(st.course) - st.airspeed * np.cos(st.heading)
         wind_e = st.gs * np.sin(st.course) - st.airspeed * np.sin(st.heading)
-        cross = -wind_n * np.sin(psi) + wind_e * np.cos(psi)
-        error = np.where(rev & (cross > REVERSAL_MIN_CROSSWIND_M_S) & (error > 0.0), error - math.tau, error)
-        error = np.where(rev & (cross < -REVERSAL_MIN_CROSSWIND_M_S) & (error < 0.0), error + math.tau, error)
+        cross = -wind_n * np.sin(psi_d) + wind_e * np.cos(psi_d)
+        error = np.where(rev & (cross < -REVERSAL_MIN_CROSSWIND_M_S) & (error > 0.0), error - math.tau, error)
+        error = np.where(rev & (cross > REVERSAL_MIN_CROSSWIND_M_S) & (error < 0.0), error + math.tau, error)
     u = g["k1"] * error * speed - g["k2"] * e + ff
     u = np.minimum(np.maximum(u, -g["limit"]), g["limit"])
     crab_cos = np.maximum(np.cos(st.course - st.heading), 0.5)

@@ -156,6 +156,7 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
                 signing_key: bytes | None = None, ids: dict | None = None) -> dict:
     """Connect, (upload), fly, hand back; the summary. ``mission`` None = the vehicle's."""
     from carrot_mav.app.profiles import check_altitude_references
+    from carrot_mav.app.vehicle_limits import with_vehicle_bank_limit
     from carrot_mav.mavlink.link import Link
 
     out_dir = options.out_dir
@@ -180,8 +181,9 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         held = mission is None
         if held:
             mission = _vehicle_mission(link, vehicle, config.sequencer_settings.loiter_radius_m)
+        config, limits, limit_notes = with_vehicle_bank_limit(link, vehicle, config)
         companion = Companion(link, mission, config, replace(options, resync=resync))
-        summary = {**_fly(companion, vehicle, out_dir), **sent}
+        summary = summary_with_notes({**_fly(companion, vehicle, out_dir), **sent, **limits}, limit_notes)
         if held:  # what was made of the vehicle's stored forms (app/stored_forms.py)
             summary = summary_with_notes(summary, mission.notes)
     finally:

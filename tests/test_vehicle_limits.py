@@ -1,0 +1,75 @@
+"""The companion plans with the autopilot's own bank limit: ``fly`` reads ROLL_LIMIT_DEG
+(ArduPlane) or FW_R_LIM (PX4) and flies with the smaller of it and the config's limit
+(carrot_mav/app/vehicle_limits.py). Real UDP to ``python -m sitl``; the banks are the ones the
+companion commanded (flight.csv ``bank_cmd_deg``, what went out in SET_ATTITUDE_TARGET)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from carrot_mav.files.flightlog import read_flight_log
+from tests.sitl_helpers import ROOT, running_sitl
+from tests.telemetry_relay import RewritingProxy
+from tests.udp_proxy import free_udp_port
+
+MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
+
+
+def _fly(port: int, out: Path) -> tuple[int, dict, str]:
+    done = subprocess.run([sys.executable, "-m", "carrot_mav.app.cli", "fly", "--connect", f"udpin:127.0.0.1:{port}",
+                           "--mission", str(MISSION), "--upload", "--take-control", "--exit-on-complete",
+                           "--max-flight-s", "90", "--out", str(out), "--json"],
+                          capture_output=True, text=True, timeout=150, cwd=ROOT, check=False)
+    lines = done.stdout.strip().splitlines()
+    assert len(lines) == 1, (done.stdout, done.stderr[-3000:])
+    return done.returncode, json.loads(lines[0]), done.stderr
+
+
+def test_given_an_arduplane_with_a_35_degree_roll_limit_then_fly_plans_and_commands_within_it(tmp_path):
+    port = free_udp_port()
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "ROLL_LIMIT_DEG=35",
+                      personality="arduplane", speedup=40.0, duration_s=1500.0):
+        code, summary, err = _fly(port, tmp_path)
+    assert code == 0 and summary["completed"] is True, err[-3000:]
+    assert summary["vehicle_bank_limit_deg"] == pytest.approx(35.0)
+    assert summary["bank_limit_deg"] == pytest.approx(35.0)
+    assert any("ROLL_LIMIT_DEG is 35 deg" in note for note in summary["notes"])
+    # the orbits are planned with it: the 70 m loiter is widened for a 35-degree airframe
+    assert any(note.startswith("item 3: orbit radius 70 m") and "bank limit 35 deg" in note
+               for note in summary["notes"])
+    banks = read_flight_log(tmp_path / "flight.csv")["bank_cmd_deg"]
+    banks = banks[np.isfinite(banks)]
+    assert len(banks) > 100
+    # the corners of this mission ask for the full limit: the commands reach 35 and stop there
+    assert 34.0 <= float(np.max(np.abs(banks))) <= 35.0 + 1e-6
+
+
+def test_given_an_arduplane_whose_roll_limit_is_wider_than_the_configs_then_the_config_limit_stays(tmp_path):
+    port = free_udp_port()
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "ROLL_LIMIT_DEG=60",
+                      personality="arduplane", speedup=40.0, duration_s=1500.0):
+        code, summary, err = _fly(port, tmp_path)
+    assert code == 0 and summary["completed"] is True, err[-3000:]
+    assert summary["vehicle_bank_limit_deg"] == pytest.approx(60.0)
+    assert summary["bank_limit_deg"] == pytest.approx(45.0)  # the config's default
+    banks = read_flight_log(tmp_path / "flight.csv")["bank_cmd_deg"]
+    assert float(np.nanmax(np.abs(banks))) <= 45.0 + 1e-6
+
+
+def _no_param_values(msg):
+    return None if msg.get_type() == "PARAM_VALUE" else msg
+
+
+def test_given_a_vehicle_that_does_not_answer_then_the_configs_limit_is_flown_and_a_note_says_so(tmp_path):
+    with RewritingProxy(_no_param_values, max_s=150.0) as proxy, running_sitl(
+            "--endpoint", f"udpout:127.0.0.1:{proxy.vehicle_port}", personality="arduplane", speedup=40.0, duration_s=1500.0):
+        code, summary, err = _fly(proxy.companion_port, tmp_path)
+    assert code == 0 and summary["completed"] is True, err[-3000:]
+    assert summary["vehicle_bank_limit_deg"] is None and summary["bank_limit_deg"] == pytest.approx(45.0)
+    assert any("did not give its ROLL_LIMIT_DEG or LIM_ROLL_CD" in note for note in summary["notes"])

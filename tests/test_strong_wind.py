@@ -191,3 +191,26 @@ def test_the_sweep_engine_refuses_winds_where_carrot_would_hold_rather_than_fly_
                 orbit_entry_anticipation=settings.orbit_entry_anticipation, wind=Wind.from_meteo(20.0, 0.0))
     with pytest.raises(ConfigError, match="winds: 20 m/s"):
         run_lanes(load_mission(SLOW_SQUARE), config, [lane])
+
+
+def test_given_a_wind_at_083_of_a_noisy_airspeed_then_the_hold_does_not_engage():
+    """10 m/s of wind on 12 m/s of airspeed measured with 0.5 m/s of white noise (the grid's
+    sensors): the ratio is 0.83, below the 0.9 that engages the hold. The airspeed it is
+    compared with is filtered as the wind is, so single low samples (11 m/s and below, 2 sigma)
+    do not tip it; the law's own output goes through untouched."""
+    from carrot_mav.core.guidance import Guidance, NavState
+    from carrot_mav.core.strong_wind import WindHold
+
+    rng = np.random.default_rng(7)
+    hold = WindHold(k1=0.5, accel_limit_m_s2=9.81)
+    law = Guidance(yaw_rate_rad_s=0.01, lateral_accel_m_s2=0.12, desired_course_rad=0.0,
+                   vtp=PointNE(north_m=500.0, east_m=0.0), xtrack_m=0.0, along_track_m=0.0)
+    low_samples = 0
+    for k in range(2400):  # 120 s at 20 Hz
+        airspeed = 12.0 + float(rng.normal(0.0, 0.5))
+        low_samples += airspeed <= 11.0
+        nav = NavState(position=PointNE(north_m=0.0, east_m=0.0), course_rad=0.0, ground_speed_m_s=22.0,
+                       heading_rad=0.0, airspeed_m_s=airspeed, wind_m_s=(-10.0, 0.0))
+        out = hold.apply(nav, law, 0.05 * k)
+        assert not hold.active and out == law, (k, airspeed)
+    assert low_samples > 20  # the noise did reach the samples that used to engage it

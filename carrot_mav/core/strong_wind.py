@@ -5,9 +5,10 @@ The carrot law steers the course over ground. Once the wind nears the airspeed, 
 course stops being something a heading can set freely: some courses cannot be made good
 at all, and near them a small heading change swings the course through large angles; the
 chase then turns circles that drift with the full wind (one flight ended 11 km away).
-``WindHold`` wraps the law's output. While the estimated wind (filtered over
-``WIND_FILTER_S``) is at least ``ENTER_RATIO`` of the airspeed, until it falls below
-``EXIT_RATIO``, it flies headings instead of course rates:
+``WindHold`` wraps the law's output. While the estimated wind is at least
+``ENTER_RATIO`` of the airspeed, until it falls below ``EXIT_RATIO`` (both filtered over
+``WIND_FILTER_S``: a noisy airspeed sample must not tip the ratio when the filtered wind is
+compared with it), it flies headings instead of course rates:
 
 - while some heading closes on the leg's target (a line's end; on an orbit the law's
   carrot point) at ``MIN_PROGRESS_M_S`` or more (w . t + V_air, nose on the target), the
@@ -106,19 +107,27 @@ class WindHold:
         self.hold_s = 0.0
         self.hold_began_s: float | None = None
         self._filter = LowPassWind(WIND_FILTER_S)
+        self._airspeed_m_s: float | None = None  # the airspeed, low-passed as the wind is
         self._last_s: float | None = None
 
     def apply(self, nav: NavState, guidance: Guidance, time_s: float, target: PointNE | None = None) -> Guidance:
         """The law's ``guidance`` for ``nav`` at ``time_s`` [s], or the strong-wind heading
         command; ``target``: the point the leg leads to (None: the law's carrot point)."""
-        dt = 0.0 if self._last_s is None else min(max(time_s - self._last_s, 0.0), _MAX_GAP_S)
+        gap = None if self._last_s is None else time_s - self._last_s
+        dt = 0.0 if gap is None else min(max(gap, 0.0), _MAX_GAP_S)
         self._last_s = time_s
         if self.active:
             self.active_s += dt
             self.hold_s += dt if self.holding else 0.0
         wind = self._filter.update(time_s, nav.wind_m_s)
         airspeed = nav.airspeed_m_s
-        ratio = 0.0 if wind is None else (math.hypot(*wind) / airspeed if airspeed > 0.0 else math.inf)
+        if (self._airspeed_m_s is None or gap is None or not 0.0 <= gap <= _MAX_GAP_S
+                or not math.isfinite(self._airspeed_m_s)):
+            self._airspeed_m_s = airspeed
+        else:
+            self._airspeed_m_s += dt / (WIND_FILTER_S + dt) * (airspeed - self._airspeed_m_s)
+        filtered = self._airspeed_m_s
+        ratio = 0.0 if wind is None else (math.hypot(*wind) / filtered if filtered > 0.0 else math.inf)
         self.active = wind is not None and ratio >= (EXIT_RATIO if self.active else ENTER_RATIO)
         if wind is None or not self.active:
             self.holding = False
@@ -170,7 +179,8 @@ class WindRecord:
         if wind_m_s is None or airspeed_m_s is None:
             self._last_s = None
             return
-        dt = 0.0 if self._last_s is None else min(max(time_s - self._last_s, 0.0), _MAX_GAP_S)
+        gap = None if self._last_s is None else time_s - self._last_s
+        dt = 0.0 if gap is None else min(max(gap, 0.0), _MAX_GAP_S)
         self._last_s = time_s
         speed = math.hypot(*wind_m_s)
         self.samples += 1

@@ -31,35 +31,29 @@ def _fly(port: int, out: Path) -> tuple[int, dict, str]:
     return done.returncode, json.loads(lines[0]), done.stderr
 
 
-def test_given_an_arduplane_with_a_35_degree_roll_limit_then_fly_plans_and_commands_within_it(tmp_path):
+@pytest.mark.parametrize(("roll_limit_deg", "flown_deg"), [
+    (35.0, 35.0),  # below the config's 45: planned and commanded with 35
+    (60.0, 45.0),  # wider: the config's limit stays
+])
+def test_given_an_arduplanes_roll_limit_then_fly_plans_and_commands_within_the_smaller_limit(
+        tmp_path, roll_limit_deg, flown_deg):
     port = free_udp_port()
-    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "ROLL_LIMIT_DEG=35",
+    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", f"ROLL_LIMIT_DEG={roll_limit_deg:g}",
                       personality="arduplane", speedup=40.0, duration_s=1500.0):
         code, summary, err = _fly(port, tmp_path)
     assert code == 0 and summary["completed"] is True, err[-3000:]
-    assert summary["vehicle_bank_limit_deg"] == pytest.approx(35.0)
-    assert summary["bank_limit_deg"] == pytest.approx(35.0)
-    assert any("ROLL_LIMIT_DEG is 35 deg" in note for note in summary["notes"])
-    # the orbits are planned with it: the 70 m loiter is widened for a 35-degree airframe
-    assert any(note.startswith("item 3: orbit radius 70 m") and "bank limit 35 deg" in note
+    assert summary["vehicle_bank_limit_deg"] == pytest.approx(roll_limit_deg)
+    assert summary["bank_limit_deg"] == pytest.approx(flown_deg)
+    lowered = [note for note in summary["notes"] if "ROLL_LIMIT_DEG is" in note]
+    assert len(lowered) == (1 if flown_deg < 45.0 else 0)
+    # the orbits are planned with it: the 70 m loiter is widened for this airframe, at this limit
+    assert any(note.startswith("item 3: orbit radius 70 m") and f"bank limit {flown_deg:g} deg" in note
                for note in summary["notes"])
     banks = read_flight_log(tmp_path / "flight.csv")["bank_cmd_deg"]
     banks = banks[np.isfinite(banks)]
     assert len(banks) > 100
-    # the corners of this mission ask for the full limit: the commands reach 35 and stop there
-    assert 34.0 <= float(np.max(np.abs(banks))) <= 35.0 + 1e-6
-
-
-def test_given_an_arduplane_whose_roll_limit_is_wider_than_the_configs_then_the_config_limit_stays(tmp_path):
-    port = free_udp_port()
-    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", "--param", "ROLL_LIMIT_DEG=60",
-                      personality="arduplane", speedup=40.0, duration_s=1500.0):
-        code, summary, err = _fly(port, tmp_path)
-    assert code == 0 and summary["completed"] is True, err[-3000:]
-    assert summary["vehicle_bank_limit_deg"] == pytest.approx(60.0)
-    assert summary["bank_limit_deg"] == pytest.approx(45.0)  # the config's default
-    banks = read_flight_log(tmp_path / "flight.csv")["bank_cmd_deg"]
-    assert float(np.nanmax(np.abs(banks))) <= 45.0 + 1e-6
+    # the corners of this mission ask for the full limit: the commands reach it and stop there
+    assert flown_deg - 1.0 <= float(np.max(np.abs(banks))) <= flown_deg + 1e-6
 
 
 def _no_param_values(msg):

@@ -25,7 +25,8 @@ BANK_30 = math.radians(30.0)
 
 def _adaptive(**overrides) -> AdaptiveSettings:
     values = dict(enabled=True, roll_tau_s=0.5, turn_efficiency=1.0, efficiency_learn_s=5.0, roll_window_s=30.0,
-                  lead_per_tau=1.0, lookahead_per_tau=3.6, capture_m=10.0, orbit_margin=1.1, reversal_upwind=True)
+                  lead_per_tau=1.0, lookahead_per_tau=3.6, capture_m=10.0, orbit_margin=1.1, reversal_upwind=True,
+                  fly_back=True)
     values.update(overrides)
     return AdaptiveSettings(**values)
 
@@ -104,8 +105,10 @@ def test_the_end_of_a_line_is_not_anticipated_before_the_line_is_captured():
     # 200 m before the corner, 60 m off the line (well inside the anticipation, not captured): flown on
     assert seq.update(PointNE(north_m=400.0, east_m=60.0), 100.0, 0.0, 35.0).index == 0
     assert seq.update(PointNE(north_m=420.0, east_m=40.0), 100.0, 0.5, 35.0).index == 0
-    # captured (within 10 m, or a tenth of the 216 m turn radius), then anticipated at once
-    assert seq.update(PointNE(north_m=440.0, east_m=5.0), 100.0, 1.0, 35.0).index == 1
+    # within 10 m (or a tenth of the 216 m turn radius) but still cutting in at 60 degrees: not captured
+    assert seq.update(PointNE(north_m=440.0, east_m=5.0), 100.0, 1.0, 35.0).index == 0
+    # captured (near the line and along it), then anticipated at once
+    assert seq.update(PointNE(north_m=460.0, east_m=4.0), 100.0, 1.5, 35.0).index == 1
 
 
 def _config(**sections):

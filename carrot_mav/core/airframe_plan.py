@@ -45,6 +45,8 @@ class AdaptiveSettings:
     orbit_margin: orbits are flown no tighter than this x the minimum turn radius [-], >= 1
     reversal_upwind: in a reversal (course error over 150 degrees) turn toward the side the wind
         comes from (``CarrotGains.reversal_upwind``), whatever the gains say
+    fly_back: a line that ends without its waypoint reached is not left: the aircraft flies back
+        to the waypoint (turning away first when it lies inside the turn circle), so none is skipped
     """
 
     enabled: bool
@@ -57,6 +59,7 @@ class AdaptiveSettings:
     capture_m: float
     orbit_margin: float
     reversal_upwind: bool
+    fly_back: bool
 
     def __post_init__(self) -> None:
         for name in ("roll_tau_s", "turn_efficiency", "efficiency_learn_s", "roll_window_s", "capture_m"):

@@ -28,11 +28,19 @@ from carrot_mav.core.mission import Mission
 from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
+from carrot_mav.core.shapes import Line
 from carrot_mav.core.strong_wind import WindHold
 
 LAWS = ("carrot", "carrot-paper", "l1", "npfg")
 """The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1,
 and the NPFG-like stand-in for PX4's own mission mode."""
+
+POINT_M = 1e-6
+"""A line shorter than this [m] is a point: the adaptive law flies to it (``CarrotPilot._to_point``)."""
+POINT_TURN_MARGIN = 1.2
+"""Flying to a point: the turn circle it must lie outside of is this x the planned turn radius [-]."""
+POINT_RELEASE_RAD = math.radians(20.0)
+"""Flying to a point: the turn chosen is held at the limit until the point is this near ahead [rad]."""
 
 Steer = Callable[[NavState, Leg, float], Guidance]
 """(nav, active leg, time_s) -> the law's output."""
@@ -87,6 +95,7 @@ class CarrotPilot:
         self.gains = gains
         self.plan = plan
         self._turn_sign = 0.0  # the side a reversal turn is committed to (adaptive law), 0 = none
+        self._away: float | None = 0.0  # flying to a point: the side held (+1 right), 0 = none yet, None = done
         self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
 
     def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
@@ -95,14 +104,44 @@ class CarrotPilot:
         if self.plan is not None:
             self.plan.observe(time_s, nav.heading_rad, nav.roll_rad, nav.airspeed_m_s)
             gains = self.plan.gains(gains)
-        guidance = carrot_steer(nav, leg, gains)
-        if self.plan is not None:
+        if self.plan is not None and leg.line is not None and leg.line.length_m < POINT_M:
+            guidance = self._to_point(nav, leg.line, gains)  # the sequencer's way back to a waypoint
+        else:
+            self._away = 0.0
+            guidance = carrot_steer(nav, leg, gains)
+        if self.plan is not None and not self._away:
             guidance = self._committed(nav, guidance, gains)
         if self.hold is not None:
             guidance = self.hold.apply(nav, guidance, time_s, leg.line.end if leg.line is not None else None)
         if self.plan is not None:
             self.plan.command_rate(guidance.yaw_rate_rad_s, nav.airspeed_m_s)
         return guidance
+
+    def _to_point(self, nav: NavState, point: Line, gains: CarrotGains) -> Guidance:
+        """Go to ``point.end`` (the sequencer's way back to an unreached waypoint). The side is
+        chosen once: toward the point when it lies outside the circle the aircraft would turn on
+        toward it (``plan``'s turn radius at the ground speed x ``POINT_TURN_MARGIN``, plus the
+        roll lead), else away from it, the long way round; the turn is held at the limit until
+        the point is within ``POINT_RELEASE_RAD`` ahead, then the law flies straight at it."""
+        assert self.plan is not None
+        guidance = follow_line(nav, point, gains)
+        error = wrap_pi(guidance.desired_course_rad - nav.course_rad)
+        if self._away == 0.0:
+            toward = 1.0 if error >= 0.0 else -1.0
+            speed = max(nav.ground_speed_m_s, nav.airspeed_m_s, 1.0)
+            radius = POINT_TURN_MARGIN * self.plan.turn_radius_m(speed) + self.plan.lead_m(speed)
+            side = nav.course_rad + toward * 0.5 * math.pi
+            c_n = nav.position.north_m + radius * math.cos(side)
+            c_e = nav.position.east_m + radius * math.sin(side)
+            inside = math.hypot(point.end.north_m - c_n, point.end.east_m - c_e) < radius
+            self._away = -toward if inside else toward
+        if self._away is None or abs(error) < POINT_RELEASE_RAD:
+            self._away = None  # released: straight at the point from here on
+            return guidance
+        u = self._away * gains.accel_limit_m_s2
+        rate = (guidance.yaw_rate_rad_s * u / guidance.lateral_accel_m_s2 if guidance.lateral_accel_m_s2 != 0.0
+                else u / max(nav.ground_speed_m_s, 1.0))
+        return replace(guidance, lateral_accel_m_s2=u, yaw_rate_rad_s=rate)
 
     def _committed(self, nav: NavState, guidance: Guidance, gains: CarrotGains) -> Guidance:
         """In a reversal (course error over 150 degrees) keep turning the way the turn began, at

@@ -11,7 +11,9 @@ The legs come from carrot_mav.core.legs. A leg ends when its exit is met:
   held until that rule says so once the exit condition has been met.
 With the adaptive carrot law's ``AirframePlan`` (carrot_mav.core.airframe_plan) the turns are
 planned from the learnt roll lag and turn efficiency, a line's end is anticipated only once the
-line is captured, and an orbit tighter than the airframe can fly is widened, with a note.
+line is captured, an orbit tighter than the airframe can fly is widened, with a note, and a
+line that would end with its waypoint not reached is held while the law flies back to that
+waypoint (``update`` then returns the waypoint as a zero-length line).
 Whether an ended leg was really flown, and its waypoint reached, is judged on the track
 by carrot_mav.core.completion (the same rule for every switching rule and law).
 
@@ -23,6 +25,7 @@ carrot_mav.core.sequencer_settings. Pure: fed positions and times, no clock, no 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from carrot_mav.core.actions import DoCommand
 from carrot_mav.core.airframe_plan import AirframePlan
@@ -33,6 +36,7 @@ from carrot_mav.core.leg_geometry import loiter_exit_bearing, turn_radius_m
 from carrot_mav.core.legs import Leg, LegBuilder
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.sequencer_settings import SequencerSettings
+from carrot_mav.core.shapes import Line
 from carrot_mav.core.switching import CarrotSwitching, LineSwitching, LoiterExit
 
 LOITER_EXIT_LATE_RAD = 0.3
@@ -157,7 +161,17 @@ class Sequencer:
             if self.leg.endless or not self._leg_done(position, alt_m, time_s, ground_speed_m_s):
                 break
             self._advance(position, ground_speed_m_s)
-        return self.leg
+        return self._flown()
+
+    def _flown(self) -> Leg:
+        """The leg the law is to fly now: the active one, or while the switching flies back to an
+        unreached waypoint (``CarrotSwitching.returning``), that waypoint as a point (a line of
+        zero length at the leg's end: "go to the point")."""
+        leg = self.leg
+        if (leg.line is None or not isinstance(self.switching, CarrotSwitching)
+                or self.switching.returning != leg.index):
+            return leg
+        return replace(leg, line=Line(start=leg.line.end, end=leg.line.end))
 
     def _track_course(self, position: PointNE, course_rad: float | None) -> None:
         last = self._last_position

@@ -9,7 +9,9 @@ anticipation, ``r tan(dchi/2)`` (at most half the shorter of the two lines at th
 through the wind when ``anticipation_wind``), and within a turn radius of the orbit it leads
 into (``orbit_entry_anticipation``). With the adaptive carrot law's ``AirframePlan``
 (carrot_mav.core.airframe_plan) the turn radius and lead come from the learnt roll lag and
-turn efficiency, and a line's end is anticipated only once the line is captured.
+turn efficiency, a line's end is anticipated only once the line is captured, and (``fly_back``)
+a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict) is
+held instead: ``returning`` names it and the sequencer flies the aircraft back to its end.
 
 This module owns the line rule and its state (the last line captured); which leg is active is
 carrot_mav.core.sequencer. Pure: no clock, no I/O.
@@ -23,10 +25,21 @@ from typing import Protocol
 
 from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.completion import finish_half_width_m, finish_verdict, orbit_reach_m
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m, wind_turn_anticipation_m
 from carrot_mav.core.sequencer_settings import SequencerSettings
+
+FLY_BACK_BUDGET_R = 12.0
+FLY_BACK_BUDGET_M = 300.0
+"""``fly_back`` gives up (the waypoint missed) after flying this many turn radii plus this many
+metres plus three times the distance to the waypoint when the way back began."""
+
+
+CAPTURE_COURSE_RAD = math.radians(45.0)
+"""With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
+last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
 
 
 class LineSwitching(Protocol):
@@ -68,10 +81,69 @@ class CarrotSwitching:
         self.settings = settings
         self.plan = plan
         self._captured: int | None = None  # index of the last line captured
+        self.returning: int | None = None
+        """Index of the line whose unreached end the aircraft is flying back to, or None."""
+        self._budget_m = 0.0  # what may still be flown on the way back before giving up [m]
+        self._last: PointNE | None = None
+        self._seen: PointNE | None = None  # the position of the last call
+        self._course: float | None = None  # the direction of the last move [rad], None = not yet known
+
+    def _track(self, position: PointNE) -> None:
+        seen = self._seen
+        if seen is not None and math.hypot(position.north_m - seen.north_m, position.east_m - seen.east_m) > 1e-3:
+            self._course = math.atan2(position.east_m - seen.east_m, position.north_m - seen.north_m)
+        self._seen = position
 
     def line_done(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
                   following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
         """See ``LineSwitching.line_done``."""
+        self._track(position)
+        if self.returning is not None and self.returning == leg.index:
+            return self._back(leg, position)
+        done = self._line_rule(leg, position, ground_speed_m_s, following, wind_m_s)
+        if done and self._flies_back(leg, following(), position, ground_speed_m_s):
+            speed = self._speed_m_s(leg, ground_speed_m_s)
+            assert self.plan is not None and leg.line is not None
+            end = leg.line.end
+            away = math.hypot(end.north_m - position.north_m, end.east_m - position.east_m)
+            self.returning, self._last = leg.index, position
+            self._budget_m = FLY_BACK_BUDGET_R * self.plan.turn_radius_m(speed) + 3.0 * away + FLY_BACK_BUDGET_M
+            return False
+        return done
+
+    def _flies_back(self, leg: Leg, following: Leg | None, position: PointNE, ground_speed_m_s: float | None) -> bool:
+        """``fly_back`` and this line, ending here, would leave its waypoint not reached."""
+        if self.plan is None or not self.plan.settings.fly_back or not leg.reaches_item or leg.line is None:
+            return False
+        line = leg.line
+        if line.length_m < 1e-6:
+            return False
+        centre = following.orbit.centre if following is not None and following.orbit is not None else line.end
+        theta = line.bearing_rad
+        reach = orbit_reach_m(leg, following, self._speed_m_s(leg, ground_speed_m_s), self.settings.bank_limit_rad,
+                              self.plan.turn_radius_m)
+        ok = finish_verdict(line.end.north_m - position.north_m, line.end.east_m - position.east_m,
+                            math.cos(theta), math.sin(theta), anticipation_cap_m(leg, following),
+                            leg.acceptance_radius_m, centre.north_m - position.north_m,
+                            centre.east_m - position.east_m, reach)
+        return not bool(ok)
+
+    def _back(self, leg: Leg, position: PointNE) -> bool:
+        """Flying back to the end of ``leg``: done within D of it (reached), or when the budget
+        is spent (the waypoint is then missed, as without ``fly_back``)."""
+        assert leg.line is not None and self._last is not None
+        end = leg.line.end
+        self._budget_m -= math.hypot(position.north_m - self._last.north_m, position.east_m - self._last.east_m)
+        self._last = position
+        near = math.hypot(end.north_m - position.north_m, end.east_m - position.east_m)
+        if near <= finish_half_width_m(leg.acceptance_radius_m) or self._budget_m <= 0.0:
+            self.returning = None
+            return True
+        return False
+
+    def _line_rule(self, leg: Leg, position: PointNE, ground_speed_m_s: float | None,
+                   following: Callable[[], Leg | None], wind_m_s: tuple[float, float] | None) -> bool:
+        """The line rule itself (see the class doc), before ``fly_back``."""
         line = leg.line
         assert line is not None
         to_n, to_e = line.end.north_m - position.north_m, line.end.east_m - position.east_m
@@ -87,8 +159,9 @@ class CarrotSwitching:
         remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
         if self.plan is not None and self._captured != leg.index:
             across = to_n * math.sin(theta) - to_e * math.cos(theta)
-            if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)):
-                return remaining <= 0.0  # not captured yet: no anticipation
+            aligned = self._course is None or abs(wrap_pi(self._course - theta)) <= CAPTURE_COURSE_RAD
+            if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)) or not aligned:
+                return remaining <= 0.0  # not captured yet (or only crossed): no anticipation
             self._captured = leg.index
         return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)
 

@@ -133,7 +133,7 @@ class Config:
                                 efficiency_learn_s=a.efficiency_learn_s, roll_window_s=a.roll_window_s,
                                 lead_per_tau=a.lead_per_tau, lookahead_per_tau=a.lookahead_per_tau,
                                 capture_m=a.capture_m, orbit_margin=a.orbit_margin,
-                                reversal_upwind=a.reversal_upwind)
+                                reversal_upwind=a.reversal_upwind, fly_back=a.fly_back)
 
     @property
     def plausibility_limits(self) -> PlausibilityLimits:

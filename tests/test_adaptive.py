@@ -196,3 +196,43 @@ def test_a_handful_of_samples_does_not_move_the_roll_time_constant():
         estimator.observe(k * 0.05, 0.0, roll_rad=0.0, airspeed_m_s=22.0)
         estimator.command(math.radians(40.0))
     assert estimator.roll_samples == 5 and estimator.roll_tau_s == 0.5
+
+
+@pytest.mark.parametrize(("airspeed_m_s", "bank_deg", "tau_s", "efficiency", "wind_m_s", "wind_from_deg"), [
+    (33.7, 34.0, 0.23, 0.95, 3.6, 270.0), (27.9, 44.3, 0.54, 0.85, 4.6, 90.0), (27.4, 26.4, 0.86, 0.99, 2.9, 270.0)])
+def test_a_corner_too_sharp_to_fillet_within_its_legs_reaches_both_waypoints(airspeed_m_s, bank_deg, tau_s,
+                                                                              efficiency, wind_m_s, wind_from_deg):
+    """ArduPlane's ap1 mission (grid cells 20, 629, 826): a 146-degree corner between 346 m and 326 m
+    legs wants 300-570 m of anticipation where the cap allows 163 m. The line used to count as
+    captured while the turn crossed it at an angle, and to end there, skipping waypoints 2 and 3;
+    now the sharp corner is turned as soon as the aircraft is in its finish zone and no waypoint
+    is skipped, within about the L1 baseline's 110 m of the path."""
+    rows = [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((147.0, -115.0), (-184.0, -215.0), (129.0, -308.0))]
+    rows.append((Cmd.DO_CHANGE_SPEED, 0.0, 0.0, {"p2": 13.0, "positioned": False}))
+    rows += [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((-565.0, -100.0), (-436.0, 60.0), (0.0, 0.0))]
+    config = load_config(None, {"guidance": {"bank_limit_deg": bank_deg},
+                                "model": {"cruise_airspeed_m_s": airspeed_m_s, "bank_tau_s": tau_s,
+                                          "turn_efficiency": efficiency}})
+    summary = simulate(mission(*rows), config, Wind.from_meteo(wind_m_s, math.radians(wind_from_deg))).summary
+    assert summary["waypoints_missed"] == [] and summary["completed"]
+    assert summary["path_max_m"] < 130.0
+
+
+def test_fly_back_reaches_a_waypoint_the_corner_before_it_overshot():
+    """With ``fly_back`` a line that would end with its waypoint not reached is held and the
+    aircraft flies back to the waypoint (here the slow-rolling, poorly turning airframe that still
+    misses waypoint 2 of the ap1 corner without it)."""
+    rows = [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((147.0, -115.0), (-184.0, -215.0), (129.0, -308.0))]
+    rows.append((Cmd.DO_CHANGE_SPEED, 0.0, 0.0, {"p2": 13.0, "positioned": False}))
+    rows += [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((-565.0, -100.0), (-436.0, 60.0), (0.0, 0.0))]
+    wind = Wind.from_meteo(1.7, math.radians(270.0))
+    flights = {}
+    for fly_back in (False, True):
+        config = load_config(None, {"guidance": {"bank_limit_deg": 32.5},
+                                    "model": {"cruise_airspeed_m_s": 31.6, "bank_tau_s": 0.92, "turn_efficiency": 0.72},
+                                    "adaptive": {"fly_back": fly_back}})
+        flights[fly_back] = simulate(mission(*rows), config, wind).summary
+    assert flights[False]["waypoints_missed"] == [2]
+    assert flights[True]["waypoints_missed"] == [] and flights[True]["completed"]
+    assert flights[True]["waypoints_reached"] == [1, 2, 3, 5, 6, 7]
+    assert flights[True]["path_max_m"] < 600.0  # a loop of the turn circle, not a divergence

@@ -37,7 +37,7 @@ FLY_BACK_BUDGET_M = 300.0
 metres plus three times the distance to the waypoint when the way back began."""
 
 
-CAPTURE_COURSE_RAD = math.radians(45.0)
+CAPTURE_COURSE_RAD = math.radians(60.0)
 """With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
 
@@ -161,9 +161,28 @@ class CarrotSwitching:
             across = to_n * math.sin(theta) - to_e * math.cos(theta)
             aligned = self._course is None or abs(wrap_pi(self._course - theta)) <= CAPTURE_COURSE_RAD
             if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)) or not aligned:
-                return remaining <= 0.0  # not captured yet (or only crossed): no anticipation
+                # not captured yet (or only crossed): no anticipation, but a corner too sharp to fillet
+                # within the legs is turned as soon as the aircraft is in its finish zone
+                return remaining <= 0.0 or self._late_for_sharp(leg, following, ground_speed_m_s, wind_m_s,
+                                                                remaining, across)
             self._captured = leg.index
         return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)
+
+    def _late_for_sharp(self, leg: Leg, following: Callable[[], Leg | None], ground_speed_m_s: float | None,
+                        wind_m_s: tuple[float, float] | None, remaining: float, across: float) -> bool:
+        """An uncaptured line may still end here when the corner at its end cannot be filleted
+        within the cap (the turn it wants begins before the cap) and the aircraft is in the
+        finish zone (within the cap before the end and D of the line): any later, the turn only
+        swings wider."""
+        if not self.settings.turn_anticipation or leg.line is None:
+            return False
+        after = following()
+        if after is None or after.line is None or after.line.length_m < 1e-6:
+            return False
+        cap = anticipation_cap_m(leg, after)
+        if remaining > cap or abs(across) > finish_half_width_m(leg.acceptance_radius_m):
+            return False
+        return self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s) > cap
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
         return ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s

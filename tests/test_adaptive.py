@@ -4,6 +4,7 @@ the leg, and flies an orbit tighter than it can turn as the tightest circle it c
 
 import math
 import random
+from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -19,6 +20,8 @@ from carrot_mav.core.switching import CarrotSwitching
 from carrot_mav.files.config import load_config
 from carrot_mav.lab.simulate import simulate
 from tests.mission_builders import HOME, mission
+
+MISSIONS = Path(__file__).resolve().parent.parent / "missions"
 
 BANK_30 = math.radians(30.0)
 
@@ -218,21 +221,20 @@ def test_a_corner_too_sharp_to_fillet_within_its_legs_reaches_both_waypoints(air
     assert summary["path_max_m"] < 130.0
 
 
-def test_fly_back_reaches_a_waypoint_the_corner_before_it_overshot():
-    """With ``fly_back`` a line that would end with its waypoint not reached is held and the
-    aircraft flies back to the waypoint (here the slow-rolling, poorly turning airframe that still
-    misses waypoint 2 of the ap1 corner without it)."""
-    rows = [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((147.0, -115.0), (-184.0, -215.0), (129.0, -308.0))]
-    rows.append((Cmd.DO_CHANGE_SPEED, 0.0, 0.0, {"p2": 13.0, "positioned": False}))
-    rows += [(Cmd.NAV_WAYPOINT, n, e) for n, e in ((-565.0, -100.0), (-436.0, 60.0), (0.0, 0.0))]
-    wind = Wind.from_meteo(1.7, math.radians(270.0))
-    flights = {}
-    for fly_back in (False, True):
-        config = load_config(None, {"guidance": {"bank_limit_deg": 32.5},
-                                    "model": {"cruise_airspeed_m_s": 31.6, "bank_tau_s": 0.92, "turn_efficiency": 0.72},
-                                    "adaptive": {"fly_back": fly_back}})
-        flights[fly_back] = simulate(mission(*rows), config, wind).summary
-    assert flights[False]["waypoints_missed"] == [2]
-    assert flights[True]["waypoints_missed"] == [] and flights[True]["completed"]
-    assert flights[True]["waypoints_reached"] == [1, 2, 3, 5, 6, 7]
-    assert flights[True]["path_max_m"] < 600.0  # a loop of the turn circle, not a divergence
+def test_fly_back_turns_back_to_a_waypoint_a_turn_can_still_reach(tmp_path):
+    """With ``fly_back`` a line that would end with its waypoint not reached, while a turn toward
+    the waypoint can still reach it, is held and the aircraft flies back to it: grid cell 403
+    (hairpin at 33 m/s, turn efficiency 0.73) misses a waypoint without it and none with it, for
+    no more path error than the L1 baseline's; a waypoint inside the turn circle is left (a
+    loop of that circle costs more than the waypoint, as measured on the grid)."""
+    from carrot_mav.lab import grid
+
+    config = tmp_path / "fly_back.yaml"
+    config.write_text("adaptive:\n  fly_back: true\n")
+    cell = grid.Cell(index=403, suite="bench", mission=str(MISSIONS / "bench" / "hairpin.yaml"),
+                     airspeed_m_s=33.184, bank_deg=31.673, tau_s=0.551, efficiency=0.733, wind_m_s=2.80,
+                     wind_from_deg=315.0, seed=403)
+    plain, back = grid.fly_cell(cell), grid.fly_cell(cell, str(config))
+    assert plain["law_missed"] >= 1
+    assert back["law_missed"] == 0 and back["law_completed"] and not back["law_diverged"]
+    assert back["ratio"] <= 1.0

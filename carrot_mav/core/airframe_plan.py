@@ -45,8 +45,9 @@ class AdaptiveSettings:
     orbit_margin: orbits are flown no tighter than this x the minimum turn radius [-], >= 1
     reversal_upwind: in a reversal (course error over 150 degrees) turn toward the side the wind
         comes from (``CarrotGains.reversal_upwind``), whatever the gains say
-    fly_back: a line that ends without its waypoint reached is not left: the aircraft flies back
-        to the waypoint (turning away first when it lies inside the turn circle), so none is skipped
+    fly_back: a line that would end with its waypoint not reached, while a turn toward the waypoint
+        can still reach it (outside 1.2 x the planned turn circle), is held and the aircraft flies
+        back to the waypoint instead of skipping it
     """
 
     enabled: bool

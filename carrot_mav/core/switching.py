@@ -37,6 +37,9 @@ FLY_BACK_BUDGET_M = 300.0
 metres plus three times the distance to the waypoint when the way back began."""
 
 
+FLY_BACK_TURN_MARGIN = 1.2
+"""``fly_back``: a waypoint is flown back to only when it lies outside this x the planned turn
+circle toward it [-]."""
 CAPTURE_COURSE_RAD = math.radians(60.0)
 """With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
@@ -126,7 +129,21 @@ class CarrotSwitching:
                             math.cos(theta), math.sin(theta), anticipation_cap_m(leg, following),
                             leg.acceptance_radius_m, centre.north_m - position.north_m,
                             centre.east_m - position.east_m, reach)
-        return not bool(ok)
+        return not bool(ok) and self._reachable(line.end, position, self._speed_m_s(leg, ground_speed_m_s))
+
+    def _reachable(self, point: PointNE, position: PointNE, speed_m_s: float) -> bool:
+        """A turn toward ``point`` at the planned radius (x ``FLY_BACK_TURN_MARGIN``, plus the
+        roll lead) reaches it: it lies outside the circle the aircraft would turn on (a point
+        inside would take a loop of that circle, longer than the waypoint is worth)."""
+        assert self.plan is not None
+        if self._course is None:
+            return False
+        bearing = math.atan2(point.east_m - position.east_m, point.north_m - position.north_m)
+        side = 1.0 if wrap_pi(bearing - self._course) >= 0.0 else -1.0
+        radius = FLY_BACK_TURN_MARGIN * self.plan.turn_radius_m(speed_m_s) + self.plan.lead_m(speed_m_s)
+        c_n = position.north_m + radius * math.cos(self._course + side * 0.5 * math.pi)
+        c_e = position.east_m + radius * math.sin(self._course + side * 0.5 * math.pi)
+        return math.hypot(point.north_m - c_n, point.east_m - c_e) >= radius
 
     def _back(self, leg: Leg, position: PointNE) -> bool:
         """Flying back to the end of ``leg``: done within D of it (reached), or when the budget

@@ -108,10 +108,10 @@ def test_the_end_of_a_line_is_not_anticipated_before_the_line_is_captured():
     # 200 m before the corner, 60 m off the line (well inside the anticipation, not captured): flown on
     assert seq.update(PointNE(north_m=400.0, east_m=60.0), 100.0, 0.0, 35.0).index == 0
     assert seq.update(PointNE(north_m=420.0, east_m=40.0), 100.0, 0.5, 35.0).index == 0
-    # within 10 m (or a tenth of the 216 m turn radius) but still cutting in at 60 degrees: not captured
-    assert seq.update(PointNE(north_m=440.0, east_m=5.0), 100.0, 1.0, 35.0).index == 0
+    # within 10 m (or a tenth of the 216 m turn radius) but still cutting in at 65 degrees: not captured
+    assert seq.update(PointNE(north_m=436.0, east_m=5.0), 100.0, 1.0, 35.0).index == 0
     # captured (near the line and along it), then anticipated at once
-    assert seq.update(PointNE(north_m=460.0, east_m=4.0), 100.0, 1.5, 35.0).index == 1
+    assert seq.update(PointNE(north_m=456.0, east_m=4.0), 100.0, 1.5, 35.0).index == 1
 
 
 def _config(**sections):

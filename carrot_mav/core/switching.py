@@ -9,9 +9,12 @@ anticipation, ``r tan(dchi/2)`` (at most half the shorter of the two lines at th
 through the wind when ``anticipation_wind``), and within a turn radius of the orbit it leads
 into (``orbit_entry_anticipation``). With the adaptive carrot law's ``AirframePlan``
 (carrot_mav.core.airframe_plan) the turn radius and lead come from the learnt roll lag and
-turn efficiency, a line's end is anticipated only once the line is captured, and (``fly_back``)
-a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict) is
-held instead: ``returning`` names it and the sequencer flies the aircraft back to its end.
+turn efficiency, a line's end is anticipated only once the line is captured (near it and
+flying along it, not crossing it at an angle), except at a corner too sharp to fillet within the
+cap, which is turned as soon as the aircraft is in the line's finish zone; and (``fly_back``)
+a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
+while a turn can still reach it is held instead: ``returning`` names it and the sequencer
+flies the aircraft back to its end.
 
 This module owns the line rule and its state (the last line captured); which leg is active is
 carrot_mav.core.sequencer. Pure: no clock, no I/O.
@@ -43,6 +46,8 @@ circle toward it [-]."""
 CAPTURE_COURSE_RAD = math.radians(60.0)
 """With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
+TRACK_JUMP_M = 100.0
+"""A move longer than this [m] between two calls is a jump: the course is unknown until the next."""
 
 
 class LineSwitching(Protocol):
@@ -92,8 +97,13 @@ class CarrotSwitching:
         self._course: float | None = None  # the direction of the last move [rad], None = not yet known
 
     def _track(self, position: PointNE) -> None:
+        """The course from the last call's position; unknown after a jump (the first call, or a
+        line after an orbit, when this was not called for a while)."""
         seen = self._seen
-        if seen is not None and math.hypot(position.north_m - seen.north_m, position.east_m - seen.east_m) > 1e-3:
+        moved = 0.0 if seen is None else math.hypot(position.north_m - seen.north_m, position.east_m - seen.east_m)
+        if seen is None or moved > TRACK_JUMP_M:
+            self._course = None
+        elif moved > 1e-3:
             self._course = math.atan2(position.east_m - seen.east_m, position.north_m - seen.north_m)
         self._seen = position
 
@@ -176,7 +186,7 @@ class CarrotSwitching:
         remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
         if self.plan is not None and self._captured != leg.index:
             across = to_n * math.sin(theta) - to_e * math.cos(theta)
-            aligned = self._course is None or abs(wrap_pi(self._course - theta)) <= CAPTURE_COURSE_RAD
+            aligned = self._course is not None and abs(wrap_pi(self._course - theta)) <= CAPTURE_COURSE_RAD
             if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)) or not aligned:
                 # not captured yet (or only crossed): no anticipation, but a corner too sharp to fillet
                 # within the legs is turned as soon as the aircraft is in its finish zone

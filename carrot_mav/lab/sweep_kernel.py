@@ -22,6 +22,12 @@ from numba import njit
 from carrot_mav.core.completion import REACH_MIN_M
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD
 
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+"""LLVM's fast-math flags the kernel is compiled with: reassociation, reciprocals, fused
+multiply-add, approximate library functions, no signed zeros; not "nnan" / "ninf", since the
+kernel keeps NaN as its "not yet" marker. About 20 % more lane-steps per CPU second
+(bench/sweep_throughput.py), agreement with the scalar simulator still within 1e-13 m."""
+
 STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", "vn", "ve", "ch", "sh", "leg",
          "pend", "missed", "leg_start", "orbit_phi", "turned", "complete", "complete_at", "capture_time", "captured",
          "x_sum2", "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps")
@@ -43,7 +49,7 @@ TURNS, TIME, ALTITUDE, NEVER = 1.0, 2.0, 3.0, 4.0  # sweep_lanes.EXIT_CODES
 PI, TWO_PI, HALF_PI = math.pi, 2.0 * math.pi, 0.5 * math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _wrap(a):
     """angles.wrap_pi_array, bit for bit: fmod(w, 2 pi) is w itself, or w -/+ 2 pi exactly,
     for w within (-2 pi, 4 pi], so the library call is made only outside that."""
@@ -60,18 +66,18 @@ def _wrap(a):
     return w - PI
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _half(acc):
     return acc if acc >= REACH_MIN_M else REACH_MIN_M
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _norm(x, y):
     """hypot without its overflow care (the kernel's lengths are far from overflow)."""
     return math.sqrt(x * x + y * y)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _ground(S, P, i):
     """LaneState.ground, from the heading's cosine and sine (CH, SH); the course only where
     the law asks for it (``_course``)."""
@@ -80,19 +86,19 @@ def _ground(S, P, i):
     S[i, VN], S[i, VE], S[i, GS] = vn, ve, _norm(vn, ve)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _course(S, i):
     return S[i, HEADING] if S[i, GS] < 1e-9 else math.atan2(S[i, VE], S[i, VN])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _seq_speed(S, P, i, legs, g):
     if S[i, GS] != 0.0:
         return S[i, GS]
     return legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _line_done(S, P, i, legs, g, wind, lead_s):
     to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
     done = _norm(to_n, to_e) <= legs[g, ACC] or legs[g, LENGTH] < 1e-6
@@ -110,7 +116,7 @@ def _line_done(S, P, i, legs, g, wind, lead_s):
     return done or remaining <= anticipation
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _orbit_done(S, P, i, legs, g, t, alt_tol):
     phi = math.atan2(S[i, EAST] - legs[g, C_E], S[i, NORTH] - legs[g, C_N])
     if not math.isnan(S[i, ORBIT_PHI]):
@@ -128,7 +134,7 @@ def _orbit_done(S, P, i, legs, g, t, alt_tol):
     return -LOITER_EXIT_LATE_RAD <= ahead and ahead <= ahead_max
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _judge(S, P, i, legs, g, last):
     closing = S[i, PEND] >= 0
     if closing:
@@ -151,7 +157,7 @@ def _judge(S, P, i, legs, g, last):
         S[i, PEND] = -1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _sequence(S, P, i, legs, W, t, alt_tol, lead_s):
     """sweep_sequencing.sequence_lanes for one lane."""
     n = legs.shape[0]

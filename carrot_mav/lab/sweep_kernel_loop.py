@@ -36,6 +36,7 @@ from carrot_mav.lab.sweep_kernel import (
     DIR,
     EAST,
     EFFORT,
+    FASTMATH,
     FINAL_E,
     GS,
     HEADING,
@@ -90,7 +91,7 @@ from carrot_mav.lab.sweep_kernel import (
 )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _line_law(S, P, i, legs, g, psi, speed):
     d_n, d_e = S[i, NORTH] - legs[g, A_N], S[i, EAST] - legs[g, A_E]
     c, sn = legs[g, COS], legs[g, SIN]
@@ -108,7 +109,7 @@ def _line_law(S, P, i, legs, g, psi, speed):
     return psi_d, e
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _line_error(S, P, i, legs, g, fast, speed):
     """(course error, cross-track) on a line leg of some length: the angle from the direction
     of motion to the (capped) direction to the carrot, both in the leg's frame, one atan2 for
@@ -125,7 +126,7 @@ def _line_error(S, P, i, legs, g, fast, speed):
     return math.atan2(v_along * to_across - v_across * to_along, v_along * to_along + v_across * to_across), e
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _orbit_law(S, P, i, legs, g, psi, speed):
     d, r = legs[g, DIR], legs[g, RADIUS]
     d_n, d_e = S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]
@@ -152,7 +153,7 @@ def _orbit_law(S, P, i, legs, g, psi, speed):
     return psi_t, e, d * speed * v_t / max(0.5 * r, dist)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _guide(S, P, i, legs, g):
     """(u, rate, cross-track) of the carrot law."""
     fast = S[i, GS] >= P[i, MIN_GS]
@@ -187,7 +188,7 @@ def _guide(S, P, i, legs, g):
     return u, rate, e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _small_sin_cos(x):
     """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18)."""
     x2 = x * x
@@ -198,7 +199,7 @@ def _small_sin_cos(x):
     return sin, cos
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _step(S, P, i, legs, g, rate, dt, k):
     """core.model.step with the lane's airframe. The heading's cosine and sine turn with it
     (two rotations by half the step's turn), recomputed from the heading every 64 steps."""
@@ -227,7 +228,7 @@ def _step(S, P, i, legs, g, rate, dt, k):
     _ground(S, P, i)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _distance(n, e, lines, circles):
     """sweep_numpy._distance_to_path at one point."""
     best2, circle = np.inf, np.inf
@@ -243,7 +244,7 @@ def _distance(n, e, lines, circles):
     return min(math.sqrt(best2), circle)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _record(S, i, t, u, e, dt, dist):
     """sweep_numpy._record_step and the path metric for one lane."""
     if abs(e) < CAPTURE_M:
@@ -263,7 +264,7 @@ def _record(S, i, t, u, e, dt, dist):
     S[i, LANE_STEPS] += 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg):
     """Step ``k`` of one lane (the numpy engine's loop body); False once the lane has stopped."""
     dt, steps, settle_s, fixed, alt_tol, lead_s = cfg[0], int(cfg[1]), cfg[2], cfg[3] != 0.0, cfg[4], cfg[5]

@@ -6,6 +6,7 @@ import math
 import random
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -238,3 +239,25 @@ def test_fly_back_turns_back_to_a_waypoint_a_turn_can_still_reach(tmp_path):
     assert plain["law_missed"] >= 1
     assert back["law_missed"] == 0 and back["law_completed"] and not back["law_diverged"]
     assert back["ratio"] <= 1.0
+
+
+def test_the_line_home_after_a_waypoint_flown_away_from_home_is_flown_not_skipped():
+    """One waypoint 380 m down a 14 m/s wind, then the RTL: the line home begins with a reversal
+    well inside r + the turn radius of home's loiter. Orbit-entry anticipation used to end it at
+    once, so the loiter law turned the aircraft round the wrong way, far from home."""
+    m = mission((Cmd.NAV_WAYPOINT, -311.0, -220.0))
+    config = load_config(None, {"guidance": {"bank_limit_deg": 34.0},
+                                "model": {"cruise_airspeed_m_s": 20.5, "bank_tau_s": 0.85, "turn_efficiency": 0.74}})
+    result = simulate(m, config, Wind.from_meteo(14.5, math.radians(45.0)))
+    summary = result.summary
+    assert summary["completed"] and summary["waypoints_reached"] == [1]
+    *_, home_line, home_orbit = result.legs
+    trace = result.trace
+    on_line = trace["leg"] == home_line.index
+    assert float(on_line.sum()) * 0.05 > 20.0  # the line home is really flown (the turn back and more)
+    # the loiter begins on the way home, near it, and it is held round home from there
+    first = int(np.argmax(trace["leg"] == home_orbit.index))
+    assert math.hypot(trace["north_m"][first], trace["east_m"][first]) < 400.0
+    orbit = trace["leg"] == home_orbit.index
+    dist = np.hypot(trace["north_m"][orbit], trace["east_m"][orbit])
+    assert float(np.sqrt(np.mean((dist - 80.0) ** 2))) < 120.0

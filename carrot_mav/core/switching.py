@@ -14,7 +14,8 @@ flying along it, not crossing it at an angle), except at a corner too sharp to f
 cap, which is turned as soon as the aircraft is in the line's finish zone; and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
-flies the aircraft back to its end.
+flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
+closes on its centre.
 
 This module owns the line rule and its state (the last line captured); which leg is active is
 carrot_mav.core.sequencer. Pure: no clock, no I/O.
@@ -48,6 +49,10 @@ CAPTURE_COURSE_RAD = math.radians(60.0)
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
 TRACK_JUMP_M = 100.0
 """A move longer than this [m] between two calls is a jump: the course is unknown until the next."""
+ORBIT_ENTRY_CLOSING_RAD = math.radians(60.0)
+"""With an ``AirframePlan``, orbit-entry anticipation ends a line only while the course points
+within this of the orbit's centre [rad]: a line home that begins with a reversal (the RTL after
+a last waypoint flown away from home) is flown, not skipped."""
 
 
 class LineSwitching(Protocol):
@@ -222,7 +227,16 @@ class CarrotSwitching:
         centre = following.orbit.centre
         radius = self._turn_radius_m(self._speed_m_s(leg, ground_speed_m_s))
         dist = math.hypot(position.north_m - centre.north_m, position.east_m - centre.east_m)
-        return dist <= following.orbit.radius_m + radius
+        if dist > following.orbit.radius_m + radius:
+            return False
+        return self.plan is None or self._closing(position, centre)
+
+    def _closing(self, position: PointNE, centre: PointNE) -> bool:
+        """The course (the last move) points within ORBIT_ENTRY_CLOSING_RAD of ``centre``."""
+        if self._course is None:
+            return False
+        bearing = math.atan2(centre.east_m - position.east_m, centre.north_m - position.north_m)
+        return abs(wrap_pi(bearing - self._course)) <= ORBIT_ENTRY_CLOSING_RAD
 
     def _anticipation_m(self, leg: Leg, following: Callable[[], Leg | None], ground_speed_m_s: float | None,
                         wind_m_s: tuple[float, float] | None) -> float:

@@ -4,6 +4,7 @@ configurably, and compare reports the phases (legs, loiters, the end) as well as
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from carrot_mav.core.geo import PointNE
@@ -66,3 +67,20 @@ def test_l1_flies_the_end_of_mission_home_with_the_loiter_law_all_the_way():
     g = L1Pilot(params).guide(nav, home_line, home_orbit, 0.0)
     loiter = L1Controller(params).follow_orbit(nav, home_orbit.orbit, 0.0)
     assert g.lateral_accel_m_s2 == pytest.approx(loiter.lateral_accel_m_s2)
+
+
+def test_a_mission_that_ends_at_home_leads_its_last_line_straight_into_the_home_loiter():
+    """No zero-length RTL line at home: with one, the last line ended at the waypoint's acceptance
+    radius and the loiter began near its centre (slow_square in a 9 m/s wind: the aircraft turned
+    back into the wind there and crawled out to the circle at 3 m/s)."""
+    mission = load_mission(ROOT / "missions/bench/slow_square.yaml")
+    result = simulate(mission, law_config(mission, "carrot"), Wind.from_meteo(8.9, math.radians(180.0)))
+    *_, last_line, home_orbit = result.legs
+    assert last_line.line is not None and last_line.reaches_item and not last_line.end
+    assert home_orbit.end and home_orbit.endless and home_orbit.orbit.centre == PointNE(north_m=0.0, east_m=0.0)
+    assert result.summary["completed"] and result.summary["waypoints_reached"] == [2, 3, 4, 5]
+    trace = result.trace
+    orbit = trace["leg"] == home_orbit.index
+    dist = np.hypot(trace["north_m"][orbit], trace["east_m"][orbit])
+    assert dist[0] > home_orbit.orbit.radius_m  # entered from outside the circle, not at its centre
+    assert float(np.sqrt(np.mean((dist - home_orbit.orbit.radius_m) ** 2))) < 15.0

@@ -20,8 +20,9 @@ Rules (DESIGN.md, ArduPilot's meaning of each command):
   starts); other commands are unsupported and noted as such;
 - after the last item, an endless orbit around the last point (unless the mission holds
   its last line leg forever, the paper's "follow the line"), or, with the mission's
-  ``end_of_mission`` "rtl", the autopilot's RTL: a line home and an endless orbit round it
-  at the last altitude and speed (both ``Leg.end``, item seq one past the last item).
+  ``end_of_mission`` "rtl", the autopilot's RTL: a line home (none when the last point is
+  home) and an endless orbit round it at the last altitude and speed (both ``Leg.end``, item
+  seq one past the last item).
 
 This module owns ``Leg``, the lazy ``LegBuilder`` and the dry run ``plan_legs``; when a
 leg ends is the sequencer's business (carrot_mav.core.sequencer). Pure: no clock, no I/O.
@@ -139,12 +140,15 @@ class LegBuilder:
                                 speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False))
 
     def _rtl_end(self, cursor: LegCursor, index: int, seq: int) -> Iterator[Leg]:
-        """The end as ArduPlane's AUTO has it: RTL, a line home, then its loiter."""
+        """The end as ArduPlane's AUTO has it: RTL, a line home (none when the last point is home:
+        the last line then leads straight into the loiter), then its loiter."""
         home = self.home()
-        yield Leg(index=index, kind="line", item_seq=seq, alt_m=cursor.alt_m, line=Line(start=cursor.point, end=home),
-                  speed_m_s=cursor.speed_m_s, acceptance_radius_m=self.settings.acceptance_radius_m,
-                  reaches_item=False, end=True)
-        yield Leg(index=index + 1, kind="orbit", item_seq=seq, alt_m=cursor.alt_m,
+        if math.hypot(home.north_m - cursor.point.north_m, home.east_m - cursor.point.east_m) > 1e-6:
+            yield Leg(index=index, kind="line", item_seq=seq, alt_m=cursor.alt_m,
+                      line=Line(start=cursor.point, end=home), speed_m_s=cursor.speed_m_s,
+                      acceptance_radius_m=self.settings.acceptance_radius_m, reaches_item=False, end=True)
+            index += 1
+        yield Leg(index=index, kind="orbit", item_seq=seq, alt_m=cursor.alt_m,
                   orbit=Orbit(centre=home, radius_m=self.settings.loiter_radius_m, clockwise=True),
                   speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False, end=True)
 

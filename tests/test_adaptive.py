@@ -261,3 +261,20 @@ def test_the_line_home_after_a_waypoint_flown_away_from_home_is_flown_not_skippe
     orbit = trace["leg"] == home_orbit.index
     dist = np.hypot(trace["north_m"][orbit], trace["east_m"][orbit])
     assert float(np.sqrt(np.mean((dist - 80.0) ** 2))) < 120.0
+
+
+def test_a_final_orbit_crossed_downwind_from_its_inside_is_rejoined_the_orbits_way():
+    """The last line ends at a loiter's centre, flown downwind at 0.8 of the airspeed: past the
+    centre, the tangent law's course lay more than 90 degrees back against the orbit's turn; the
+    adaptive law flies on to where its course leaves the circle and turns the orbit's way there
+    (grid cell 668: 3.22 -> 1.61 x L1; the loiter's RMS distance to the circle 112 m before)."""
+    m = mission((Cmd.NAV_WAYPOINT, -311.0, -220.0), (Cmd.NAV_WAYPOINT, -328.0, -19.0),
+                (Cmd.NAV_WAYPOINT, -91.0, -65.0))
+    config = load_config(None, {"guidance": {"bank_limit_deg": 38.3}, "simulation": {"end_of_mission": "orbit"},
+                                "model": {"cruise_airspeed_m_s": 15.9, "bank_tau_s": 0.33, "turn_efficiency": 0.71}})
+    result = simulate(m, config, Wind.from_meteo(13.1, math.radians(180.0)))
+    assert result.summary["completed"] and result.summary["waypoints_reached"] == [1, 2, 3]
+    trace, orbit = result.trace, result.legs[-1]
+    on = trace["leg"] == orbit.index
+    dist = np.hypot(trace["north_m"][on] + 91.0, trace["east_m"][on] + 65.0)
+    assert float(np.sqrt(np.mean((dist - 80.0) ** 2))) < 100.0

@@ -192,3 +192,22 @@ def test_a_10ms_crosswind_leaves_under_half_a_metre_of_steady_cross_track(wind_f
     steady = [abs(e) for t, e in zip(times, errors) if t >= 60.0]
     assert max(steady) < 0.5
     assert abs(errors[0]) == pytest.approx(60.0)
+
+
+def test_inside_a_loiter_the_exit_tangent_is_where_the_course_leaves_the_circle_and_turns_its_way():
+    from carrot_mav.core.orbit_entry import exit_tangent_course, inside_exit_course
+
+    cw = Orbit(centre=PointNE(north_m=0.0, east_m=0.0), radius_m=150.0)
+    ccw = Orbit(centre=PointNE(north_m=0.0, east_m=0.0), radius_m=150.0, clockwise=False)
+    here, west = PointNE(north_m=0.0, east_m=60.0), math.radians(270.0)
+    # flying west from the east side: the course leaves the circle at its west point
+    assert exit_tangent_course(here, west, cw) == pytest.approx(0.0, abs=1e-9)  # north there, a right turn
+    assert abs(exit_tangent_course(here, west, ccw)) == pytest.approx(math.pi)  # south, a left turn
+    assert exit_tangent_course(PointNE(north_m=0.0, east_m=200.0), west, cw) is None  # outside
+    # the law's course 150 degrees to the left (against the clockwise orbit) is replaced ...
+    against = wrap_pi(west - math.radians(150.0))
+    assert inside_exit_course(here, west, cw, against, 0.0, 15.0) == pytest.approx(0.0, abs=1e-9)
+    # ... unless that left turn heads into a crosswind from the left (blowing toward the right, north)
+    assert inside_exit_course(here, west, cw, against, 6.0, 15.0) == against
+    # a course the orbit's way is kept
+    assert inside_exit_course(here, west, cw, wrap_pi(west + 1.0), 0.0, 15.0) == wrap_pi(west + 1.0)

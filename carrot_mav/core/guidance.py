@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.orbit_entry import inside_exit_course
 from carrot_mav.core.shapes import Line, Orbit
 
 _EPS_M = 1e-6
@@ -199,17 +200,23 @@ def _upwind_turn(error: float, psi_d: float, nav: NavState) -> float:
     this sample's ground velocity minus airspeed along the heading): judged across the
     present course, as it once was, the choice turned with the aircraft and could keep it
     circling the long way."""
-    if nav.wind_m_s is not None:
-        wind_n, wind_e = nav.wind_m_s
-    else:
-        wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
-        wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
-    cross = -wind_n * math.sin(psi_d) + wind_e * math.cos(psi_d)  # + = blowing toward psi_d's right
+    cross = _crosswind(nav, psi_d)
     if cross < -REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
         return error - 2.0 * math.pi
     if cross > REVERSAL_MIN_CROSSWIND_M_S and error < 0.0:
         return error + 2.0 * math.pi
     return error
+
+
+def _crosswind(nav: NavState, course_rad: float) -> float:
+    """The wind across ``course_rad`` [m/s], + = blowing toward its right: from the filtered
+    estimate when the nav state carries one, else ground velocity minus airspeed along the heading."""
+    if nav.wind_m_s is not None:
+        wind_n, wind_e = nav.wind_m_s
+    else:
+        wind_n = nav.ground_speed_m_s * math.cos(nav.course_rad) - nav.airspeed_m_s * math.cos(nav.heading_rad)
+        wind_e = nav.ground_speed_m_s * math.sin(nav.course_rad) - nav.airspeed_m_s * math.sin(nav.heading_rad)
+    return -wind_n * math.sin(course_rad) + wind_e * math.cos(course_rad)
 
 
 def follow_line(nav: NavState, line: Line, gains: CarrotGains) -> Guidance:
@@ -244,11 +251,15 @@ def follow_line(nav: NavState, line: Line, gains: CarrotGains) -> Guidance:
                     vtp=vtp, xtrack_m=e, along_track_m=along)
 
 
-def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains) -> Guidance:
+def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains, *, inside_exit: bool = False) -> Guidance:
     """Carrot chase around a circle: the VTP leads the aircraft's bearing from the centre
     by the lookahead angle, in the direction of travel.
 
     On the centre itself the VTP is put on the circle straight ahead (zero command).
+    ``inside_exit`` (the adaptive law, with ``orbit_tangent``): inside the circle, a desired
+    course more than 90 degrees against the orbit's direction, unless that turn heads into a
+    strong crosswind, is replaced by the tangent where the present course leaves the circle
+    (carrot_mav.core.orbit_entry).
     """
     psi, speed = _steering(nav, gains)
     d = orbit.direction
@@ -257,7 +268,7 @@ def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains) -> Guidance:
     d_n, d_e = p.north_m - c.north_m, p.east_m - c.east_m
     dist = math.hypot(d_n, d_e)
     if gains.orbit_tangent:
-        return _follow_orbit_tangent(nav, orbit, gains, psi, speed, d_n, d_e, dist)
+        return _follow_orbit_tangent(nav, orbit, gains, psi, speed, d_n, d_e, dist, inside_exit)
     phi = math.atan2(d_e, d_n) if dist > _EPS_M else psi
     if dist > _EPS_M:
         target = phi + d * gains.orbit_lookahead_rad
@@ -280,7 +291,7 @@ def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains) -> Guidance:
 
 
 def _follow_orbit_tangent(nav: NavState, orbit: Orbit, gains: CarrotGains, psi: float, speed: float,
-                          d_n: float, d_e: float, dist: float) -> Guidance:
+                          d_n: float, d_e: float, dist: float, inside_exit: bool = False) -> Guidance:
     """The ``orbit_tangent`` variant of ``follow_orbit`` (see CarrotGains)."""
     d, r, c = orbit.direction, orbit.radius_m, orbit.centre
     phi = math.atan2(d_e, d_n) if dist > _EPS_M else psi - d * 0.5 * math.pi
@@ -289,6 +300,8 @@ def _follow_orbit_tangent(nav: NavState, orbit: Orbit, gains: CarrotGains, psi: 
     intercept = min(math.atan2(dist - r, delta) * 1.0, gains.intercept_limit_rad)
     intercept = max(intercept, -gains.intercept_limit_rad)
     psi_d = wrap_pi(tangent + d * intercept)
+    if inside_exit and dist < r:
+        psi_d = inside_exit_course(nav.position, psi, orbit, psi_d, _crosswind(nav, psi), nav.airspeed_m_s)
     ff = 0.0
     if gains.curvature_feedforward:
         v_tangent = max(speed * math.cos(psi - tangent), 0.0)

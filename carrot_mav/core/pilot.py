@@ -26,6 +26,7 @@ from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
+from carrot_mav.core.orbit_entry import INSIDE_EXIT_MAX_TURN_RATIO
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.shapes import Line
@@ -108,7 +109,7 @@ class CarrotPilot:
             guidance = self._to_point(nav, leg.line, gains)  # the sequencer's way back to a waypoint
         else:
             self._away = 0.0
-            guidance = carrot_steer(nav, leg, gains)
+            guidance = carrot_steer(nav, leg, gains, inside_exit=self._inside_exit(nav, leg))
         if self.plan is not None and not self._away:
             guidance = self._committed(nav, guidance, gains)
         if self.hold is not None:
@@ -143,6 +144,13 @@ class CarrotPilot:
                 else u / max(nav.ground_speed_m_s, 1.0))
         return replace(guidance, lateral_accel_m_s2=u, yaw_rate_rad_s=rate)
 
+    def _inside_exit(self, nav: NavState, leg: Leg) -> bool:
+        """Fly on to where the course leaves the orbit's circle (``follow_orbit``'s ``inside_exit``):
+        the adaptive law, on an orbit the airframe can turn well inside (carrot_mav.core.orbit_entry)."""
+        if self.plan is None or leg.orbit is None:
+            return False
+        return self.plan.turn_radius_m(max(nav.airspeed_m_s, 1.0)) <= INSIDE_EXIT_MAX_TURN_RATIO * leg.orbit.radius_m
+
     def _committed(self, nav: NavState, guidance: Guidance, gains: CarrotGains) -> Guidance:
         """In a reversal (course error over 150 degrees) keep turning the way the turn began, at
         the limit: near 180 degrees the error's sign flips with every wobble, and a turn that
@@ -168,12 +176,12 @@ def wind_hold_of(steer: Steer) -> WindHold | None:
     return steer.hold if isinstance(steer, CarrotPilot) else None
 
 
-def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains) -> Guidance:
-    """The carrot chaser for the leg's shape."""
+def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains, *, inside_exit: bool = False) -> Guidance:
+    """The carrot chaser for the leg's shape (``inside_exit``: see ``follow_orbit``)."""
     if leg.line is not None:
         return follow_line(nav, leg.line, gains)
     assert leg.orbit is not None
-    return follow_orbit(nav, leg.orbit, gains)
+    return follow_orbit(nav, leg.orbit, gains, inside_exit=inside_exit)
 
 
 def _npfg_pilot(mission: Mission, origin: GeoPoint, choice: LawChoice, *, start: PointNE, start_alt_m: float,

@@ -224,17 +224,17 @@ def test_a_corner_too_sharp_to_fillet_within_its_legs_reaches_both_waypoints(air
 
 def test_fly_back_turns_back_to_a_waypoint_a_turn_can_still_reach(tmp_path):
     """With ``fly_back`` a line that would end with its waypoint not reached, while a turn toward
-    the waypoint can still reach it, is held and the aircraft flies back to it: grid cell 403
-    (hairpin at 33 m/s, turn efficiency 0.73) misses a waypoint without it and none with it, for
-    no more path error than the L1 baseline's; a waypoint inside the turn circle is left (a
-    loop of that circle costs more than the waypoint, as measured on the grid)."""
+    the waypoint can still reach it, is held and the aircraft flies back to it: grid cell 662
+    (a 120-degree corner at 31 m/s, bank 27 degrees, turn efficiency 0.73) misses a waypoint without
+    it and none with it, for less path error than the L1 baseline's; a waypoint inside the turn
+    circle is left (a loop of that circle costs more than the waypoint, as measured on the grid)."""
     from carrot_mav.lab import grid
 
     config = tmp_path / "fly_back.yaml"
     config.write_text("adaptive:\n  fly_back: true\n")
-    cell = grid.Cell(index=403, suite="bench", mission=str(MISSIONS / "bench" / "hairpin.yaml"),
-                     airspeed_m_s=33.184, bank_deg=31.673, tau_s=0.551, efficiency=0.733, wind_m_s=2.80,
-                     wind_from_deg=315.0, seed=403)
+    cell = grid.Cell(index=662, suite="bench", mission=str(MISSIONS / "bench" / "corner_120.yaml"),
+                     airspeed_m_s=31.363, bank_deg=27.040, tau_s=0.707, efficiency=0.732, wind_m_s=3.606,
+                     wind_from_deg=180.0, seed=662)
     plain, back = grid.fly_cell(cell), grid.fly_cell(cell, str(config))
     assert plain["law_missed"] >= 1
     assert back["law_missed"] == 0 and back["law_completed"] and not back["law_diverged"]
@@ -278,3 +278,34 @@ def test_a_final_orbit_crossed_downwind_from_its_inside_is_rejoined_the_orbits_w
     on = trace["leg"] == orbit.index
     dist = np.hypot(trace["north_m"][on] + 91.0, trace["east_m"][on] + 65.0)
     assert float(np.sqrt(np.mean((dist - 80.0) ** 2))) < 100.0
+
+
+AP1_WPL = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t-35.362881\t149.165222\t582.000000\t1
+1\t0\t3\t16\t0\t0\t0\t0\t-35.361553\t149.163956\t100.000000\t1
+2\t0\t3\t16\t0\t0\t0\t0\t-35.364540\t149.162857\t100.000000\t1
+3\t0\t3\t16\t0\t0\t0\t0\t-35.361721\t149.161835\t40.000000\t1
+4\t0\t3\t178\t0\t13.0\t0\t0\t0\t0\t0\t1
+5\t0\t3\t16\t0\t0\t0\t0\t-35.367970\t149.164124\t28.000000\t1
+6\t0\t3\t16\t0\t0\t0\t0\t-35.366814\t149.165878\t28.000000\t1
+7\t0\t3\t21\t0\t0\t0\t0\t-35.362911\t149.165222\t0\t1
+"""
+
+
+def test_a_reversal_onto_the_next_line_turns_the_side_that_strays_less(tmp_path):
+    """Grid cell 605 (ArduPlane's ap1 mission at 23 m/s, bank 34 degrees, roll lag 0.8 s, turn
+    efficiency 0.73, wind 6.7 m/s): the aircraft still cuts in at about 58 degrees when the 146-degree
+    corner is turned, and the turn it wants is near 180 degrees; taken toward the corner's inside (the
+    side the error's sign gave) it looped 243 m off the path, 2.5 x the L1 baseline's error. The side
+    is now chosen by the predicted excursion (the turn drifting with the estimated wind): every
+    waypoint reached, within 120 m of the path and no worse than L1."""
+    from carrot_mav.lab import grid
+
+    path = tmp_path / "ap1.txt"
+    path.write_text(AP1_WPL)
+    cell = grid.Cell(index=605, suite="public", mission=str(path), airspeed_m_s=22.879, bank_deg=33.581,
+                     tau_s=0.797, efficiency=0.735, wind_m_s=6.709, wind_from_deg=135.0, seed=605)
+    flown = grid.fly_cell(cell)
+    assert flown["law_missed"] == 0 and flown["law_completed"] and not flown["law_diverged"]
+    assert flown["law_path_max_m"] < 120.0
+    assert flown["ratio"] <= 1.05

@@ -309,3 +309,22 @@ def test_a_reversal_onto_the_next_line_turns_the_side_that_strays_less(tmp_path)
     assert flown["law_missed"] == 0 and flown["law_completed"] and not flown["law_diverged"]
     assert flown["law_path_max_m"] < 120.0
     assert flown["ratio"] <= 1.05
+
+
+def test_the_predicted_turn_drifts_with_the_wind_and_picks_the_side_that_strays_less():
+    """A 170-degree hairpin (out north 600 m, back): at the corner, heading north, a turn to the right
+    at 4 m/s^2 from 30 m/s (R = 225 m) loops east of both lines, one to the left west of them, each
+    about 2R out in still air (so the side the law had is kept); a wind from the east (blowing west) carries the left turn farther out and the
+    right one back toward the path, so the right side is chosen whichever side the law had."""
+    from carrot_mav.core.shapes import Line
+    from carrot_mav.core.turn_predict import turn_excursion_m, turn_side
+
+    out = Line(start=PointNE(north_m=0.0, east_m=0.0), end=PointNE(north_m=600.0, east_m=0.0))
+    back = Line(start=out.end, end=PointNE(north_m=0.0, east_m=105.0))
+    corner = out.end
+    calm = [turn_excursion_m(corner, 0.0, 30.0, 4.0, None, side, (out, back)) for side in (1.0, -1.0)]
+    assert 400.0 < calm[0] < 500.0 and 400.0 < calm[1] < 500.0 and abs(calm[0] - calm[1]) < 20.0
+    windy = [turn_excursion_m(corner, 0.0, 30.0, 4.0, (0.0, -8.0), side, (out, back)) for side in (1.0, -1.0)]
+    assert windy[0] < calm[0] - 100.0 and windy[1] > calm[1] + 100.0
+    assert turn_side(corner, 0.0, 30.0, 4.0, (0.0, -8.0), (out, back), -1.0) == 1.0
+    assert turn_side(corner, 0.0, 30.0, 4.0, None, (out, back), -1.0) == -1.0

@@ -31,6 +31,7 @@ from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.shapes import Line
 from carrot_mav.core.strong_wind import WindHold
+from carrot_mav.core.turn_predict import turn_side
 
 LAWS = ("carrot", "carrot-paper", "l1", "npfg")
 """The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1,
@@ -42,12 +43,6 @@ POINT_TURN_MARGIN = 1.2
 """Flying to a point: the turn circle it must lie outside of is this x the planned turn radius [-]."""
 POINT_RELEASE_RAD = math.radians(20.0)
 """Flying to a point: the turn chosen is held at the limit until the point is this near ahead [rad]."""
-
-SIDE_STEP_RAD = math.radians(10.0)
-"""The predicted turn of ``turn_side`` is sampled every this much heading [rad]."""
-SIDE_MARGIN_R = 0.3
-"""``turn_side`` overrides the side the law chose only when the other side's predicted excursion is
-smaller by more than this x the turn radius [-]."""
 
 Steer = Callable[[NavState, Leg, float], Guidance]
 """(nav, active leg, time_s) -> the law's output."""
@@ -175,52 +170,12 @@ class CarrotPilot:
         if self._turn_sign == 0.0:
             self._turn_sign = math.copysign(1.0, guidance.lateral_accel_m_s2)
             if self._prev is not None and self._line is not None and self.plan is not None:
-                self._turn_sign = turn_side(nav, self.plan.accel_m_s2, (self._prev, self._line), self._turn_sign)
+                self._turn_sign = turn_side(nav.position, nav.heading_rad, max(nav.airspeed_m_s, 1.0),
+                                            self.plan.accel_m_s2, nav.wind_m_s, (self._prev, self._line),
+                                            self._turn_sign)
         u = self._turn_sign * gains.accel_limit_m_s2
         rate = guidance.yaw_rate_rad_s * u / guidance.lateral_accel_m_s2
         return replace(guidance, lateral_accel_m_s2=u, yaw_rate_rad_s=rate)
-
-
-def turn_side(nav: NavState, accel_m_s2: float, path: tuple[Line, Line], chosen: float) -> float:
-    """The side (+1 right, -1 left) to turn at ``accel_m_s2`` [m/s^2] from where ``nav`` is onto the second line
-    of ``path`` (the first is the line flown before it): the one whose turn, drifting with ``nav``'s wind
-    estimate until the course is the line's, strays least from the path; ``chosen`` unless the other side
-    strays less by more than ``SIDE_MARGIN_R`` x the turn radius."""
-    speed = max(nav.airspeed_m_s, 1.0)
-    wind = nav.wind_m_s or (0.0, 0.0)
-    target = path[1].bearing_rad
-    across = wind[1] * math.cos(target) - wind[0] * math.sin(target)  # the wind's push to the line's left
-    heading = target + math.asin(across / speed) if abs(across) < speed else target
-    strays = {side: _turn_excursion_m(nav, speed, accel_m_s2, side, heading, wind, path) for side in (1.0, -1.0)}
-    other = -chosen
-    return other if strays[other] < strays[chosen] - SIDE_MARGIN_R * speed * speed / accel_m_s2 else chosen
-
-
-def _turn_excursion_m(nav: NavState, speed_m_s: float, accel_m_s2: float, side: float, heading_rad: float,
-                      wind_m_s: tuple[float, float], path: tuple[Line, Line]) -> float:
-    """The farthest [m] from ``path`` a turn at ``accel_m_s2`` to ``side`` from ``nav``'s heading to
-    ``heading_rad`` goes, the air circle drifting with the wind."""
-    radius, start = speed_m_s * speed_m_s / accel_m_s2, nav.heading_rad
-    angle = (side * (heading_rad - start)) % (2.0 * math.pi)
-    c_n = nav.position.north_m + radius * math.cos(start + side * 0.5 * math.pi)
-    c_e = nav.position.east_m + radius * math.sin(start + side * 0.5 * math.pi)
-    worst, steps = 0.0, max(1, math.ceil(angle / SIDE_STEP_RAD))
-    for k in range(steps + 1):
-        turned = angle * k / steps
-        h, t = start + side * turned - side * 0.5 * math.pi, turned * speed_m_s / accel_m_s2
-        point = PointNE(north_m=c_n + radius * math.cos(h) + wind_m_s[0] * t,
-                        east_m=c_e + radius * math.sin(h) + wind_m_s[1] * t)
-        worst = max(worst, min(_to_segment_m(point, line) for line in path))
-    return worst
-
-
-def _to_segment_m(point: PointNE, line: Line) -> float:
-    """Distance [m] from ``point`` to the segment ``line``."""
-    d_n, d_e = line.end.north_m - line.start.north_m, line.end.east_m - line.start.east_m
-    p_n, p_e = point.north_m - line.start.north_m, point.east_m - line.start.east_m
-    length2 = d_n * d_n + d_e * d_e
-    t = 0.0 if length2 <= 0.0 else min(1.0, max(0.0, (p_n * d_n + p_e * d_e) / length2))
-    return math.hypot(p_n - t * d_n, p_e - t * d_e)
 
 
 def airframe_plan_of(steer: Steer) -> AirframePlan | None:

@@ -328,3 +328,19 @@ def test_the_predicted_turn_drifts_with_the_wind_and_picks_the_side_that_strays_
     assert windy[0] < calm[0] - 100.0 and windy[1] > calm[1] + 100.0
     assert turn_side(corner, 0.0, 30.0, 4.0, (0.0, -8.0), (out, back), -1.0) == 1.0
     assert turn_side(corner, 0.0, 30.0, 4.0, None, (out, back), -1.0) == -1.0
+
+
+def test_a_corner_too_sharp_to_fillet_is_turned_where_the_predicted_turn_strays_less():
+    """Grid cell 576 (the 170-degree hairpin at 31 m/s, bank 45 degrees, wind 13 m/s from the north-west):
+    the fillet wants far more than the cap (half the 600 m leg); the capped fillet began 300 m early
+    and swung wide, 0.81 x the L1 baseline's error. Turned at the corner, where the predicted turn
+    strays less, it is 0.26 x, no waypoint skipped."""
+    from carrot_mav.lab import grid
+
+    cell = grid.Cell(index=576, suite="bench", mission=str(MISSIONS / "bench" / "hairpin.yaml"),
+                     airspeed_m_s=31.309, bank_deg=45.002, tau_s=0.405, efficiency=0.883, wind_m_s=13.082,
+                     wind_from_deg=315.0, seed=576)
+    flown = grid.fly_cell(cell)
+    assert flown["law_missed"] == 0 and flown["law_completed"] and not flown["law_diverged"]
+    assert flown["ratio"] <= 0.5
+    assert flown["law_path_max_m"] < 150.0 < flown["l1_path_max_m"]

@@ -11,7 +11,9 @@ into (``orbit_entry_anticipation``). With the adaptive carrot law's ``AirframePl
 (carrot_mav.core.airframe_plan) the turn radius and lead come from the learnt roll lag and
 turn efficiency, a line's end is anticipated only once the line is captured (near it and
 flying along it, not crossing it at an angle), except at a corner too sharp to fillet within the
-cap, which is turned as soon as the aircraft is in the line's finish zone; and (``fly_back``)
+cap, which is turned as soon as the aircraft is in the line's finish zone, and, once captured, from
+the cap or at the corner itself, whichever turn is predicted to stray less from the two lines
+(carrot_mav.core.turn_predict); and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
@@ -31,9 +33,11 @@ from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict, orbit_reach_m
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.guidance import REVERSAL_ERROR_RAD
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m, wind_turn_anticipation_m
 from carrot_mav.core.sequencer_settings import SequencerSettings
+from carrot_mav.core.turn_predict import turn_excursion_m
 
 FLY_BACK_BUDGET_R = 12.0
 FLY_BACK_BUDGET_M = 300.0
@@ -245,7 +249,33 @@ class CarrotSwitching:
         after = following()
         if after is None or after.line is None or after.line.length_m < 1e-6:
             return 0.0
-        return min(self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after))
+        wanted, cap = self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after)
+        if self.plan is not None and wanted > cap and self._corner_strays_less(leg, after, ground_speed_m_s, wind_m_s):
+            return min(self.plan.lead_m(self._speed_m_s(leg, ground_speed_m_s)), cap)
+        return min(wanted, cap)
+
+    def _corner_strays_less(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
+                            wind_m_s: tuple[float, float] | None) -> bool:
+        """A corner too sharp to fillet within the cap: the turn begun at the corner itself (on either side
+        when it is a reversal) is predicted to stray less from the two lines than the one begun from here,
+        (carrot_mav.core.turn_predict; a margin of 0.3 turn radii measured worse on the grid)."""
+        assert self.plan is not None and leg.line is not None and after.line is not None
+        if self._course is None or self._seen is None:
+            return False
+        airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
+        wind = wind_m_s or (0.0, 0.0)
+        ground = self._speed_m_s(leg, ground_speed_m_s)
+        heading = math.atan2(ground * math.sin(self._course) - wind[1], ground * math.cos(self._course) - wind[0])
+        path = (leg.line, after.line)
+        turn = wrap_pi(after.line.bearing_rad - leg.line.bearing_rad)
+        inside = 1.0 if turn >= 0.0 else -1.0
+        accel = self.plan.accel_m_s2
+        now = turn_excursion_m(self._seen, heading, airspeed, accel, wind_m_s, inside, path)
+        sides = (inside, -inside) if abs(turn) >= REVERSAL_ERROR_RAD else (inside,)
+        along = math.atan2(airspeed * math.sin(leg.line.bearing_rad) - wind[1],
+                           airspeed * math.cos(leg.line.bearing_rad) - wind[0])
+        there = min(turn_excursion_m(leg.line.end, along, airspeed, accel, wind_m_s, side, path) for side in sides)
+        return there < now
 
     def _turn_radius_m(self, speed_m_s: float) -> float:
         if self.plan is not None:

@@ -51,6 +51,9 @@ circle toward it [-]."""
 CAPTURE_COURSE_RAD = math.radians(60.0)
 """With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
+CORNER_WIND_RATIO = 0.5
+"""The corner turn is chosen by prediction only in a wind below this x the airspeed (above it the
+prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
 TRACK_JUMP_M = 100.0
 """A move longer than this [m] between two calls is a jump: the course is unknown until the next."""
 ORBIT_ENTRY_CLOSING_RAD = math.radians(60.0)
@@ -258,23 +261,26 @@ class CarrotSwitching:
                             wind_m_s: tuple[float, float] | None) -> bool:
         """A corner too sharp to fillet within the cap: the turn begun at the corner itself (on either side
         when it is a reversal) is predicted to stray less from the two lines than the one begun from here,
-        (carrot_mav.core.turn_predict; a margin of 0.3 turn radii measured worse on the grid)."""
+        both after the plan's roll-in (carrot_mav.core.turn_predict; a margin of 0.3 turn radii measured
+        worse on the grid); never in a wind over ``CORNER_WIND_RATIO`` x the airspeed."""
         assert self.plan is not None and leg.line is not None and after.line is not None
-        if self._course is None or self._seen is None:
-            return False
         airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
         wind = wind_m_s or (0.0, 0.0)
+        if self._course is None or self._seen is None or math.hypot(*wind) > CORNER_WIND_RATIO * airspeed:
+            return False
         ground = self._speed_m_s(leg, ground_speed_m_s)
         heading = math.atan2(ground * math.sin(self._course) - wind[1], ground * math.cos(self._course) - wind[0])
         path = (leg.line, after.line)
         turn = wrap_pi(after.line.bearing_rad - leg.line.bearing_rad)
         inside = 1.0 if turn >= 0.0 else -1.0
         accel = self.plan.accel_m_s2
-        now = turn_excursion_m(self._seen, heading, airspeed, accel, wind_m_s, inside, path)
+        lead_s = self.plan.lead_m(1.0)  # the roll-in [s]: lead_per_tau x tau
+        now = turn_excursion_m(self._seen, heading, airspeed, accel, wind_m_s, inside, path, lead_s)
         sides = (inside, -inside) if abs(turn) >= REVERSAL_ERROR_RAD else (inside,)
         along = math.atan2(airspeed * math.sin(leg.line.bearing_rad) - wind[1],
                            airspeed * math.cos(leg.line.bearing_rad) - wind[0])
-        there = min(turn_excursion_m(leg.line.end, along, airspeed, accel, wind_m_s, side, path) for side in sides)
+        there = min(turn_excursion_m(leg.line.end, along, airspeed, accel, wind_m_s, side, path, lead_s)
+                    for side in sides)
         return there < now
 
     def _turn_radius_m(self, speed_m_s: float) -> float:

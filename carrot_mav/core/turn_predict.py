@@ -38,12 +38,15 @@ def turn_side(position: PointNE, heading_rad: float, airspeed_m_s: float, accel_
 
 
 def turn_excursion_m(position: PointNE, heading_rad: float, airspeed_m_s: float, accel_m_s2: float,
-                     wind_m_s: Wind, side: float, path: tuple[Line, Line]) -> float:
+                     wind_m_s: Wind, side: float, path: tuple[Line, Line], lead_s: float = 0.0) -> float:
     """The farthest [m] from ``path`` a turn to ``side`` (+1 right) at ``accel_m_s2`` [m/s^2] goes, from
-    ``position`` [m] on ``heading_rad`` [rad] until the ground course is the bearing of ``path[1]``, the air
-    circle drifting with ``wind_m_s`` (north, east) [m/s] (None: no wind)."""
+    ``position`` [m] on ``heading_rad`` [rad], after ``lead_s`` [s] straight (the roll-in), until the ground
+    course is the bearing of ``path[1]``, the air circle drifting with ``wind_m_s`` (north, east) [m/s]
+    (None: no wind)."""
     speed = max(airspeed_m_s, 1.0)
     wind = wind_m_s or (0.0, 0.0)
+    position = PointNE(north_m=position.north_m + lead_s * (speed * math.cos(heading_rad) + wind[0]),
+                       east_m=position.east_m + lead_s * (speed * math.sin(heading_rad) + wind[1]))
     target = path[1].bearing_rad
     across = wind[1] * math.cos(target) - wind[0] * math.sin(target)  # the wind's push to the line's right
     final = target - math.asin(across / speed) if abs(across) < speed else target

@@ -122,7 +122,7 @@ def test_12_m_s_of_wind_on_a_10_m_s_segment_is_flown_not_circled():
 def test_below_the_hold_ratio_nothing_changes_and_the_wind_is_reported():
     m = load_mission(SLOW_SQUARE)
     # the law fed the truth: with the simulated sensors' airspeed bias (up to 1 m/s) a 10 m/s
-    # wind on a 12 m/s aircraft can read as 0.9 x the airspeed, where the hold begins
+    # wind on a 12 m/s aircraft can read as 0.9 x the airspeed or more
     truth = {"simulation": {"law_inputs": "truth"}}
     s = simulate(m, law_config(m, "carrot", extra=truth), Wind.from_meteo(10.0, math.radians(0.0))).summary
     assert s["completed"] and not s["wind_exceeds_airspeed"] and s["wind_hold_s"] == 0.0
@@ -195,7 +195,7 @@ def test_the_sweep_engine_refuses_winds_where_carrot_would_hold_rather_than_fly_
 
 def test_given_a_wind_at_083_of_a_noisy_airspeed_then_the_hold_does_not_engage():
     """10 m/s of wind on 12 m/s of airspeed measured with 0.5 m/s of white noise (the grid's
-    sensors): the ratio is 0.83, below the 0.9 that engages the hold. The airspeed it is
+    sensors): the ratio is 0.83, below the 1.0 that engages the hold (0.9 when this was written). The airspeed it is
     compared with is filtered as the wind is, so single low samples (11 m/s and below, 2 sigma)
     do not tip it; the law's own output goes through untouched."""
     from carrot_mav.core.guidance import Guidance, NavState

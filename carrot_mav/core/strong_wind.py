@@ -39,9 +39,9 @@ from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.wind_estimate import LowPassWind
 
-ENTER_RATIO = 0.9
+ENTER_RATIO = 1.0
 """Headings instead of course rates once the wind is this fraction of the airspeed [-]."""
-EXIT_RATIO = 0.8
+EXIT_RATIO = 0.9
 """... and back to the law's own output below this fraction [-]."""
 MIN_PROGRESS_M_S = 1.0
 """Hold (nose into the wind) when no heading closes on the target this fast [m/s] ..."""

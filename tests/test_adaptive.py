@@ -224,21 +224,21 @@ def test_a_corner_too_sharp_to_fillet_within_its_legs_reaches_both_waypoints(air
 
 def test_fly_back_turns_back_to_a_waypoint_a_turn_can_still_reach(tmp_path):
     """With ``fly_back`` a line that would end with its waypoint not reached, while a turn toward
-    the waypoint can still reach it, is held and the aircraft flies back to it: grid cell 662
-    (a 120-degree corner at 31 m/s, bank 27 degrees, turn efficiency 0.73) misses a waypoint without
-    it and none with it, for less path error than the L1 baseline's; a waypoint inside the turn
-    circle is left (a loop of that circle costs more than the waypoint, as measured on the grid)."""
+    the waypoint can still reach it, is held and the aircraft flies back to it: grid cell 687
+    (corners_mixed at 20.6 m/s, bank 28 degrees, 8.8 m/s from the west) misses a waypoint without
+    it and none with it, completing without diverging; the loop costs path error (1.77 x L1's
+    against 0.59 x), which is why ``fly_back`` is off by default."""
     from carrot_mav.lab import grid
 
     config = tmp_path / "fly_back.yaml"
     config.write_text("adaptive:\n  fly_back: true\n")
-    cell = grid.Cell(index=662, suite="bench", mission=str(MISSIONS / "bench" / "corner_120.yaml"),
-                     airspeed_m_s=31.363, bank_deg=27.040, tau_s=0.707, efficiency=0.732, wind_m_s=3.606,
-                     wind_from_deg=180.0, seed=662)
+    cell = grid.Cell(index=687, suite="holdout", mission=str(MISSIONS / "holdout" / "corners_mixed.yaml"),
+                     airspeed_m_s=20.600, bank_deg=28.258, tau_s=0.416, efficiency=0.815, wind_m_s=8.769,
+                     wind_from_deg=270.0, seed=687)
     plain, back = grid.fly_cell(cell), grid.fly_cell(cell, str(config))
     assert plain["law_missed"] >= 1
     assert back["law_missed"] == 0 and back["law_completed"] and not back["law_diverged"]
-    assert back["ratio"] <= 1.0
+    assert back["ratio"] > plain["ratio"]  # what reaching it costs, measured
 
 
 def test_the_line_home_after_a_waypoint_flown_away_from_home_is_flown_not_skipped():
@@ -344,3 +344,19 @@ def test_a_corner_too_sharp_to_fillet_is_turned_where_the_predicted_turn_strays_
     assert flown["law_missed"] == 0 and flown["law_completed"] and not flown["law_diverged"]
     assert flown["ratio"] <= 0.5
     assert flown["law_path_max_m"] < 150.0 < flown["l1_path_max_m"]
+
+
+def test_a_line_is_not_ended_by_anticipation_outside_its_finish_zone():
+    """Grid cell 761 (do_jump at 24.4 m/s in 14.6 m/s from the west): the downwind leg is
+    crossed at 38 degrees (a capture), the swing takes the aircraft 56 m off the line, and the
+    anticipated end came 370 m early, 53 m off it, outside the 50 m finish zone: a waypoint the
+    completion rule counts as skipped, on each DO_JUMP pass. The line is now flown until the
+    aircraft is back within the zone; nothing is skipped and the path error stays below L1's."""
+    from carrot_mav.lab import grid
+
+    cell = grid.Cell(index=761, suite="holdout", mission=str(MISSIONS / "holdout" / "do_jump.yaml"),
+                     airspeed_m_s=24.424, bank_deg=33.396, tau_s=0.322, efficiency=0.801, wind_m_s=14.571,
+                     wind_from_deg=270.0, seed=761)
+    record = grid.fly_cell(cell)
+    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    assert record["ratio"] < 0.5

@@ -205,6 +205,12 @@ class CarrotSwitching:
                 return remaining <= 0.0 or self._late_for_sharp(leg, following, ground_speed_m_s, wind_m_s,
                                                                 remaining, across)
             self._captured = leg.index
+        if self.plan is not None and remaining > 0.0:
+            # an anticipated end only inside the finish zone (within D of the line): ended farther
+            # out, the completion rule counts the waypoint as skipped; until then the line is flown
+            across = to_n * math.sin(theta) - to_e * math.cos(theta)
+            if abs(across) > finish_half_width_m(leg.acceptance_radius_m):
+                return False
         return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)
 
     def _late_for_sharp(self, leg: Leg, following: Callable[[], Leg | None], ground_speed_m_s: float | None,

@@ -196,8 +196,8 @@ class CarrotSwitching:
             return True
         theta = line.bearing_rad
         remaining = to_n * math.cos(theta) + to_e * math.sin(theta)
+        across = to_n * math.sin(theta) - to_e * math.cos(theta)
         if self.plan is not None and self._captured != leg.index:
-            across = to_n * math.sin(theta) - to_e * math.cos(theta)
             aligned = self._course is not None and abs(wrap_pi(self._course - theta)) <= CAPTURE_COURSE_RAD
             if abs(across) > self.plan.capture_m(self._speed_m_s(leg, ground_speed_m_s)) or not aligned:
                 # not captured yet (or only crossed): no anticipation, but a corner too sharp to fillet
@@ -208,7 +208,6 @@ class CarrotSwitching:
         if self.plan is not None and remaining > 0.0:
             # an anticipated end only inside the finish zone (within D of the line): ended farther
             # out, the completion rule counts the waypoint as skipped; until then the line is flown
-            across = to_n * math.sin(theta) - to_e * math.cos(theta)
             if abs(across) > finish_half_width_m(leg.acceptance_radius_m):
                 return False
         return remaining <= self._anticipation_m(leg, following, ground_speed_m_s, wind_m_s)

@@ -19,8 +19,9 @@ while a turn can still reach it is held instead: ``returning`` names it and the 
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
 closes on its centre.
 
-This module owns the line rule and its state (the last line captured); which leg is active is
-carrot_mav.core.sequencer. Pure: no clock, no I/O.
+This module owns the line rule and its state (the last line captured); the turns it plans are
+carrot_mav.core.corner_turns, which leg is active is carrot_mav.core.sequencer. Pure: no clock,
+no I/O.
 """
 
 from __future__ import annotations
@@ -32,12 +33,11 @@ from typing import Protocol
 from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict, orbit_reach_m
-from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
-from carrot_mav.core.guidance import REVERSAL_ERROR_RAD
+from carrot_mav.core.corner_turns import corner_strays_less, turn_anticipation_m, turn_reaches
+from carrot_mav.core.geo import PointNE
 from carrot_mav.core.leg import Leg
-from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m, wind_turn_anticipation_m
+from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m
 from carrot_mav.core.sequencer_settings import SequencerSettings
-from carrot_mav.core.turn_predict import turn_excursion_m
 
 FLY_BACK_BUDGET_R = 12.0
 FLY_BACK_BUDGET_M = 300.0
@@ -51,9 +51,6 @@ circle toward it [-]."""
 CAPTURE_COURSE_RAD = math.radians(60.0)
 """With an ``AirframePlan`` a line counts as captured only while the course (the direction of the
 last move) is within this of the line's [rad]: crossing it at an angle is not capturing it."""
-CORNER_WIND_RATIO = 0.5
-"""The corner turn is chosen by prediction only in a wind below this x the airspeed (above it the
-prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
 TRACK_JUMP_M = 100.0
 """A move longer than this [m] between two calls is a jump: the course is unknown until the next."""
 ORBIT_ENTRY_CLOSING_RAD = math.radians(60.0)
@@ -145,27 +142,14 @@ class CarrotSwitching:
             return False
         centre = following.orbit.centre if following is not None and following.orbit is not None else line.end
         theta = line.bearing_rad
-        reach = orbit_reach_m(leg, following, self._speed_m_s(leg, ground_speed_m_s), self.settings.bank_limit_rad,
-                              self.plan.turn_radius_m)
+        speed = self._speed_m_s(leg, ground_speed_m_s)
+        reach = orbit_reach_m(leg, following, speed, self.settings.bank_limit_rad, self.plan.turn_radius_m)
         ok = finish_verdict(line.end.north_m - position.north_m, line.end.east_m - position.east_m,
                             math.cos(theta), math.sin(theta), anticipation_cap_m(leg, following),
                             leg.acceptance_radius_m, centre.north_m - position.north_m,
                             centre.east_m - position.east_m, reach)
-        return not bool(ok) and self._reachable(line.end, position, self._speed_m_s(leg, ground_speed_m_s))
-
-    def _reachable(self, point: PointNE, position: PointNE, speed_m_s: float) -> bool:
-        """A turn toward ``point`` at the planned radius (x ``FLY_BACK_TURN_MARGIN``, plus the
-        roll lead) reaches it: it lies outside the circle the aircraft would turn on (a point
-        inside would take a loop of that circle, longer than the waypoint is worth)."""
-        assert self.plan is not None
-        if self._course is None:
-            return False
-        bearing = math.atan2(point.east_m - position.east_m, point.north_m - position.north_m)
-        side = 1.0 if wrap_pi(bearing - self._course) >= 0.0 else -1.0
-        radius = FLY_BACK_TURN_MARGIN * self.plan.turn_radius_m(speed_m_s) + self.plan.lead_m(speed_m_s)
-        c_n = position.north_m + radius * math.cos(self._course + side * 0.5 * math.pi)
-        c_e = position.east_m + radius * math.sin(self._course + side * 0.5 * math.pi)
-        return math.hypot(point.north_m - c_n, point.east_m - c_e) >= radius
+        radius = FLY_BACK_TURN_MARGIN * self.plan.turn_radius_m(speed) + self.plan.lead_m(speed)
+        return not bool(ok) and turn_reaches(line.end, position, self._course, radius)
 
     def _back(self, leg: Leg, position: PointNE) -> bool:
         """Flying back to the end of ``leg``: done within D of it (reached), or when the budget
@@ -226,7 +210,8 @@ class CarrotSwitching:
         cap = anticipation_cap_m(leg, after)
         if remaining > cap or abs(across) > finish_half_width_m(leg.acceptance_radius_m):
             return False
-        return self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s) > cap
+        speed = self._speed_m_s(leg, ground_speed_m_s)
+        return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan) > cap
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
         return ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
@@ -257,57 +242,16 @@ class CarrotSwitching:
         after = following()
         if after is None or after.line is None or after.line.length_m < 1e-6:
             return 0.0
-        wanted, cap = self._turn_anticipation_m(leg, after, ground_speed_m_s, wind_m_s), anticipation_cap_m(leg, after)
-        if self.plan is not None and wanted > cap and self._corner_strays_less(leg, after, ground_speed_m_s, wind_m_s):
-            return min(self.plan.lead_m(self._speed_m_s(leg, ground_speed_m_s)), cap)
+        speed = self._speed_m_s(leg, ground_speed_m_s)
+        wanted = turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan)
+        cap = anticipation_cap_m(leg, after)
+        if self.plan is not None and wanted > cap and corner_strays_less(
+                leg, after, self._seen, self._course, speed, leg.speed_m_s or self.settings.cruise_speed_m_s,
+                wind_m_s, self.plan):
+            return min(self.plan.lead_m(speed), cap)
         return min(wanted, cap)
-
-    def _corner_strays_less(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
-                            wind_m_s: tuple[float, float] | None) -> bool:
-        """A corner too sharp to fillet within the cap: the turn begun at the corner itself (on either side
-        when it is a reversal) is predicted to stray less from the two lines than the one begun from here,
-        both after the plan's roll-in (carrot_mav.core.turn_predict; a margin of 0.3 turn radii measured
-        worse on the grid); never in a wind over ``CORNER_WIND_RATIO`` x the airspeed."""
-        assert self.plan is not None and leg.line is not None and after.line is not None
-        airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
-        wind = wind_m_s or (0.0, 0.0)
-        if self._course is None or self._seen is None or math.hypot(*wind) > CORNER_WIND_RATIO * airspeed:
-            return False
-        ground = self._speed_m_s(leg, ground_speed_m_s)
-        heading = math.atan2(ground * math.sin(self._course) - wind[1], ground * math.cos(self._course) - wind[0])
-        path = (leg.line, after.line)
-        turn = wrap_pi(after.line.bearing_rad - leg.line.bearing_rad)
-        inside = 1.0 if turn >= 0.0 else -1.0
-        accel = self.plan.accel_m_s2
-        lead_s = self.plan.lead_m(1.0)  # the roll-in [s]: lead_per_tau x tau
-        now = turn_excursion_m(self._seen, heading, airspeed, accel, wind_m_s, inside, path, lead_s)
-        sides = (inside, -inside) if abs(turn) >= REVERSAL_ERROR_RAD else (inside,)
-        along = math.atan2(airspeed * math.sin(leg.line.bearing_rad) - wind[1],
-                           airspeed * math.cos(leg.line.bearing_rad) - wind[0])
-        there = min(turn_excursion_m(leg.line.end, along, airspeed, accel, wind_m_s, side, path, lead_s)
-                    for side in sides)
-        return there < now
 
     def _turn_radius_m(self, speed_m_s: float) -> float:
         if self.plan is not None:
             return self.plan.turn_radius_m(speed_m_s)
         return turn_radius_m(speed_m_s, self.settings.bank_limit_rad)
-
-    def _turn_anticipation_m(self, leg: Leg, after: Leg, ground_speed_m_s: float | None,
-                             wind_m_s: tuple[float, float] | None) -> float:
-        """The distance before the corner the turn onto ``after`` should begin, before the cap [m]."""
-        assert leg.line is not None and after.line is not None
-        turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
-        capped = min(turn, self.settings.anticipation_max_turn_rad)
-        accel = GRAVITY_M_S2 * math.tan(self.settings.bank_limit_rad)
-        speed = self._speed_m_s(leg, ground_speed_m_s)
-        lead = self.settings.anticipation_lead_s * speed
-        if self.plan is not None:
-            accel, lead = self.plan.accel_m_s2, self.plan.lead_m(speed)
-        if self.settings.anticipation_wind and wind_m_s is not None:
-            airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
-            x = wind_turn_anticipation_m(leg.line.bearing_rad, after.line.bearing_rad, airspeed, accel,
-                                         *wind_m_s)
-            if x is not None:
-                return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
-        return lead + speed * speed / accel * math.tan(capped / 2.0)

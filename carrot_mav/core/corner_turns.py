@@ -1,0 +1,91 @@
+"""The turns the carrot line rule (carrot_mav.core.switching) plans at the end of a line.
+
+``turn_anticipation_m``: how far before a corner the turn onto the next line begins, the
+fillet ``lead + V^2 / a tan(dchi/2)`` (the turn capped at ``anticipation_max_turn_rad``; through
+the wind with ``anticipation_wind``, carrot_mav.core.leg_geometry), with the adaptive law's
+``AirframePlan`` giving the acceleration and roll lead. ``corner_strays_less``: for a corner too
+sharp to fillet within the cap, whether the turn begun at the corner itself strays less from
+the two lines than the one begun from here (carrot_mav.core.turn_predict). ``turn_reaches``:
+whether a turn toward a point at a given radius can reach it (``fly_back``).
+
+Conventions (DESIGN.md): local north/east metres, courses from north clockwise. Pure
+functions of their arguments: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+
+from carrot_mav.core.airframe_plan import AirframePlan
+from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
+from carrot_mav.core.guidance import REVERSAL_ERROR_RAD
+from carrot_mav.core.leg import Leg
+from carrot_mav.core.leg_geometry import wind_turn_anticipation_m
+from carrot_mav.core.sequencer_settings import SequencerSettings
+from carrot_mav.core.turn_predict import turn_excursion_m
+
+CORNER_WIND_RATIO = 0.5
+"""The corner turn is chosen by prediction only in a wind below this x the airspeed (above it the
+prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
+
+
+def turn_anticipation_m(leg: Leg, after: Leg, speed_m_s: float, wind_m_s: tuple[float, float] | None,
+                        settings: SequencerSettings, plan: AirframePlan | None) -> float:
+    """The distance before the corner the turn from line ``leg`` onto line ``after`` should begin,
+    before the cap [m]; ``speed_m_s``: the ground speed to plan with [m/s]."""
+    assert leg.line is not None and after.line is not None
+    turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
+    capped = min(turn, settings.anticipation_max_turn_rad)
+    accel = GRAVITY_M_S2 * math.tan(settings.bank_limit_rad)
+    lead = settings.anticipation_lead_s * speed_m_s
+    if plan is not None:
+        accel, lead = plan.accel_m_s2, plan.lead_m(speed_m_s)
+    if settings.anticipation_wind and wind_m_s is not None:
+        airspeed = leg.speed_m_s or settings.cruise_speed_m_s
+        x = wind_turn_anticipation_m(leg.line.bearing_rad, after.line.bearing_rad, airspeed, accel,
+                                     *wind_m_s)
+        if x is not None:
+            return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
+    return lead + speed_m_s * speed_m_s / accel * math.tan(capped / 2.0)
+
+
+def corner_strays_less(leg: Leg, after: Leg, position: PointNE | None, course_rad: float | None,
+                       ground_speed_m_s: float, airspeed_m_s: float, wind_m_s: tuple[float, float] | None,
+                       plan: AirframePlan) -> bool:
+    """A corner too sharp to fillet within the cap: the turn begun at the corner itself (on either side
+    when it is a reversal) is predicted to stray less from the two lines than the one begun at
+    ``position`` on ``course_rad`` (None = unknown: False), both after the plan's roll-in
+    (carrot_mav.core.turn_predict; a margin of 0.3 turn radii measured worse on the grid); never in
+    a wind over ``CORNER_WIND_RATIO`` x the airspeed."""
+    assert leg.line is not None and after.line is not None
+    wind = wind_m_s or (0.0, 0.0)
+    if course_rad is None or position is None or math.hypot(*wind) > CORNER_WIND_RATIO * airspeed_m_s:
+        return False
+    ground, airspeed = ground_speed_m_s, airspeed_m_s
+    heading = math.atan2(ground * math.sin(course_rad) - wind[1], ground * math.cos(course_rad) - wind[0])
+    path = (leg.line, after.line)
+    turn = wrap_pi(after.line.bearing_rad - leg.line.bearing_rad)
+    inside = 1.0 if turn >= 0.0 else -1.0
+    accel = plan.accel_m_s2
+    lead_s = plan.lead_m(1.0)  # the roll-in [s]: lead_per_tau x tau
+    now = turn_excursion_m(position, heading, airspeed, accel, wind_m_s, inside, path, lead_s)
+    sides = (inside, -inside) if abs(turn) >= REVERSAL_ERROR_RAD else (inside,)
+    along = math.atan2(airspeed * math.sin(leg.line.bearing_rad) - wind[1],
+                       airspeed * math.cos(leg.line.bearing_rad) - wind[0])
+    there = min(turn_excursion_m(leg.line.end, along, airspeed, accel, wind_m_s, side, path, lead_s)
+                for side in sides)
+    return there < now
+
+
+def turn_reaches(point: PointNE, position: PointNE, course_rad: float | None, radius_m: float) -> bool:
+    """A turn from ``position`` on ``course_rad`` (None = unknown: False) toward ``point`` on a circle
+    of ``radius_m`` [m] reaches it: the point lies outside that circle (a point inside would take a
+    loop of it, longer than a waypoint is worth)."""
+    if course_rad is None:
+        return False
+    bearing = math.atan2(point.east_m - position.east_m, point.north_m - position.north_m)
+    side = 1.0 if wrap_pi(bearing - course_rad) >= 0.0 else -1.0
+    c_n = position.north_m + radius_m * math.cos(course_rad + side * 0.5 * math.pi)
+    c_e = position.east_m + radius_m * math.sin(course_rad + side * 0.5 * math.pi)
+    return math.hypot(point.north_m - c_n, point.east_m - c_e) >= radius_m

@@ -16,7 +16,7 @@ from carrot_mav.app.profiles import ProfileSender, UnsupportedAltitude, check_al
 from carrot_mav.core.follower import Sample, StepOutput
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import Guidance
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.leg_plan import plan_legs
 from carrot_mav.core.mission import Cmd
 from tests.mission_builders import HOME, mission
 from tests.sitl_helpers import GUIDED, ROOT, M, running_sitl

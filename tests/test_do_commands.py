@@ -15,7 +15,7 @@ from carrot_mav.core.actions import (
     unsupported_items,
 )
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.leg_plan import plan_legs
 from carrot_mav.core.mission import Cmd
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.mavlink.decoders import CommandAck

@@ -9,7 +9,7 @@ import pytest
 
 from carrot_mav.core.errors import MissionError
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.leg_plan import plan_legs
 from carrot_mav.core.lifecycle import (
     first_navigation_seq,
     last_navigation_seq,

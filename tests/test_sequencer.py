@@ -6,7 +6,7 @@ from dataclasses import replace
 import pytest
 
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.leg_plan import plan_legs
 from carrot_mav.core.mission import Cmd
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings

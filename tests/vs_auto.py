@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from carrot_mav.core.geo import GeoPoint, PointNE
-from carrot_mav.core.legs import plan_legs
+from carrot_mav.core.leg_plan import plan_legs
 from carrot_mav.core.metrics import distance_to_path, planned_shapes
 from carrot_mav.files.config import load_config
 from carrot_mav.files.flightlog import read_flight_log

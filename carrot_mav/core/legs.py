@@ -18,21 +18,19 @@ Rules (DESIGN.md, ArduPilot's meaning of each command):
   ``landing`` line to the touchdown point;
 - take-off is passed over with a note (the autopilot flies it before the companion
   starts); other commands are unsupported and noted as such;
-- after the last item, an endless orbit around the last point (unless the mission holds
-  its last line leg forever, the paper's "follow the line"), or, with the mission's
-  ``end_of_mission`` "rtl", the autopilot's RTL: a line home (none when the last point is
-  home) and an endless orbit round it at the last altitude and speed (both ``Leg.end``, item
-  seq one past the last item).
+- after the last item, an endless orbit around the last point, the last line held, or the
+  autopilot's RTL (carrot_mav.core.mission_end).
 
-This module owns ``Leg``, the lazy ``LegBuilder`` and the dry run ``plan_legs``; when a
-leg ends is the sequencer's business (carrot_mav.core.sequencer). Pure: no clock, no I/O.
+This module owns the lazy ``LegBuilder`` (``Leg`` itself is carrot_mav.core.leg, re-exported
+here); the dry run ``plan_legs`` is carrot_mav.core.leg_plan, when a leg ends the sequencer's
+business (carrot_mav.core.sequencer). Pure: no clock, no I/O.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 from carrot_mav.core.actions import (
     DO_JUMP_TAG,
@@ -55,9 +53,10 @@ from carrot_mav.core.mission import (
     MissionItem,
     altitude_reference,
 )
+from carrot_mav.core.mission_end import end_legs
 from carrot_mav.core.shapes import Line, Orbit
 
-__all__ = ["Leg", "LegBuilder", "LegDefaults", "Plan", "plan_legs"]
+__all__ = ["Leg", "LegBuilder", "LegDefaults"]
 
 _UNSUPPORTED = "unsupported: the companion does not execute it, and an autopilot in GUIDED runs no mission items"
 
@@ -127,30 +126,7 @@ class LegBuilder:
             if produced and produced[-1].endless:
                 return
         self.capped = cursor.capped
-        if self.mission.hold_last_leg and last_line is not None:
-            yield replace(last_line, index=index, exit="never", reaches_item=False)
-            return
-        last_seq = items[-1].seq if items else 0
-        radius = self.settings.loiter_radius_m
-        if self.mission.end_of_mission == "rtl":
-            yield from (cursor.attach(leg) for leg in self._rtl_end(cursor, index, last_seq + 1))
-            return
-        yield cursor.attach(Leg(index=index, kind="orbit", item_seq=last_seq, alt_m=cursor.alt_m,
-                                orbit=Orbit(centre=cursor.point, radius_m=radius, clockwise=True),
-                                speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False))
-
-    def _rtl_end(self, cursor: LegCursor, index: int, seq: int) -> Iterator[Leg]:
-        """The end as ArduPlane's AUTO has it: RTL, a line home (none when the last point is home:
-        the last line then leads straight into the loiter), then its loiter."""
-        home = self.home()
-        if math.hypot(home.north_m - cursor.point.north_m, home.east_m - cursor.point.east_m) > 1e-6:
-            yield Leg(index=index, kind="line", item_seq=seq, alt_m=cursor.alt_m,
-                      line=Line(start=cursor.point, end=home), speed_m_s=cursor.speed_m_s,
-                      acceptance_radius_m=self.settings.acceptance_radius_m, reaches_item=False, end=True)
-            index += 1
-        yield Leg(index=index, kind="orbit", item_seq=seq, alt_m=cursor.alt_m,
-                  orbit=Orbit(centre=home, radius_m=self.settings.loiter_radius_m, clockwise=True),
-                  speed_m_s=cursor.speed_m_s, exit="never", reaches_item=False, end=True)
+        yield from end_legs(self.mission, cursor, index, last_line, self.home, self.settings)
 
     def _item_legs(self, item: MissionItem, cursor: LegCursor, index: int) -> tuple[int, list[Leg]]:
         """Legs for one item and the seq of the next item to read."""
@@ -274,31 +250,3 @@ class LegBuilder:
                 return item.seq + 1
             return target
         return item.seq + 1
-
-
-_MAX_DRY_RUN_LEGS = 100_000
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class Plan:
-    """A dry run of the leg builder: every leg (jumps unrolled), whether the list is
-    complete (False only for a jump repeating forever with no cap), the notes."""
-
-    legs: tuple[Leg, ...]
-    finite: bool
-    notes: tuple[str, ...]
-    capped: bool
-
-
-def plan_legs(mission: Mission, origin: GeoPoint, settings: LegDefaults, start: PointNE,
-              start_alt_m: float, first_seq: int = 1) -> Plan:
-    """Dry-run the mission from ``start`` (flying from item ``first_seq``) and collect its legs."""
-    builder = LegBuilder(mission, origin, settings)
-    legs: list[Leg] = []
-    finite = True
-    for leg in builder.legs(start, start_alt_m, first_seq):
-        legs.append(leg)
-        if len(legs) >= _MAX_DRY_RUN_LEGS:
-            finite = False
-            break
-    return Plan(legs=tuple(legs), finite=finite, notes=tuple(builder.notes), capped=builder.capped)

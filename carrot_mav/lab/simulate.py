@@ -26,7 +26,8 @@ from carrot_mav.core.errors import MissionError
 from carrot_mav.core.follower import TurnRateLoop
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
-from carrot_mav.core.legs import Leg, Plan, plan_legs
+from carrot_mav.core.leg_plan import Plan, plan_legs
+from carrot_mav.core.legs import Leg
 from carrot_mav.core.metrics import distance_to_path, planned_shapes, tracking_summary
 from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step

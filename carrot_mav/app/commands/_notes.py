@@ -17,7 +17,7 @@ from dataclasses import replace
 
 from carrot_mav.core.flight_metrics import SUMMARY_LIST_MAX
 from carrot_mav.core.geo import PointNE
-from carrot_mav.core.legs import Plan, plan_legs
+from carrot_mav.core.leg_plan import Plan, plan_legs
 from carrot_mav.core.mission import Mission
 from carrot_mav.files.config import Config
 from carrot_mav.lab.simulate import mission_origin

@@ -173,33 +173,15 @@ def step(
     if dt_s <= 0.0:
         raise ValueError(f"dt_s must be > 0, got {dt_s}")
     v = state.airspeed_m_s
-    if command.bank_rad is not None:
-        bank_cmd = command.bank_rad
-    elif command.turn_rate_rad_s is not None:
-        bank_cmd = bank_for_turn_rate(command.turn_rate_rad_s, v)
-    else:
-        bank_cmd = 0.0
-    limit = params.bank_limit_rad
-    bank_cmd = min(max(bank_cmd, -limit), limit)
-    bank = _lag(state.bank_rad, bank_cmd, params.bank_tau_s, dt_s)
+    bank = _lag(state.bank_rad, _bank_command(command, v, params.bank_limit_rad), params.bank_tau_s, dt_s)
     rate = turn_rate_for_bank(bank, v, params.turn_efficiency)
     heading_mid = state.heading_rad + 0.5 * rate * dt_s
     heading = wrap_pi(state.heading_rad + rate * dt_s)
 
     north = state.north_m + (v * math.cos(heading_mid) + wind.north_m_s) * dt_s
     east = state.east_m + (v * math.sin(heading_mid) + wind.east_m_s) * dt_s
-
-    alt_target = command.alt_m if command.alt_m is not None else alt_target_m
-    if alt_target is None:
-        alt_target = state.alt_m
-    alt_lagged = _lag(state.alt_m, alt_target, params.alt_tau_s, dt_s)
-    max_change = params.climb_rate_max_m_s * dt_s
-    alt = state.alt_m + min(max(alt_lagged - state.alt_m, -max_change), max_change)
-
-    speed_target = command.airspeed_m_s if command.airspeed_m_s is not None else airspeed_target_m_s
-    if speed_target is None:
-        speed_target = v
-    airspeed = _lag(v, speed_target, params.airspeed_tau_s, dt_s)
+    alt = _climb(state.alt_m, _target(command.alt_m, alt_target_m, state.alt_m), params, dt_s)
+    airspeed = _lag(v, _target(command.airspeed_m_s, airspeed_target_m_s, v), params.airspeed_tau_s, dt_s)
 
     return replace(
         state,
@@ -212,3 +194,30 @@ def step(
         turn_rate_rad_s=rate,
         climb_rate_m_s=(alt - state.alt_m) / dt_s,
     )
+
+
+def _bank_command(command: Command, airspeed_m_s: float, limit_rad: float) -> float:
+    """The bank ``command`` asks for [rad]: its bank, else the bank for its turn rate at this
+    airspeed, else wings level; within +-``limit_rad``."""
+    if command.bank_rad is not None:
+        bank_cmd = command.bank_rad
+    elif command.turn_rate_rad_s is not None:
+        bank_cmd = bank_for_turn_rate(command.turn_rate_rad_s, airspeed_m_s)
+    else:
+        bank_cmd = 0.0
+    return min(max(bank_cmd, -limit_rad), limit_rad)
+
+
+def _target(commanded: float | None, held: float | None, present: float) -> float:
+    """The value to follow: the command's, else the held target, else the present value."""
+    if commanded is not None:
+        return commanded
+    return held if held is not None else present
+
+
+def _climb(alt_m: float, target_m: float, params: ModelParams, dt_s: float) -> float:
+    """The altitude after ``dt_s`` [m]: a first-order lag toward ``target_m`` within the
+    climb-rate limit."""
+    alt_lagged = _lag(alt_m, target_m, params.alt_tau_s, dt_s)
+    max_change = params.climb_rate_max_m_s * dt_s
+    return alt_m + min(max(alt_lagged - alt_m, -max_change), max_change)

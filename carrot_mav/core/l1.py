@@ -121,23 +121,12 @@ class L1Controller:
     def follow_line(self, nav: NavState, line: Line, time_s: float) -> Guidance:
         """``update_waypoint(A = line.start, B = line.end)``."""
         p = self.params
-        dt = 1e6 if self._last_waypoint_s is None else time_s - self._last_waypoint_s
-        if dt > 1.0:
-            self.xtrack_i = 0.0
-        dt = min(max(dt, 0.0), 0.1)
-        self._last_waypoint_s = time_s
+        dt = self._waypoint_dt(time_s)
         k_l1 = 4.0 * p.damping * p.damping
         v_n, v_e, speed = self._velocity(nav)
         l1 = p.l1_distance_m(speed)
         pos, a, b = nav.position, line.start, line.end
-        ab_n, ab_e = b.north_m - a.north_m, b.east_m - a.east_m
-        ab_len = math.hypot(ab_n, ab_e)
-        if ab_len < 1e-6:
-            ab_n, ab_e = b.north_m - pos.north_m, b.east_m - pos.east_m
-            if math.hypot(ab_n, ab_e) < 1e-6:
-                ab_n, ab_e = math.cos(nav.heading_rad), math.sin(nav.heading_rad)
-        norm = math.hypot(ab_n, ab_e)
-        ab_n, ab_e = ab_n / norm, ab_e / norm
+        ab_n, ab_e, ab_len = _track_unit(line, pos, nav.heading_rad)
         ax_n, ax_e = pos.north_m - a.north_m, pos.east_m - a.east_m
         cross_left = _cross(ax_n, ax_e, ab_n, ab_e)
         dist_a = math.hypot(ax_n, ax_e)
@@ -162,6 +151,16 @@ class L1Controller:
         accel = k_l1 * speed * speed / l1 * math.sin(nu)
         self.on_circle = False
         return self._output(nav, accel, bearing, l1, -cross_left, along)
+
+    def _waypoint_dt(self, time_s: float) -> float:
+        """The integrator's time step [s] since the last straight-leg call, within [0, 0.1]; after
+        a gap of more than 1 s (or on the first call) the integrator starts again from 0."""
+        dt = 1e6 if self._last_waypoint_s is None else time_s - self._last_waypoint_s
+        if dt > 1.0:
+            self.xtrack_i = 0.0
+        dt = min(max(dt, 0.0), 0.1)
+        self._last_waypoint_s = time_s
+        return dt
 
     @staticmethod
     def _to_point(v_n: float, v_e: float, away_n: float, away_e: float) -> tuple[float, float]:
@@ -188,6 +187,31 @@ class L1Controller:
         along = orbit.radius_m * ((direction * phi) % (2.0 * math.pi))
         return self._output(nav, loiter.lateral_accel_m_s2, loiter.bearing_rad, loiter.l1_m,
                             direction * (orbit.radius_m - loiter.distance_m), along)
+
+
+def _track_unit(line: Line, position: PointNE, heading_rad: float) -> tuple[float, float, float]:
+    """The unit vector (north, east) along A -> B and |AB| [m]; a zero-length leg points from the
+    aircraft to B, or along the nose when the aircraft is on B."""
+    a, b = line.start, line.end
+    ab_n, ab_e = b.north_m - a.north_m, b.east_m - a.east_m
+    ab_len = math.hypot(ab_n, ab_e)
+    if ab_len < 1e-6:
+        ab_n, ab_e = b.north_m - position.north_m, b.east_m - position.east_m
+        if math.hypot(ab_n, ab_e) < 1e-6:
+            ab_n, ab_e = math.cos(heading_rad), math.sin(heading_rad)
+    norm = math.hypot(ab_n, ab_e)
+    return ab_n / norm, ab_e / norm, ab_len
+
+
+def _radial_unit(away_n: float, away_e: float, dist: float, v_n: float, v_e: float,
+                 heading_rad: float) -> tuple[float, float]:
+    """The unit vector (north, east) from the centre to the aircraft; on the centre (within
+    0.1 m), along the ground velocity, or along the nose when that is under 0.1 m/s."""
+    if dist > 0.1:
+        return away_n / dist, away_e / dist
+    if math.hypot(v_n, v_e) >= 0.1:
+        return v_n / math.hypot(v_n, v_e), v_e / math.hypot(v_n, v_e)
+    return math.cos(heading_rad), math.sin(heading_rad)
 
 
 def _prevent_indecision(nu: float, last_nu: float, position: PointNE, heading_rad: float, target: PointNE) -> float:
@@ -240,12 +264,7 @@ def loiter_accel(*, position: PointNE, velocity_ne_m_s: tuple[float, float], gro
     c, radius, direction = orbit.centre, orbit.radius_m, orbit.direction
     ax_n, ax_e = position.north_m - c.north_m, position.east_m - c.east_m
     dist = math.hypot(ax_n, ax_e)
-    if dist > 0.1:
-        u_n, u_e = ax_n / dist, ax_e / dist
-    elif math.hypot(v_n, v_e) >= 0.1:
-        u_n, u_e = v_n / math.hypot(v_n, v_e), v_e / math.hypot(v_n, v_e)
-    else:
-        u_n, u_e = math.cos(heading_rad), math.sin(heading_rad)
+    u_n, u_e = _radial_unit(ax_n, ax_e, dist, v_n, v_e, heading_rad)
     xtrack_vel_cap = _cross(u_n, u_e, v_n, v_e)  # + = moving clockwise about the centre
     ltrack_vel_cap = -(v_n * u_n + v_e * u_e)  # + = moving toward the centre
     nu = _prevent_indecision(math.atan2(xtrack_vel_cap, ltrack_vel_cap), last_eta_rad, position, heading_rad, c)

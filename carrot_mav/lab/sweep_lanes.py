@@ -90,31 +90,39 @@ class LegTable:
             self.alt[i] = leg.alt_m
             self.speed[i] = leg.speed_m_s or 0.0
             self.acc[i] = leg.acceptance_radius_m
+            nxt = legs[i + 1] if i + 1 < n else None
             if leg.line is not None:
-                ln = leg.line
-                self.a_n[i], self.a_e[i], self.b_n[i], self.b_e[i] = (ln.start.north_m, ln.start.east_m,
-                                                                      ln.end.north_m, ln.end.east_m)
-                self.length[i], self.theta[i] = ln.length_m, ln.bearing_rad
-                self.cos[i], self.sin[i] = math.cos(ln.bearing_rad), math.sin(ln.bearing_rad)
-                nxt = legs[i + 1] if i + 1 < n else None
-                self.cap[i] = anticipation_cap_m(leg, nxt)
-                if nxt is not None and nxt.line is not None and nxt.line.length_m >= 1e-6:
-                    full = abs(wrap_pi(nxt.line.bearing_rad - ln.bearing_rad))
-                    turn = min(full, settings.anticipation_max_turn_rad)
-                    self.turn_tan[i] = math.tan(turn / 2.0)
-                    self.turn_tan_full[i] = math.tan(full / 2.0)
-                    self.next_theta[i] = nxt.line.bearing_rad
-                if orbit_follows(leg, nxt):
-                    self.entry[i] = True
-                    self.c_n[i], self.c_e[i] = nxt.orbit.centre.north_m, nxt.orbit.centre.east_m
-                    self.entry_r[i] = nxt.orbit.radius_m
+                self._line_row(i, leg, nxt, settings)
             else:
-                o = leg.orbit
-                self.c_n[i], self.c_e[i], self.radius[i], self.dir[i] = (o.centre.north_m, o.centre.east_m,
-                                                                         o.radius_m, o.direction)
-                bearing = loiter_exit_bearing(o, legs[i + 1] if i + 1 < n else None)
-                if bearing is not None:
-                    self.exit_bearing[i] = bearing
+                self._orbit_row(i, leg, nxt)
+
+    def _line_row(self, i: int, leg, nxt, settings) -> None:
+        """Row ``i`` for a line leg: its geometry, the turn into the next line, the orbit it leads into."""
+        ln = leg.line
+        self.a_n[i], self.a_e[i], self.b_n[i], self.b_e[i] = (ln.start.north_m, ln.start.east_m,
+                                                              ln.end.north_m, ln.end.east_m)
+        self.length[i], self.theta[i] = ln.length_m, ln.bearing_rad
+        self.cos[i], self.sin[i] = math.cos(ln.bearing_rad), math.sin(ln.bearing_rad)
+        self.cap[i] = anticipation_cap_m(leg, nxt)
+        if nxt is not None and nxt.line is not None and nxt.line.length_m >= 1e-6:
+            full = abs(wrap_pi(nxt.line.bearing_rad - ln.bearing_rad))
+            turn = min(full, settings.anticipation_max_turn_rad)
+            self.turn_tan[i] = math.tan(turn / 2.0)
+            self.turn_tan_full[i] = math.tan(full / 2.0)
+            self.next_theta[i] = nxt.line.bearing_rad
+        if orbit_follows(leg, nxt):
+            self.entry[i] = True
+            self.c_n[i], self.c_e[i] = nxt.orbit.centre.north_m, nxt.orbit.centre.east_m
+            self.entry_r[i] = nxt.orbit.radius_m
+
+    def _orbit_row(self, i: int, leg, nxt) -> None:
+        """Row ``i`` for an orbit leg: its circle and the loiter-exit bearing toward the next leg."""
+        o = leg.orbit
+        self.c_n[i], self.c_e[i], self.radius[i], self.dir[i] = (o.centre.north_m, o.centre.east_m,
+                                                                 o.radius_m, o.direction)
+        bearing = loiter_exit_bearing(o, nxt)
+        if bearing is not None:
+            self.exit_bearing[i] = bearing
 
 
 def gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:

@@ -23,8 +23,7 @@ def run_numpy(flight: Flight, config: Config, lanes: Sequence[Lane], record: boo
     """The reference loop: every step for every lane at once, on numpy arrays."""
     st = start_state(flight, config, lanes)
     dt, steps, shapes = flight.dt, flight.steps, flight.shapes
-    rec_n, rec_e = ([], []) if record else (None, None)
-    buf_n, buf_e, buf_cap = [], [], []
+    blocks = _Blocks(record)
     lane_steps = 0
     for k in range(steps + 1):
         t = k * dt
@@ -35,15 +34,8 @@ def run_numpy(flight: Flight, config: Config, lanes: Sequence[Lane], record: boo
         g_u, g_rate, g_e = guide_lanes(st)
         _record_step(st, act, t, g_u, g_e, dt)
         lane_steps += int(np.count_nonzero(act))
-        buf_n.append(np.where(act, st.north, np.nan))
-        buf_e.append(np.where(act, st.east, np.nan))
-        buf_cap.append(st.captured.copy())
-        if record:
-            rec_n.append(buf_n[-1])
-            rec_e.append(buf_e[-1])
-        if len(buf_n) >= block_steps:
-            metrics_block(st, buf_n, buf_e, buf_cap, shapes)
-            buf_n, buf_e, buf_cap = [], [], []
+        if blocks.add(st, act) >= block_steps:
+            blocks.flush(st, shapes)
             if progress is not None:
                 progress(min(k / flight.expected_steps, 0.99))
         if k == steps:
@@ -53,12 +45,40 @@ def run_numpy(flight: Flight, config: Config, lanes: Sequence[Lane], record: boo
         if not st.active.any():
             break
         step_lanes(st, g_rate)
-    if buf_n:
-        metrics_block(st, buf_n, buf_e, buf_cap, shapes)
+    blocks.flush(st, shapes)
     if progress is not None:
         progress(1.0)
     return SweepResult(metrics=st.summary(), lanes=list(lanes), steps=k + 1, lane_steps=lane_steps,
-                       north_m=np.array(rec_n) if record else None, east_m=np.array(rec_e) if record else None)
+                       north_m=np.array(blocks.rec_n) if record else None,
+                       east_m=np.array(blocks.rec_e) if record else None)
+
+
+class _Blocks:
+    """The active lanes' positions (NaN elsewhere) and capture flags, step by step, until the
+    path metric takes them in a block; with ``record``, the whole track too."""
+
+    def __init__(self, record: bool) -> None:
+        self.n: list[np.ndarray] = []
+        self.e: list[np.ndarray] = []
+        self.cap: list[np.ndarray] = []
+        self.rec_n: list[np.ndarray] | None = [] if record else None
+        self.rec_e: list[np.ndarray] | None = [] if record else None
+
+    def add(self, st: LaneState, act: np.ndarray) -> int:
+        """Buffer this step; returns the steps now buffered."""
+        self.n.append(np.where(act, st.north, np.nan))
+        self.e.append(np.where(act, st.east, np.nan))
+        self.cap.append(st.captured.copy())
+        if self.rec_n is not None and self.rec_e is not None:
+            self.rec_n.append(self.n[-1])
+            self.rec_e.append(self.e[-1])
+        return len(self.n)
+
+    def flush(self, st: LaneState, shapes) -> None:
+        """The buffered steps into the per-lane path sums (nothing when empty)."""
+        if self.n:
+            metrics_block(st, self.n, self.e, self.cap, shapes)
+        self.n, self.e, self.cap = [], [], []
 
 
 def _record_step(st, act: np.ndarray, t: float, u: np.ndarray, e: np.ndarray, dt: float) -> None:

@@ -23,7 +23,6 @@ import numpy as np
 
 from carrot_mav.core import pilot
 from carrot_mav.core.errors import MissionError
-from carrot_mav.core.follower import TurnRateLoop
 from carrot_mav.core.geo import GeoPoint, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
 from carrot_mav.core.leg_plan import Plan, plan_legs
@@ -33,9 +32,9 @@ from carrot_mav.core.mission import Mission, MissionItem
 from carrot_mav.core.model import AircraftState, Command, ModelParams, Wind, step
 from carrot_mav.core.pilot import airframe_plan_of, carrot_steer, wind_hold_of
 from carrot_mav.core.strong_wind import WindRecord
-from carrot_mav.core.wind_estimate import WindEstimator
 from carrot_mav.files.config import Config, law_choice
-from carrot_mav.lab.sensors import Measured, SensorNoise, Sensors
+from carrot_mav.lab.sensors import Measured, SensorNoise
+from carrot_mav.lab.sim_companion import BankOutput, LawInputs
 
 TRACE_FIELDS = (
     "time_s", "north_m", "east_m", "alt_m", "course_rad", "ground_speed_m_s", "yaw_rate_rad_s",
@@ -128,58 +127,6 @@ def lab_mission(mission: Mission, config: Config) -> Mission:
     return replace(mission, end_of_mission=config.simulation.end_of_mission)
 
 
-class LawInputs:
-    """What the law and the sequencer are given each step (``simulation.law_inputs``):
-    ``read(time_s, state, wind)`` -> (the measurements, the wind estimate or None).
-
-    ``truth``: the model's exact velocity, airspeed and heading and the exact wind;
-    ``estimated``: carrot_mav.lab.sensors' measurements and the companion's wind estimator
-    (carrot_mav.core.wind_estimate) on them. ``sensors``: None in truth mode.
-    """
-
-    def __init__(self, mode: str, noise: SensorNoise, seed: int) -> None:
-        if mode not in ("estimated", "truth"):
-            raise ValueError(f"law inputs must be estimated or truth, got {mode!r}")
-        self.mode = mode
-        self.sensors = Sensors(noise, seed) if mode == "estimated" else None
-        self.estimator = WindEstimator()
-
-    def read(self, time_s: float, state: AircraftState, wind: Wind) -> tuple[Measured, tuple[float, float] | None]:
-        """This step's measurements and wind estimate [m/s] (north, east)."""
-        if self.sensors is None:
-            vn, ve = state.ground_velocity(wind)
-            exact = Measured(ground_north_m_s=vn, ground_east_m_s=ve, airspeed_m_s=state.airspeed_m_s,
-                             heading_rad=state.heading_rad)
-            return exact, (vn - state.airspeed_m_s * math.cos(state.heading_rad),
-                           ve - state.airspeed_m_s * math.sin(state.heading_rad))
-        m = self.sensors.measure(state, wind)
-        return m, self.estimator.update(time_s, m.ground_north_m_s, m.ground_east_m_s, m.airspeed_m_s, m.heading_rad)
-
-    def summary(self) -> dict:
-        """``law_inputs`` and, when estimated, ``sensors``: the noise model and this flight's biases."""
-        if self.sensors is None:
-            return {"law_inputs": self.mode, "sensors": None}
-        return {"law_inputs": self.mode, "sensors": {
-            **self.sensors.noise.as_dict(), "airspeed_bias_m_s": round(self.sensors.airspeed_bias_m_s, 6),
-            "heading_bias_deg": round(math.degrees(self.sensors.heading_bias_rad), 6)}}
-
-
-class BankOutput:
-    """The companion's attitude profile in the loop: the law's turn rate becomes a bank command
-    through carrot_mav.core.follower.TurnRateLoop (the ``companion`` section's gain and trim
-    limit), which learns the airframe's turn efficiency from the measured heading and roll."""
-
-    def __init__(self, config: Config) -> None:
-        c = config.companion
-        self.loop = TurnRateLoop(gain_per_s=c.turn_rate_gain, trim_limit=c.turn_trim_limit,
-                                 bank_limit_rad=config.bank_limit_rad)
-
-    def bank_rad(self, time_s: float, measured: Measured, roll_rad: float, rate_rad_s: float) -> float:
-        """The bank to command [rad] for the law's ``rate_rad_s`` after this step's measurements."""
-        self.loop.observe(time_s, measured.heading_rad, roll_rad=roll_rad, airspeed_m_s=measured.airspeed_m_s)
-        return self.loop.bank_for(rate_rad_s, measured.airspeed_m_s)
-
-
 def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airframe: ModelParams | None = None,
              noise: SensorNoise | None = None, turn_loop: bool = False) -> SimResult:
     """Fly ``mission`` from its start (home by default) until it is complete and has
@@ -189,78 +136,111 @@ def simulate(mission: Mission, config: Config, wind: Wind | None = None, *, airf
     (default ``SensorNoise()``) when ``simulation.law_inputs`` is ``estimated``;
     ``turn_loop``: command bank through the companion's turn-rate loop (``BankOutput``)
     instead of handing the model the turn rate."""
-    wind = wind or Wind()
-    mission = lab_mission(mission, config)
-    origin, start_point, plan = start_plan(mission, config)
-    legs = list(plan.legs)
-    state = start_aircraft_state(mission, legs, config)
-    sequencer, law = make_pilot(mission, origin, config, start_point, state.alt_m)
-    hold, record = wind_hold_of(law), WindRecord()
-    inputs = LawInputs(config.simulation.law_inputs, noise or SensorNoise(), config.simulation.sensor_seed)
-    params = airframe or model_params(config)
-    banker = BankOutput(config) if turn_loop else None
-    dt = config.simulation.dt_s
-    limit_s = mission.duration_s or config.simulation.max_time_s
-    settle_s = config.simulation.settle_time_s
-    cruise = config.model.cruise_airspeed_m_s
-    rows: list[tuple] = []
-    t = 0.0
-    complete_at: float | None = None
-    steps = math.ceil(limit_s / dt - 1e-9)
-    for k in range(steps + 1):
-        t = k * dt
+    loop = _ClosedLoop(mission, config, wind or Wind(), airframe=airframe, noise=noise, turn_loop=turn_loop)
+    trace = _trace(loop.fly(), loop.legs)
+    summary = loop.summary(trace)
+    return SimResult(summary=summary, trace=trace, legs=loop.legs, origin=loop.origin,
+                     notes=list(loop.sequencer.notes))
+
+
+class _ClosedLoop:
+    """One simulated flight: the mission's legs, the sequencer and the law, what the law is given,
+    the true airframe and, with ``turn_loop``, the companion's turn-rate loop."""
+
+    def __init__(self, mission: Mission, config: Config, wind: Wind, *, airframe: ModelParams | None,
+                 noise: SensorNoise | None, turn_loop: bool) -> None:
+        self.config, self.wind = config, wind
+        self.mission = lab_mission(mission, config)
+        self.origin, start_point, plan = start_plan(self.mission, config)
+        self.legs = list(plan.legs)
+        self.state = start_aircraft_state(self.mission, self.legs, config)
+        self.sequencer, self.law = make_pilot(self.mission, self.origin, config, start_point, self.state.alt_m)
+        self.hold, self.record = wind_hold_of(self.law), WindRecord()
+        self.inputs = LawInputs(config.simulation.law_inputs, noise or SensorNoise(), config.simulation.sensor_seed)
+        self.params = airframe or model_params(config)
+        self.banker = BankOutput(config) if turn_loop else None
+        self._complete_at: float | None = None
+
+    def fly(self) -> list[tuple]:
+        """Step until complete and settled, the fixed duration, or the time limit: one trace row
+        (``TRACE_FIELDS`` but ``path_m``) per step."""
+        sim = self.config.simulation
+        dt = sim.dt_s
+        limit_s = self.mission.duration_s or sim.max_time_s
+        rows: list[tuple] = []
+        steps = math.ceil(limit_s / dt - 1e-9)
+        for k in range(steps + 1):
+            t = k * dt
+            measured, leg, g = self._tick(t, rows)
+            if k == steps:
+                break
+            if (self.mission.duration_s is None and self._complete_at is not None
+                    and t - self._complete_at >= sim.settle_time_s):
+                break
+            bank = None if self.banker is None else self.banker.bank_rad(t, measured, self.state.bank_rad,
+                                                                          g.yaw_rate_rad_s)
+            command = Command(turn_rate_rad_s=g.yaw_rate_rad_s, bank_rad=bank, alt_m=leg.alt_m,
+                              airspeed_m_s=leg.speed_m_s or self.config.model.cruise_airspeed_m_s)
+            self.state = step(self.state, command, self.params, self.wind, dt)
+        return rows
+
+    def _tick(self, t: float, rows: list[tuple]) -> tuple[Measured, Leg, Guidance]:
+        """Measure, sequence and guide at time ``t`` [s]; the step's trace row into ``rows``."""
+        state, wind = self.state, self.wind
         position = PointNE(north_m=state.north_m, east_m=state.east_m)
-        measured, wind_estimate = inputs.read(t, state, wind)
+        measured, wind_estimate = self.inputs.read(t, state, wind)
         ground_speed, course = measured.ground_speed_m_s, measured.course_rad
-        record.observe(t, wind_estimate, measured.airspeed_m_s)
-        leg = sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
-        if sequencer.finished and complete_at is None:
-            complete_at = t
+        self.record.observe(t, wind_estimate, measured.airspeed_m_s)
+        leg = self.sequencer.update(position, state.alt_m, t, ground_speed, wind_m_s=wind_estimate, course_rad=course)
+        if self.sequencer.finished and self._complete_at is None:
+            self._complete_at = t
         nav = NavState(position=position, course_rad=course, ground_speed_m_s=ground_speed,
                        heading_rad=measured.heading_rad, airspeed_m_s=measured.airspeed_m_s, wind_m_s=wind_estimate,
                        roll_rad=state.bank_rad)
-        g = law(nav, leg, t)
+        g = self.law(nav, leg, t)
         west = wind_estimate or (math.nan, math.nan)
         rows.append((t, state.north_m, state.east_m, state.alt_m, state.course_rad(wind), state.ground_speed_m_s(wind),
                      g.yaw_rate_rad_s, g.lateral_accel_m_s2, g.xtrack_m, g.along_track_m, leg.index,
-                     leg.item_seq, g.vtp.north_m, g.vtp.east_m, float(hold is not None and hold.holding),
+                     leg.item_seq, g.vtp.north_m, g.vtp.east_m, float(self.hold is not None and self.hold.holding),
                      west[0], west[1]))
-        if k == steps:
-            break
-        if mission.duration_s is None and complete_at is not None and t - complete_at >= settle_s:
-            break
-        bank = None if banker is None else banker.bank_rad(t, measured, state.bank_rad, g.yaw_rate_rad_s)
-        command = Command(turn_rate_rad_s=g.yaw_rate_rad_s, bank_rad=bank, alt_m=leg.alt_m,
-                          airspeed_m_s=leg.speed_m_s or cruise)
-        state = step(state, command, params, wind, dt)
+        return measured, leg, g
+
+    def summary(self, trace: dict[str, np.ndarray]) -> dict:
+        """The flight's summary (DESIGN.md keys) from its trace."""
+        sequencer, wind, banker = self.sequencer, self.wind, self.banker
+        metrics = tracking_summary(trace["xtrack_m"], trace["path_m"])
+        summary = {
+            "completed": sequencer.complete,
+            "legs_total": len(self.legs),
+            "legs_completed": sequencer.legs_completed,
+            "flight_time_s": round(float(trace["time_s"][-1]), 6),
+            **{k: v for k, v in metrics.items() if k != "capture_step"},
+            "capture_time_s": (None if metrics["capture_step"] is None
+                               else float(trace["time_s"][metrics["capture_step"]])),
+            "waypoints_reached": list(sequencer.reached),
+            "waypoints_missed": list(sequencer.missed),
+            "jump_capped": sequencer.capped,
+            "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * self.config.simulation.dt_s),
+            "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
+            **self.record.summary(self.hold),
+            "wind_estimate_error_rms_m_s": _wind_error_rms(trace, wind),
+            **self.inputs.summary(),
+            "turn_trim": None if banker is None else round(banker.loop.trim, 6),
+            "law": self.config.guidance.law,
+            "notes": list(sequencer.notes),
+        }
+        if (plan := airframe_plan_of(self.law)) is not None:
+            summary["airframe"] = plan.estimator.summary()
+        return summary
+
+
+def _trace(rows: list[tuple], legs: list[Leg]) -> dict[str, np.ndarray]:
+    """The rows as one array per ``TRACE_FIELDS`` name, with ``path_m``: the distance to the
+    planned legs' shapes [m]."""
     columns = list(zip(*rows))
     trace = {name: np.asarray(col, dtype=float) for name, col in zip(TRACE_FIELDS, columns)}
-    shapes = planned_shapes(legs)
-    trace["path_m"] = distance_to_path(trace["north_m"], trace["east_m"], shapes)
-    metrics = tracking_summary(trace["xtrack_m"], trace["path_m"])
-    summary = {
-        "completed": sequencer.complete,
-        "legs_total": len(legs),
-        "legs_completed": sequencer.legs_completed,
-        "flight_time_s": round(float(trace["time_s"][-1]), 6),
-        **{k: v for k, v in metrics.items() if k != "capture_step"},
-        "capture_time_s": (None if metrics["capture_step"] is None
-                           else float(trace["time_s"][metrics["capture_step"]])),
-        "waypoints_reached": list(sequencer.reached),
-        "waypoints_missed": list(sequencer.missed),
-        "jump_capped": sequencer.capped,
-        "effort": float(np.sum(trace["lateral_accel_m_s2"] ** 2) * dt),
-        "wind": {"north_m_s": wind.north_m_s, "east_m_s": wind.east_m_s},
-        **record.summary(hold),
-        "wind_estimate_error_rms_m_s": _wind_error_rms(trace, wind),
-        **inputs.summary(),
-        "turn_trim": None if banker is None else round(banker.loop.trim, 6),
-        "law": config.guidance.law,
-        "notes": list(sequencer.notes),
-    }
-    if (plan := airframe_plan_of(law)) is not None:
-        summary["airframe"] = plan.estimator.summary()
-    return SimResult(summary=summary, trace=trace, legs=legs, origin=origin, notes=list(sequencer.notes))
+    trace["path_m"] = distance_to_path(trace["north_m"], trace["east_m"], planned_shapes(legs))
+    return trace
 
 
 def _wind_error_rms(trace: dict[str, np.ndarray], wind: Wind) -> float | None:

@@ -4,7 +4,8 @@ A turn at lateral acceleration a from airspeed V is a circle of radius V^2 / a i
 with the wind estimate over the ground; flown until the ground course is the next line's, its
 excursion is the farthest it strays from the path (the line before the corner and the line after).
 ``turn_side`` picks the side of a reversal by it (carrot_mav.core.pilot), ``turn_excursion_m`` is
-what carrot_mav.core.switching compares when choosing where to turn a corner too sharp to fillet.
+what carrot_mav.core.corner_turns compares (for the line rule of carrot_mav.core.switching) when
+choosing where to turn a corner too sharp to fillet.
 Pure: no clock, no I/O.
 """
 

@@ -1,6 +1,7 @@
 """The compiled sweep kernel (numba, the optional ``fast`` extra) flies what the numpy engine
 (the reference) flies: the same path RMS to 1e-9, the same legs and verdicts, the same
-trajectories, on several missions, winds, law options and airframes. Skipped without numba."""
+trajectories, on several missions, winds, law options and airframes, the law fed the measured and
+estimated values (the default) or the truth. Skipped without numba."""
 
 import math
 from dataclasses import replace
@@ -26,7 +27,7 @@ SETS = [
 WINDS = [Wind(), Wind.from_meteo(6.0, math.radians(200.0)), Wind.from_meteo(10.0, math.radians(75.0))]
 MISSIONS = ["bench/corner_150.yaml", "bench/orbit_outside.yaml", "holdout/do_jump.yaml", "holdout/rtl.yaml",
             "holdout2/loiter_between.yaml", "holdout2/mixed_speeds.yaml", "paper/fig3.yaml"]  # fig3: a fixed duration
-SAME = ("completed", "legs_completed", "legs_total", "flight_time_s", "capture_time_s")
+SAME = ("completed", "legs_completed", "legs_total", "flight_time_s", "capture_time_s", "wind_hold_at_s")
 CLOSE = ("path_rms_m", "path_max_m", "xtrack_rms_m", "xtrack_max_m", "effort")
 
 
@@ -48,9 +49,11 @@ def assert_engines_agree(numpy_run, numba_run):
     assert np.nanmax(gap) < 1e-6
 
 
+@pytest.mark.parametrize("law_inputs", ["estimated", "truth"])
 @pytest.mark.parametrize("mission_name", MISSIONS)
-def test_the_numba_kernel_flies_every_lane_as_the_numpy_engine_does(mission_name):
-    mission, config = load_mission(ROOT / "missions" / mission_name), load_config()
+def test_the_numba_kernel_flies_every_lane_as_the_numpy_engine_does(mission_name, law_inputs):
+    mission = load_mission(ROOT / "missions" / mission_name)
+    config = load_config(None, {"simulation": {"law_inputs": law_inputs}})
     lanes = airframe_lanes(config, lanes_from(config, SETS, WINDS))
     numpy_run = run_lanes(mission, config, lanes, record=True)
     numba_run = run_lanes(mission, config, lanes, record=True, engine="numba", workers=2)
@@ -58,8 +61,10 @@ def test_the_numba_kernel_flies_every_lane_as_the_numpy_engine_does(mission_name
     assert numpy_run.metrics["legs_completed"].min() > 0  # the lanes really flew the mission
 
 
-def test_the_kernel_agrees_with_the_calm_anticipation_rule_and_no_lead():
-    overrides = {"sequencer": {"anticipation_wind": False, "anticipation_lead_s": 0.0}}
+@pytest.mark.parametrize("law_inputs", ["estimated", "truth"])
+def test_the_kernel_agrees_with_the_calm_anticipation_rule_and_no_lead(law_inputs):
+    overrides = {"sequencer": {"anticipation_wind": False, "anticipation_lead_s": 0.0},
+                 "simulation": {"law_inputs": law_inputs}}
     mission, config = load_mission(ROOT / "missions/bench/lawnmower.yaml"), load_config(None, overrides)
     lanes = lanes_from(config, SETS[:2], WINDS)
     assert_engines_agree(run_lanes(mission, config, lanes, record=True),

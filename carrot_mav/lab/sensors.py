@@ -108,6 +108,21 @@ class Sensors:
         self._next += 1
         return row
 
+    def white_rows(self, count: int) -> np.ndarray:
+        """The next ``count`` white-noise rows (count x 4 standard normals: ground north, ground
+        east, airspeed, heading), the very rows the next ``count`` calls of ``measure`` would use."""
+        out = np.empty((count, 4))
+        filled = 0
+        while filled < count:
+            if self._next >= len(self._block):
+                self._block = self._rng.standard_normal((_BLOCK, 4))
+                self._next = 0
+            take = min(count - filled, len(self._block) - self._next)
+            out[filled:filled + take] = self._block[self._next:self._next + take]
+            self._next += take
+            filled += take
+        return out
+
     def measure(self, state: AircraftState, wind: Wind) -> Measured:
         """What the companion would read now, for the model's ``state`` in ``wind``."""
         n = self.noise

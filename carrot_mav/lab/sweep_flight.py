@@ -17,8 +17,10 @@ from carrot_mav.core.metrics import planned_shapes
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.strong_wind import ENTER_RATIO as HOLD_RATIO
 from carrot_mav.files.config import Config
+from carrot_mav.lab.sensors import SensorNoise
 from carrot_mav.lab.simulate import lab_mission, model_params, start_aircraft_state, start_plan
 from carrot_mav.lab.sweep_lanes import Lane, LaneState, LegTable, gain_arrays
+from carrot_mav.lab.sweep_sensors import LaneSensors, start_law_inputs
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -36,7 +38,8 @@ class SweepResult:
 
 @dataclass(frozen=True, kw_only=True)
 class Flight:
-    """What every lane of one mission shares: the legs, the start state, the time steps."""
+    """What every lane of one mission shares: the legs, the start state, the time steps and
+    the sensor stream (None: the law is fed the truth, ``simulation.law_inputs: truth``)."""
 
     mission: Mission
     legs: list
@@ -49,11 +52,14 @@ class Flight:
     settle_s: float
     fixed_duration: bool
     expected_steps: float
+    sensors: LaneSensors | None = None
 
 
-def prepare_flight(mission: Mission, config: Config, lanes: Sequence[Lane]) -> Flight:
+def prepare_flight(mission: Mission, config: Config, lanes: Sequence[Lane],
+                   noise: SensorNoise | None = None) -> Flight:
     """The shared part of a sweep of ``mission`` (the lab's end of mission), checked: a finite
-    plan and no lane in a wind the carrot law would hold against."""
+    plan and no lane in a wind the carrot law would hold against. ``noise``: the sensors' noise
+    model when ``simulation.law_inputs`` is ``estimated`` (default ``SensorNoise()``, as simulate)."""
     mission = lab_mission(mission, config)
     _, _, plan = start_plan(mission, config)
     if not plan.finite:
@@ -65,17 +71,22 @@ def prepare_flight(mission: Mission, config: Config, lanes: Sequence[Lane]) -> F
     _refuse_strong_wind(lanes, legs, s0.airspeed_m_s if given else None, cruise)
     dt = config.simulation.dt_s
     steps = math.ceil((mission.duration_s or config.simulation.max_time_s) / dt - 1e-9)
+    sim = config.simulation
+    sensors = (LaneSensors(noise or SensorNoise(), sim.sensor_seed, steps) if sim.law_inputs == "estimated"
+               else None)
     return Flight(mission=mission, legs=legs, table=LegTable(legs, config.sequencer_settings),
                   shapes=planned_shapes(legs), s0=s0, start_airspeed_given=given, dt=dt, steps=steps,
                   settle_s=config.simulation.settle_time_s, fixed_duration=mission.duration_s is not None,
-                  expected_steps=min(steps, max(1.0, _expected_s(legs, config) / dt)))
+                  expected_steps=min(steps, max(1.0, _expected_s(legs, config) / dt)), sensors=sensors)
 
 
 def start_state(flight: Flight, config: Config, lanes: Sequence[Lane]) -> LaneState:
-    """Every lane's state before the first step."""
-    return LaneState.start(flight.s0, len(lanes), lanes, gain_arrays(lanes), flight.table, config.sequencer_settings,
-                           model_params(config), config.model.cruise_airspeed_m_s, flight.dt,
-                           start_airspeed_given=flight.start_airspeed_given)
+    """Every lane's state before the first step, with its law inputs (``flight.sensors``)."""
+    st = LaneState.start(flight.s0, len(lanes), lanes, gain_arrays(lanes), flight.table, config.sequencer_settings,
+                         model_params(config), config.model.cruise_airspeed_m_s, flight.dt,
+                         start_airspeed_given=flight.start_airspeed_given)
+    start_law_inputs(st, flight.sensors)
+    return st
 
 
 def _refuse_strong_wind(lanes: Sequence[Lane], legs, start_airspeed_m_s: float | None, cruise_m_s: float) -> None:

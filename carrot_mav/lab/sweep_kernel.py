@@ -30,21 +30,32 @@ kernel keeps NaN as its "not yet" marker. About 20 % more lane-steps per CPU sec
 
 STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", "vn", "ve", "ch", "sh", "leg",
          "pend", "missed", "leg_start", "orbit_phi", "turned", "complete", "complete_at", "capture_time", "captured",
-         "x_sum2", "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps")
+         "x_sum2", "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps",
+         "m_gs", "m_vn", "m_ve", "m_heading", "m_ch", "m_sh", "m_airspeed", "est_n", "est_e", "hold_n", "hold_e",
+         "hold_air", "hold_at")
+"""The lane state's columns; ``m_*``: this step's measurements, ``est_*``: the wind estimate,
+``hold_*``: the strong-wind hold's filters (law inputs ``estimated``, carrot_mav.lab.sweep_sensors)."""
 LANE = ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad", "intercept_limit_rad",
         "min_ground_speed_m_s", "limit", "curvature_feedforward", "orbit_tangent", "wind_rate_correction",
         "reversal_upwind", "ta", "oe", "la", "wn", "we", "m_bank_limit", "m_bank_tau", "m_bank_lag",
-        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k", "cos_icpt", "sin_icpt")
+        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k", "cos_icpt", "sin_icpt", "accel")
 LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "c_n", "c_e", "radius", "dir",
-       "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing")
+       "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing",
+       "next_theta", "turn_tan_full")
 (NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, VN, VE, CH, SH, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI,
  TURNED, COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
- EFFORT, LAST_T, LANE_STEPS) = range(len(STATE))
+ EFFORT, LAST_T, LANE_STEPS, M_GS, M_VN, M_VE, M_HEADING, M_CH, M_SH, M_AIRSPEED, EST_N, EST_E, HOLD_N, HOLD_E,
+ HOLD_AIR, HOLD_AT) = range(len(STATE))
 (LOOK_M, LOOK_T, K1, K2, ORB_LAM, ICPT, MIN_GS, LIMIT, CFF, TANGENT, WRC, REV, TA, OE, LA, WN, WE,
  M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K, COS_ICPT,
- SIN_ICPT) = range(len(LANE))
+ SIN_ICPT, ACCEL) = range(len(LANE))
 (IS_LINE, A_N, A_E, B_N, B_E, LENGTH, THETA, COS, SIN, C_N, C_E, RADIUS, DIR, ACC, L_ALT, SPEED, EXIT,
- EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING) = range(len(LEG))
+ EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING, NEXT_THETA, TURN_TAN_FULL) = range(len(LEG))
+TRUTH_VIEW = (GS, VN, VE, HEADING, CH, SH, AIRSPEED)
+MEASURED_VIEW = (M_GS, M_VN, M_VE, M_HEADING, M_CH, M_SH, M_AIRSPEED)
+"""The columns the law and the sequencer read (ground speed, ground velocity, heading, its cosine
+and sine, airspeed): the model's own (``truth``) or this step's measurements (``estimated``)."""
+C_GS, C_VN, C_VE, C_HEADING, C_CH, C_SH, C_AIRSPEED = range(7)
 TURNS, TIME, ALTITUDE, NEVER = 1.0, 2.0, 3.0, 4.0  # sweep_lanes.EXIT_CODES
 PI, TWO_PI, HALF_PI = math.pi, 2.0 * math.pi, 0.5 * math.pi
 
@@ -87,28 +98,57 @@ def _ground(S, P, i):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _course(S, i):
-    return S[i, HEADING] if S[i, GS] < 1e-9 else math.atan2(S[i, VE], S[i, VN])
+def _course(S, i, view):
+    """The course the law sees (the columns ``view``: TRUTH_VIEW or MEASURED_VIEW)."""
+    return S[i, view[C_HEADING]] if S[i, view[C_GS]] < 1e-9 else math.atan2(S[i, view[C_VE]], S[i, view[C_VN]])
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _seq_speed(S, P, i, legs, g):
-    if S[i, GS] != 0.0:
-        return S[i, GS]
+def _seq_speed(S, P, i, legs, g, view):
+    if S[i, view[C_GS]] != 0.0:
+        return S[i, view[C_GS]]
     return legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
 
 
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _wind_turn(P, i, legs, g, wn, we):
+    """sweep_lanes.wind_anticipation for one lane in the wind ``wn``, ``we`` [m/s]; NaN = the calm rule."""
+    c1, c2 = legs[g, THETA], legs[g, NEXT_THETA]
+    va = legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
+    turn = _wrap(c2 - c1)
+    det = math.sin(turn)
+    s1, k1, s2, k2 = math.sin(c1), math.cos(c1), math.sin(c2), math.cos(c2)
+    cross1, cross2 = -wn * s1 + we * k1, -wn * s2 + we * k2
+    if not (legs[g, TURN_TAN] > 0 and abs(det) >= 1e-3 and max(abs(cross1), abs(cross2)) < 0.95 * va):
+        return np.nan
+    side = 1.0 if turn >= 0.0 else -1.0
+    psi1 = c1 - math.asin(min(max(cross1 / va, -1.0), 1.0))
+    psi2 = c2 - math.asin(min(max(cross2 / va, -1.0), 1.0))
+    dpsi = (side * (psi2 - psi1)) % TWO_PI
+    accel = P[i, ACCEL]
+    radius, duration = va * va / accel, dpsi * va / accel
+    psi_end = psi1 + side * dpsi
+    d_n = side * radius * (math.sin(psi_end) - math.sin(psi1)) + wn * duration
+    d_e = side * radius * (math.cos(psi1) - math.cos(psi_end)) + we * duration
+    along = max((d_n * s2 - d_e * k2) / det, 0.0)
+    return along * legs[g, TURN_TAN] / legs[g, TURN_TAN_FULL]
+
+
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _line_done(S, P, i, legs, g, wind, lead_s):
+def _line_done(S, P, i, legs, g, wind, lead_s, view, est_wind):
+    """``wind``: the lane's anticipation in its own wind (NaN: the calm rule); with ``est_wind``
+    computed here from the wind estimate instead, only where it can end the leg (within the cap)."""
     to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
     done = _norm(to_n, to_e) <= legs[g, ACC] or legs[g, LENGTH] < 1e-6
-    speed = _seq_speed(S, P, i, legs, g)
+    speed = _seq_speed(S, P, i, legs, g, view)
     rho = speed * speed * P[i, RHO_K]
     if P[i, OE] != 0.0 and legs[g, ENTRY] != 0.0:
         done = done or _norm(S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]) <= legs[g, ENTRY_R] + rho
     remaining = to_n * legs[g, COS] + to_e * legs[g, SIN]
     anticipation = 0.0
-    if P[i, TA] != 0.0 and legs[g, TURN_TAN] > 0:
+    if P[i, TA] != 0.0 and legs[g, TURN_TAN] > 0 and remaining <= legs[g, CAP]:
+        if est_wind:
+            wind = _wind_turn(P, i, legs, g, S[i, EST_N], S[i, EST_E])
         anticipation = rho * legs[g, TURN_TAN] if math.isnan(wind) else wind
         if lead_s > 0.0:
             anticipation = lead_s * speed + anticipation
@@ -117,7 +157,7 @@ def _line_done(S, P, i, legs, g, wind, lead_s):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _orbit_done(S, P, i, legs, g, t, alt_tol):
+def _orbit_done(S, P, i, legs, g, t, alt_tol, view):
     phi = math.atan2(S[i, EAST] - legs[g, C_E], S[i, NORTH] - legs[g, C_N])
     if not math.isnan(S[i, ORBIT_PHI]):
         S[i, TURNED] = S[i, TURNED] + legs[g, DIR] * _wrap(phi - S[i, ORBIT_PHI])
@@ -127,7 +167,7 @@ def _orbit_done(S, P, i, legs, g, t, alt_tol):
            or (kind == ALTITUDE and abs(S[i, ALT] - value) <= alt_tol))
     if not met or P[i, LA] == 0.0 or math.isnan(legs[g, EXIT_BEARING]):
         return met
-    speed = _seq_speed(S, P, i, legs, g)
+    speed = _seq_speed(S, P, i, legs, g, view)
     rho = speed * speed * P[i, RHO_K]
     ahead = _wrap(legs[g, DIR] * (legs[g, EXIT_BEARING] - phi))
     ahead_max = min(rho / max(legs[g, RADIUS], 1e-9), HALF_PI)
@@ -135,11 +175,11 @@ def _orbit_done(S, P, i, legs, g, t, alt_tol):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _judge(S, P, i, legs, g, last):
+def _judge(S, P, i, legs, g, last, view):
     closing = S[i, PEND] >= 0
     if closing:
         S[i, MISSED] += 1.0
-    speed = _seq_speed(S, P, i, legs, g)
+    speed = _seq_speed(S, P, i, legs, g, view)
     reach = legs[g, ENTRY_R] + max(_half(legs[g, ACC]), speed * speed * P[i, RHO_K]) if legs[g, ENTRY] != 0.0 else 0.0
     to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
     o_n, o_e = legs[g, C_N] - S[i, NORTH], legs[g, C_E] - S[i, EAST]
@@ -158,8 +198,8 @@ def _judge(S, P, i, legs, g, last):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _sequence(S, P, i, legs, W, t, alt_tol, lead_s):
-    """sweep_sequencing.sequence_lanes for one lane."""
+def _sequence(S, P, i, legs, W, t, alt_tol, lead_s, view, est_wind):
+    """sweep_sequencing.sequence_lanes for one lane, on the law's inputs (the columns ``view``)."""
     n = legs.shape[0]
     if S[i, PEND] >= 0:
         q = int(S[i, PEND])
@@ -172,11 +212,11 @@ def _sequence(S, P, i, legs, W, t, alt_tol, lead_s):
         if legs[g, EXIT] == NEVER:
             break
         if legs[g, IS_LINE] != 0.0:
-            done = _line_done(S, P, i, legs, g, W[i, g], lead_s)
+            done = _line_done(S, P, i, legs, g, W[i, g], lead_s, view, est_wind)
         else:
-            done = _orbit_done(S, P, i, legs, g, t, alt_tol)
+            done = _orbit_done(S, P, i, legs, g, t, alt_tol, view)
         if not done:
             break
-        _judge(S, P, i, legs, g, legs[min(g + 1, n - 1), EXIT] == NEVER)
+        _judge(S, P, i, legs, g, legs[min(g + 1, n - 1), EXIT] == NEVER, view)
         S[i, LEGNO], S[i, LEG_START], S[i, ORBIT_PHI], S[i, TURNED] = g + 1.0, np.nan, np.nan, 0.0
     S[i, COMPLETE] = 1.0 if int(S[i, LEGNO]) == n - 1 else 0.0

@@ -22,8 +22,15 @@ from carrot_mav.lab.sweep_kernel import (
     B_E,
     B_N,
     BANK,
+    C_AIRSPEED,
+    C_CH,
     C_E,
+    C_GS,
+    C_HEADING,
     C_N,
+    C_SH,
+    C_VE,
+    C_VN,
     CAPTURE_TIME,
     CAPTURED,
     CFF,
@@ -36,9 +43,10 @@ from carrot_mav.lab.sweep_kernel import (
     DIR,
     EAST,
     EFFORT,
+    EST_E,
+    EST_N,
     FASTMATH,
     FINAL_E,
-    GS,
     HEADING,
     ICPT,
     IS_LINE,
@@ -89,6 +97,7 @@ from carrot_mav.lab.sweep_kernel import (
     _sequence,
     _wrap,
 )
+from carrot_mav.lab.sweep_kernel_sensors import _measure
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -110,7 +119,7 @@ def _line_law(S, P, i, legs, g, psi, speed):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _line_error(S, P, i, legs, g, fast, speed):
+def _line_error(S, P, i, legs, g, fast, speed, view):
     """(course error, cross-track) on a line leg of some length: the angle from the direction
     of motion to the (capped) direction to the carrot, both in the leg's frame, one atan2 for
     the two bearings and their difference of ``_line_law`` (equal to rounding)."""
@@ -118,7 +127,10 @@ def _line_error(S, P, i, legs, g, fast, speed):
     c, sn = legs[g, COS], legs[g, SIN]
     e = -d_n * sn + d_e * c
     delta = max(P[i, LOOK_M], P[i, LOOK_T] * speed)  # the carrot: delta along, -e across
-    m_n, m_e = (S[i, VN], S[i, VE]) if fast and S[i, GS] >= 1e-9 else (S[i, CH], S[i, SH])
+    if fast and S[i, view[C_GS]] >= 1e-9:
+        m_n, m_e = S[i, view[C_VN]], S[i, view[C_VE]]
+    else:
+        m_n, m_e = S[i, view[C_CH]], S[i, view[C_SH]]
     v_along, v_across = m_n * c + m_e * sn, -m_n * sn + m_e * c
     to_along, to_across = delta, -e
     if P[i, ICPT] < PI and abs(e) * P[i, COS_ICPT] > delta * P[i, SIN_ICPT]:  # beyond the intercept cap
@@ -154,24 +166,27 @@ def _orbit_law(S, P, i, legs, g, psi, speed):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _guide(S, P, i, legs, g):
-    """(u, rate, cross-track) of the carrot law."""
-    fast = S[i, GS] >= P[i, MIN_GS]
-    speed = S[i, GS] if fast else max(max(S[i, AIRSPEED], S[i, GS]), 0.0)
+def _guide(S, P, i, legs, g, view, est):
+    """(u, rate, cross-track) of the carrot law on the law's inputs (the columns ``view``; ``est``:
+    the reversal's wind is the estimate, else the truth's)."""
+    gs, airspeed = S[i, view[C_GS]], S[i, view[C_AIRSPEED]]
+    fast = gs >= P[i, MIN_GS]
+    speed = gs if fast else max(max(airspeed, gs), 0.0)
     ff = 0.0
     if legs[g, IS_LINE] != 0.0 and legs[g, LENGTH] >= 1e-6:
-        error, e = _line_error(S, P, i, legs, g, fast, speed)
+        error, e = _line_error(S, P, i, legs, g, fast, speed, view)
     else:
-        psi = _course(S, i) if fast else S[i, HEADING]
+        psi = _course(S, i, view) if fast else S[i, view[C_HEADING]]
         if legs[g, IS_LINE] != 0.0:
             psi_d, e = _line_law(S, P, i, legs, g, psi, speed)
         else:
             psi_d, e, ff = _orbit_law(S, P, i, legs, g, psi, speed)
         error = _wrap(psi_d - psi)
     if P[i, REV] != 0.0 and abs(error) > UPWIND_ERROR_RAD:
-        psi_d = (_course(S, i) if fast else S[i, HEADING]) + error  # the desired course
-        wind_n = S[i, VN] - S[i, AIRSPEED] * S[i, CH]  # gs cos(course) - airspeed cos(heading)
-        wind_e = S[i, VE] - S[i, AIRSPEED] * S[i, SH]
+        psi_d = (_course(S, i, view) if fast else S[i, view[C_HEADING]]) + error  # the desired course
+        wind_n, wind_e = S[i, EST_N], S[i, EST_E]
+        if not est:  # gs cos(course) - airspeed cos(heading)
+            wind_n, wind_e = S[i, VN] - S[i, AIRSPEED] * S[i, CH], S[i, VE] - S[i, AIRSPEED] * S[i, SH]
         cross = -wind_n * math.sin(psi_d) + wind_e * math.cos(psi_d)
         if cross < -REVERSAL_MIN_CROSSWIND_M_S and error > 0.0:
             error = error - TWO_PI
@@ -181,8 +196,9 @@ def _guide(S, P, i, legs, g):
     u = min(max(u, -P[i, LIMIT]), P[i, LIMIT])
     if P[i, WRC] != 0.0 and fast:
         # cos(course - heading) from the ground velocity and the heading's cosine and sine
-        crab_cos = 1.0 if S[i, GS] < 1e-9 else (S[i, VN] * S[i, CH] + S[i, VE] * S[i, SH]) / S[i, GS]
-        rate = u / (max(S[i, AIRSPEED], 1.0) * max(crab_cos, 0.5))
+        v_n, v_e = S[i, view[C_VN]], S[i, view[C_VE]]
+        crab_cos = 1.0 if gs < 1e-9 else (v_n * S[i, view[C_CH]] + v_e * S[i, view[C_SH]]) / gs
+        rate = u / (max(airspeed, 1.0) * max(crab_cos, 0.5))
     else:
         rate = u / max(speed, 1.0)
     return u, rate, e
@@ -265,15 +281,18 @@ def _record(S, i, t, u, e, dt, dist):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg):
+def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg, z, nz, view):
     """Step ``k`` of one lane (the numpy engine's loop body); False once the lane has stopped."""
     dt, steps, settle_s, fixed, alt_tol, lead_s = cfg[0], int(cfg[1]), cfg[2], cfg[3] != 0.0, cfg[4], cfg[5]
+    est, est_wind = cfg[7] != 0.0, cfg[8] != 0.0
     t = k * dt
-    _sequence(S, P, i, legs, W, t, alt_tol, lead_s)
+    if est:
+        _measure(S, i, k, t, dt, z, nz)
+    _sequence(S, P, i, legs, W, t, alt_tol, lead_s, view, est_wind)
     if S[i, COMPLETE] != 0.0 and math.isnan(S[i, COMPLETE_AT]):
         S[i, COMPLETE_AT] = t
     g = int(S[i, LEGNO])
-    u, rate, e = _guide(S, P, i, legs, g)
+    u, rate, e = _guide(S, P, i, legs, g, view, est)
     _record(S, i, t, u, e, dt, _distance(S[i, NORTH], S[i, EAST], lines, circles))
     if rec.shape[1] > 1:
         column = i + int(cfg[6])
@@ -287,12 +306,15 @@ def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def fly_lanes(state, lanes, legs, wind, lines, circles, rec, cfg, workers):
+def fly_lanes(state, lanes, legs, wind, lines, circles, rec, cfg, workers, z, nz, view):
     """Every lane (rows of ``state`` and ``lanes``; ``wind``: lanes x legs anticipation, NaN =
-    the calm rule), each to its end in turn, lane i on thread i mod ``workers``."""
+    the calm rule), each to its end in turn, lane i on thread i mod ``workers``. Law inputs
+    ``estimated`` (``cfg[7]``): ``z``, the white-noise rows (one per step), ``nz``, the biases,
+    sigmas and filter constants (sweep_sensors.LaneSensors), ``view``: the columns the law reads
+    (sweep_kernel.TRUTH_VIEW or MEASURED_VIEW); ``cfg[8]``: anticipation from the wind estimate."""
     n = state.shape[0]
     for w in prange(workers):
         for i in range(w, n, workers):
             for k in range(int(cfg[1]) + 1):
-                if not _lane_step(state, lanes, i, legs, wind, lines, circles, rec, k, cfg):
+                if not _lane_step(state, lanes, i, legs, wind, lines, circles, rec, k, cfg, z, nz, view):
                     break

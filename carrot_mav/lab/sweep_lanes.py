@@ -179,7 +179,7 @@ class LaneState:
         st.final_e, st.effort, st.last_t = full(np.nan), full(0.0), full(0.0)
         st.lane_index = np.arange(n)
         if st.wind_turns:  # constant per (leg, lane): the lane's wind and the leg's airspeed
-            st.wind_table = np.array([_wind_anticipation(st, np.full(n, i)) for i in range(table.n)])
+            st.wind_table = np.array([wind_anticipation(st, np.full(n, i), st.wn, st.we) for i in range(table.n)])
         st.ground()
         return st
 
@@ -192,7 +192,8 @@ class LaneState:
 
     def summary(self) -> dict[str, np.ndarray]:
         """The summary metrics of every lane, as arrays of shape (lanes,) (DESIGN.md keys, plus
-        ``capture_time_s`` and ``effort``)."""
+        ``capture_time_s``, ``effort`` and ``wind_hold_at_s``: when the law would have begun its
+        strong-wind hold, NaN = never; carrot_mav.lab.sweep_sensors)."""
         endless = self.table.exit[self.leg] == EXIT_CODES["never"]
         with np.errstate(invalid="ignore", divide="ignore"):
             xr = np.where(self.x_count > 0, np.sqrt(self.x_sum2 / np.maximum(self.x_count, 1)), np.nan)
@@ -203,7 +204,8 @@ class LaneState:
                 "xtrack_rms_m": xr, "xtrack_max_m": np.where(self.x_count > 0, self.x_max, np.nan),
                 "final_xtrack_m": self.final_e.copy(), "path_rms_m": pr,
                 "path_max_m": np.where(self.p_count > 0, self.p_max, np.nan),
-                "capture_time_s": self.capture_time.copy(), "effort": self.effort.copy()}
+                "capture_time_s": self.capture_time.copy(), "effort": self.effort.copy(),
+                "wind_hold_at_s": self.hold_at.copy()}
 
 
 def _airframes(st: LaneState, lanes: Sequence[Lane], params: ModelParams, cruise: float, bank_limit_rad: float,
@@ -228,16 +230,17 @@ def _airframes(st: LaneState, lanes: Sequence[Lane], params: ModelParams, cruise
     st.accel = arr(GRAVITY_M_S2 * math.tan(b) for b in st.bank_limit_rad)
 
 
-def _wind_anticipation(st: LaneState, leg: np.ndarray) -> np.ndarray:
-    """sequencer.wind_turn_anticipation_m (capped as there) per lane; NaN = use the calm rule."""
+def wind_anticipation(st: LaneState, leg: np.ndarray, wn: np.ndarray, we: np.ndarray) -> np.ndarray:
+    """sequencer.wind_turn_anticipation_m (capped as there) per lane, in the wind ``wn``, ``we``
+    [m/s] (the lane's own, or the law's estimate); NaN = use the calm rule."""
     tb = st.table
     c1, c2 = tb.theta[leg], tb.next_theta[leg]
     va = np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise)
     accel = st.accel
     turn = wrap_pi_array(c2 - c1)
     det = np.sin(turn)
-    cross1 = -st.wn * np.sin(c1) + st.we * np.cos(c1)
-    cross2 = -st.wn * np.sin(c2) + st.we * np.cos(c2)
+    cross1 = -wn * np.sin(c1) + we * np.cos(c1)
+    cross2 = -wn * np.sin(c2) + we * np.cos(c2)
     ok = (tb.turn_tan[leg] > 0) & (np.abs(det) >= 1e-3) & (np.maximum(np.abs(cross1), np.abs(cross2)) < 0.95 * va)
     side = np.where(turn >= 0.0, 1.0, -1.0)
     psi1 = c1 - np.arcsin(np.clip(cross1 / va, -1.0, 1.0))
@@ -246,8 +249,8 @@ def _wind_anticipation(st: LaneState, leg: np.ndarray) -> np.ndarray:
     radius = va * va / accel
     duration = dpsi * va / accel
     psi_end = psi1 + side * dpsi
-    d_n = side * radius * (np.sin(psi_end) - np.sin(psi1)) + st.wn * duration
-    d_e = side * radius * (np.cos(psi1) - np.cos(psi_end)) + st.we * duration
+    d_n = side * radius * (np.sin(psi_end) - np.sin(psi1)) + wn * duration
+    d_e = side * radius * (np.cos(psi1) - np.cos(psi_end)) + we * duration
     with np.errstate(divide="ignore", invalid="ignore"):
         along = np.maximum((d_n * np.sin(c2) - d_e * np.cos(c2)) / det, 0.0)
         along = along * tb.turn_tan[leg] / tb.turn_tan_full[leg]

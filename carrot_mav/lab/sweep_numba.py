@@ -14,6 +14,9 @@ import numpy as np
 from carrot_mav.core.shapes import Line
 from carrot_mav.files.config import Config
 
+_KERNEL_ONLY = ("gs", "course", "vn", "ve", "ch", "sh", "lane_steps", "m_gs", "m_vn", "m_ve", "m_heading", "m_ch",
+                "m_sh", "m_airspeed", "est_n", "est_e", "hold_n", "hold_e", "hold_air")
+"""State columns not read back into the numpy engine's lane arrays (``hold_at`` is)."""
 BATCH_LANES = 4096
 """Lanes per kernel call (per thread): the progress callback runs between calls."""
 
@@ -33,18 +36,23 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
     threads = max(1, min(workers, numba.config.NUMBA_NUM_THREADS))
     numba.set_num_threads(threads)
     st = start_state(flight, config, lanes)
-    st.ch, st.sh = np.cos(st.heading), np.sin(st.heading)
+    _kernel_columns(st)
     st.cos_icpt, st.sin_icpt = np.cos(st.g["intercept_limit_rad"]), np.sin(st.g["intercept_limit_rad"])
     state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG)
     wind = st.wind_table.T.copy() if st.wind_turns else np.full((st.n, st.table.n), np.nan)
     lines, circles = _shapes(flight.shapes)
-    cfg = np.array([flight.dt, flight.steps, flight.settle_s, float(flight.fixed_duration), st.alt_tol, st.lead_s, 0.0])
+    sensors = flight.sensors
+    est = sensors is not None
+    cfg = np.array([flight.dt, flight.steps, flight.settle_s, float(flight.fixed_duration), st.alt_tol, st.lead_s, 0.0,
+                    float(est), float(est and st.wind_turns)])
+    z, nz = (sensors.white, sensors.params()) if est else (np.zeros((1, 4)), np.zeros(10))
+    view = np.array(K.MEASURED_VIEW if est else K.TRUTH_VIEW, dtype=np.int64)
     rec = np.full((2, flight.steps + 1, st.n) if record else (2, 1, 1), np.nan)
     batch = BATCH_LANES * threads
     for lo in range(0, st.n, batch):
         hi = min(lo + batch, st.n)
         cfg[6] = lo if record else 0  # the batch's first column in ``rec``
-        fly_lanes(state[lo:hi], settings[lo:hi], legs, wind[lo:hi], lines, circles, rec, cfg, threads)
+        fly_lanes(state[lo:hi], settings[lo:hi], legs, wind[lo:hi], lines, circles, rec, cfg, threads, z, nz, view)
         if progress is not None:
             progress(min(hi / st.n, 0.99))
     _unpack(st, state, K)
@@ -55,6 +63,14 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
                        lane_steps=int(state[:, K.LANE_STEPS].sum()),
                        north_m=rec[0, :steps].copy() if record else None,
                        east_m=rec[1, :steps].copy() if record else None)
+
+
+def _kernel_columns(st) -> None:
+    """The lane arrays only the kernel keeps: the heading's cosine and sine, the intercept cap's,
+    the measurements and filters of the law inputs (filled at the first step)."""
+    st.ch, st.sh = np.cos(st.heading), np.sin(st.heading)
+    for name in _KERNEL_ONLY[7:]:
+        setattr(st, name, np.zeros(st.n))
 
 
 def _pack(st, names: Sequence[str]) -> np.ndarray:
@@ -94,7 +110,7 @@ def _unpack(st, state: np.ndarray, K) -> None:
     ints = {"leg", "pend", "missed", "x_count", "p_count"}
     bools = {"complete", "captured"}
     for j, name in enumerate(K.STATE):
-        if name in ("gs", "course", "vn", "ve", "ch", "sh", "lane_steps"):
+        if name in _KERNEL_ONLY:
             continue
         col = state[:, j]
         setattr(st, name, col.astype(int) if name in ints else col.astype(bool) if name in bools else col.copy())

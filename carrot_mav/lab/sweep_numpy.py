@@ -14,6 +14,7 @@ from carrot_mav.core.shapes import Line
 from carrot_mav.files.config import Config
 from carrot_mav.lab.sweep_flight import Flight, SweepResult, start_state
 from carrot_mav.lab.sweep_lanes import Lane, LaneState
+from carrot_mav.lab.sweep_sensors import read_lanes
 from carrot_mav.lab.sweep_sequencing import sequence_lanes
 from carrot_mav.lab.sweep_step import guide_lanes, step_lanes
 
@@ -28,6 +29,7 @@ def run_numpy(flight: Flight, config: Config, lanes: Sequence[Lane], record: boo
     for k in range(steps + 1):
         t = k * dt
         act = st.active
+        read_lanes(st, k, t)
         sequence_lanes(st, t)
         newly = act & st.complete & np.isnan(st.complete_at)
         st.complete_at[newly] = t

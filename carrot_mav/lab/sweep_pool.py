@@ -15,19 +15,20 @@ import numpy as np
 
 from carrot_mav.core.mission import Mission
 from carrot_mav.files.config import Config
+from carrot_mav.lab.sensors import SensorNoise
 from carrot_mav.lab.sweep_flight import SweepResult, prepare_flight
 from carrot_mav.lab.sweep_numpy import run_numpy
 
 
 def run_pool(mission: Mission, config: Config, lanes: Sequence, *, record: bool, block_steps: int, workers: int,
-             progress: Callable[[float], None] | None = None) -> SweepResult:
+             progress: Callable[[float], None] | None = None, noise: SensorNoise | None = None) -> SweepResult:
     """The numpy engine (carrot_mav.lab.sweep_numpy) on every share in its own process; one SweepResult."""
     workers = min(workers, len(lanes))
     shares = [list(lanes[w::workers]) for w in range(workers)]
     methods = multiprocessing.get_all_start_methods()
     context = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
     with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = [pool.submit(_fly_share, mission, config, share, record, block_steps) for share in shares]
+        futures = [pool.submit(_fly_share, mission, config, share, record, block_steps, noise) for share in shares]
         results = []
         for future in futures:
             results.append(future.result())
@@ -47,8 +48,9 @@ def run_pool(mission: Mission, config: Config, lanes: Sequence, *, record: bool,
                        lane_steps=sum(r.lane_steps for r in results), north_m=north, east_m=east)
 
 
-def _fly_share(mission: Mission, config: Config, lanes: list, record: bool, block_steps: int) -> SweepResult:
-    flight = prepare_flight(mission, config, lanes)
+def _fly_share(mission: Mission, config: Config, lanes: list, record: bool, block_steps: int,
+               noise: SensorNoise | None) -> SweepResult:
+    flight = prepare_flight(mission, config, lanes, noise)
     return run_numpy(flight, config, lanes, record, block_steps, None)
 
 

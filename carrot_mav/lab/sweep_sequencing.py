@@ -2,7 +2,8 @@
 sequencer) for every lane at once, the same exit rules (acceptance radius, the perpendicular,
 turn anticipation with or without wind and its cap, orbit entry, loiter turns, time, altitude
 and exit alignment) and the same verdict on each ended leg (carrot_mav.core.completion) on the
-lane arrays of carrot_mav.lab.sweep_lanes.
+lane arrays of carrot_mav.lab.sweep_lanes; the ground speed and the wind are the law's inputs
+(carrot_mav.lab.sweep_sensors: measured and estimated, or the truth).
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD
-from carrot_mav.lab.sweep_lanes import EXIT_CODES, LaneState
+from carrot_mav.lab.sweep_lanes import EXIT_CODES, LaneState, wind_anticipation
 
 
 def sequence_lanes(st: LaneState, t: float) -> None:
@@ -58,7 +59,7 @@ def _judge(st: LaneState, ending: np.ndarray, leg: np.ndarray) -> None:
     tb = st.table
     closing = ending & (st.pend >= 0)
     st.missed += closing
-    speed = np.where(st.gs != 0.0, st.gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
+    speed = np.where(st.l_gs != 0.0, st.l_gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
     reach = np.where(tb.entry[leg], tb.entry_r[leg] + np.maximum(finish_half_width_m(tb.acc[leg]),
                                                                  speed * speed * st.rho_k), 0.0)
     ok = finish_verdict(tb.b_n[leg] - st.north, tb.b_e[leg] - st.east, tb.cos[leg], tb.sin[leg], tb.cap[leg],
@@ -74,7 +75,7 @@ def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
     to_n, to_e = tb.b_n[leg] - st.north, tb.b_e[leg] - st.east
     done = np.hypot(to_n, to_e) <= tb.acc[leg]
     done |= tb.length[leg] < 1e-6
-    speed = np.where(st.gs != 0.0, st.gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
+    speed = np.where(st.l_gs != 0.0, st.l_gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
     rho = speed * speed * st.rho_k
     entry = st.oe & tb.entry[leg]
     if entry.any():
@@ -83,7 +84,8 @@ def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
     remaining = to_n * tb.cos[leg] + to_e * tb.sin[leg]
     anticipation = rho * tb.turn_tan[leg]
     if st.wind_turns:
-        wind = st.wind_table[leg, st.lane_index]
+        wind = (st.wind_table[leg, st.lane_index] if st.l_wn is None
+                else wind_anticipation(st, leg, st.l_wn, st.l_we))
         anticipation = np.where(np.isnan(wind), anticipation, wind)
     if st.lead_s > 0.0:
         anticipation = st.lead_s * speed + anticipation
@@ -107,7 +109,7 @@ def _orbit_done(st: LaneState, leg: np.ndarray, orbits: np.ndarray, t: float) ->
     align = st.la & ~np.isnan(bearing)
     if not (met & align).any():
         return met
-    speed = np.where(st.gs != 0.0, st.gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
+    speed = np.where(st.l_gs != 0.0, st.l_gs, np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise))
     rho = speed * speed * st.rho_k
     ahead = wrap_pi_array(tb.dir[leg] * (np.where(align, bearing, 0.0) - phi))
     ahead_max = np.minimum(rho / np.maximum(tb.radius[leg], 1e-9), 0.5 * math.pi)

@@ -1,6 +1,7 @@
 """One control step of the vectorised sweep for every lane: the carrot law (every option of
-``CarrotGains``, as carrot_mav.core.guidance) gives the turn rate, and the point-mass model
-(carrot_mav.core.model.step) moves the aircraft, on the lane arrays of
+``CarrotGains``, as carrot_mav.core.guidance) gives the turn rate from the law's inputs
+(carrot_mav.lab.sweep_sensors: measured and estimated, or the truth), and the point-mass model
+(carrot_mav.core.model.step) moves the aircraft on the truth, on the lane arrays of
 carrot_mav.lab.sweep_lanes.
 """
 
@@ -20,9 +21,9 @@ def guide_lanes(st: LaneState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The carrot law for every lane: (u, rate, cross-track)."""
     tb, g = st.table, st.g
     leg = st.leg
-    fast = st.gs >= g["min_ground_speed_m_s"]
-    psi = np.where(fast, st.course, st.heading)
-    speed = np.where(fast, st.gs, np.maximum(np.maximum(st.airspeed, st.gs), 0.0))
+    fast = st.l_gs >= g["min_ground_speed_m_s"]
+    psi = np.where(fast, st.l_course, st.l_heading)
+    speed = np.where(fast, st.l_gs, np.maximum(np.maximum(st.l_airspeed, st.l_gs), 0.0))
     psi_d, e, ff = np.empty(st.n), np.zeros(st.n), np.zeros(st.n)
     line = tb.is_line[leg]
     idx = np.flatnonzero(line)
@@ -34,15 +35,17 @@ def guide_lanes(st: LaneState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     error = wrap_pi_array(psi_d - psi)
     rev = g["reversal_upwind"] & (np.abs(error) > UPWIND_ERROR_RAD)
     if rev.any():  # guidance._upwind_turn: the crosswind across the desired course
-        wind_n = st.gs * np.cos(st.course) - st.airspeed * np.cos(st.heading)
-        wind_e = st.gs * np.sin(st.course) - st.airspeed * np.sin(st.heading)
+        wind_n, wind_e = st.l_wn, st.l_we  # the filtered estimate, else the truth's triangle
+        if wind_n is None:
+            wind_n = st.gs * np.cos(st.course) - st.airspeed * np.cos(st.heading)
+            wind_e = st.gs * np.sin(st.course) - st.airspeed * np.sin(st.heading)
         cross = -wind_n * np.sin(psi_d) + wind_e * np.cos(psi_d)
         error = np.where(rev & (cross < -REVERSAL_MIN_CROSSWIND_M_S) & (error > 0.0), error - math.tau, error)
         error = np.where(rev & (cross > REVERSAL_MIN_CROSSWIND_M_S) & (error < 0.0), error + math.tau, error)
     u = g["k1"] * error * speed - g["k2"] * e + ff
     u = np.minimum(np.maximum(u, -g["limit"]), g["limit"])
-    crab_cos = np.maximum(np.cos(st.course - st.heading), 0.5)
-    rate = np.where(g["wind_rate_correction"] & fast, u / (np.maximum(st.airspeed, 1.0) * crab_cos),
+    crab_cos = np.maximum(np.cos(st.l_course - st.l_heading), 0.5)
+    rate = np.where(g["wind_rate_correction"] & fast, u / (np.maximum(st.l_airspeed, 1.0) * crab_cos),
                     u / np.maximum(speed, 1.0))
     return u, rate, e
 

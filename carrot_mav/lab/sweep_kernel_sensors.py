@@ -1,0 +1,72 @@
+"""The compiled sweep kernel's law inputs (``simulation.law_inputs: estimated``): one lane's
+measurements, wind estimate and strong-wind hold filters at one step, as
+carrot_mav.lab.sweep_sensors.read_lanes computes them for every lane (the numpy reference).
+Imported only through carrot_mav.lab.sweep_numba, when numba is installed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from carrot_mav.lab.sweep_kernel import (
+    AIRSPEED,
+    EST_E,
+    EST_N,
+    FASTMATH,
+    HEADING,
+    HOLD_AIR,
+    HOLD_AT,
+    HOLD_E,
+    HOLD_N,
+    M_AIRSPEED,
+    M_CH,
+    M_GS,
+    M_HEADING,
+    M_SH,
+    M_VE,
+    M_VN,
+    VE,
+    VN,
+    _norm,
+    _wrap,
+)
+
+(AIR_BIAS, HEADING_BIAS, GV_SIGMA, AIR_SIGMA, HEADING_SIGMA, WIND_TAU, WIND_GAP, HOLD_TAU, HOLD_GAP,
+ HOLD_RATIO) = range(10)
+"""The entries of ``LaneSensors.params()`` (carrot_mav.lab.sweep_sensors)."""
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _measure(S, i, k, t, dt, z, nz):
+    """Step ``k`` at ``t`` [s] of lane ``i``: the measured ground velocity, airspeed and heading
+    (row ``k`` of the white noise ``z``, the biases and sigmas of ``nz``), the filtered wind
+    estimate (started at the first sample, k = 0) and the hold's filters and entry test."""
+    vn = S[i, VN] + nz[GV_SIGMA] * z[k, 0]
+    ve = S[i, VE] + nz[GV_SIGMA] * z[k, 1]
+    air = max(S[i, AIRSPEED] + nz[AIR_BIAS] + nz[AIR_SIGMA] * z[k, 2], 0.0)
+    heading = _wrap(S[i, HEADING] + nz[HEADING_BIAS] + nz[HEADING_SIGMA] * z[k, 3])
+    ch, sh = math.cos(heading), math.sin(heading)
+    S[i, M_VN], S[i, M_VE], S[i, M_GS] = vn, ve, _norm(vn, ve)
+    S[i, M_HEADING], S[i, M_CH], S[i, M_SH], S[i, M_AIRSPEED] = heading, ch, sh, air
+    raw_n, raw_e = vn - air * ch, ve - air * sh
+    gap = t - (k - 1) * dt
+    if k == 0 or not 0.0 <= gap <= nz[WIND_GAP]:
+        S[i, EST_N], S[i, EST_E] = raw_n, raw_e
+    else:
+        alpha = gap / (nz[WIND_TAU] + gap)
+        S[i, EST_N] = S[i, EST_N] + alpha * (raw_n - S[i, EST_N])
+        S[i, EST_E] = S[i, EST_E] + alpha * (raw_e - S[i, EST_E])
+    if k == 0 or not 0.0 <= gap <= nz[HOLD_GAP]:
+        S[i, HOLD_N], S[i, HOLD_E], S[i, HOLD_AIR] = S[i, EST_N], S[i, EST_E], air
+    else:
+        alpha = gap / (nz[HOLD_TAU] + gap)
+        S[i, HOLD_N] = S[i, HOLD_N] + alpha * (S[i, EST_N] - S[i, HOLD_N])
+        S[i, HOLD_E] = S[i, HOLD_E] + alpha * (S[i, EST_E] - S[i, HOLD_E])
+        step = min(max(gap, 0.0), nz[HOLD_GAP])
+        S[i, HOLD_AIR] = S[i, HOLD_AIR] + step / (nz[HOLD_TAU] + step) * (air - S[i, HOLD_AIR])
+    ratio = _norm(S[i, HOLD_N], S[i, HOLD_E]) / S[i, HOLD_AIR] if S[i, HOLD_AIR] > 0.0 else np.inf
+    if ratio >= nz[HOLD_RATIO] and math.isnan(S[i, HOLD_AT]):
+        S[i, HOLD_AT] = t

@@ -5,9 +5,15 @@ simulator (max |path RMS difference| over the lanes the scalar loop also flies) 
 kernel's with numpy. One JSON line on stdout, a table on stderr. The numba kernel is compiled
 (or loaded from its cache) before timing.
 
-Run: python bench/sweep_throughput.py [LANES]   (default 4096 lanes; rectangle, 4 winds)
+The law is fed ``--law-inputs`` (``simulation.law_inputs``): ``estimated`` (the default, as
+simulate and the sweep: noisy measurements and the estimated wind) or ``truth``; the scalar
+flights it is checked against are fed the same.
+
+Run: python bench/sweep_throughput.py [LANES] [--law-inputs estimated|truth]   (default 4096 lanes;
+rectangle, 4 winds)
 """
 
+import argparse
 import json
 import os
 import resource
@@ -29,13 +35,13 @@ MISSION = Path(__file__).resolve().parents[1] / "missions" / "bench" / "rectangl
 WINDS = [(0.0, 0.0), (5.0, 1.0), (8.0, 2.5), (10.0, 4.0)]  # (m/s, from rad)
 
 
-def scalar_flights(mission, k1_values, sets_n: int):
+def scalar_flights(mission, k1_values, sets_n: int, law_inputs: str):
     """The scalar simulator on the first and last gain set in every wind: {lane index: path RMS}
     and its steps per second."""
     out, steps, t0 = {}, 0, time.perf_counter()
     for s in (0, sets_n - 1):
         config = load_config(None, {"guidance": {"k1": float(k1_values[s])}, "adaptive": {"enabled": False},
-                                    "simulation": {"law_inputs": "truth"}})  # as the sweep flies
+                                    "simulation": {"law_inputs": law_inputs}})  # as the sweep flies
         for w, (speed, direction) in enumerate(WINDS):
             sim = simulate(mission, config, Wind.from_meteo(speed, direction))
             out[s * len(WINDS) + w] = sim.summary["path_rms_m"]
@@ -61,11 +67,16 @@ def timed(mission, config, lanes, engine: str, workers: int):
 
 
 def main() -> None:
-    lanes_n = int(sys.argv[1]) if len(sys.argv) > 1 else 4096
-    mission, config = load_mission(MISSION), load_config(None, {"adaptive": {"enabled": False}})
+    parser = argparse.ArgumentParser(description="sweep engine throughput")
+    parser.add_argument("lanes", type=int, nargs="?", default=4096)
+    parser.add_argument("--law-inputs", choices=("estimated", "truth"), default="estimated")
+    args = parser.parse_args()
+    lanes_n, law_inputs = args.lanes, args.law_inputs
+    mission = load_mission(MISSION)
+    config = load_config(None, {"adaptive": {"enabled": False}, "simulation": {"law_inputs": law_inputs}})
     k1_values = np.linspace(0.4, 2.0, max(lanes_n // len(WINDS), 2))
     lanes = lanes_from(config, [{"k1": float(k)} for k in k1_values], [Wind.from_meteo(s, d) for s, d in WINDS])
-    scalar, scalar_rate = scalar_flights(mission, k1_values, len(k1_values))
+    scalar, scalar_rate = scalar_flights(mission, k1_values, len(k1_values), law_inputs)
     runs = [("numpy", 1), ("numpy", 2)]
     compile_s = None
     if numba_available():
@@ -83,7 +94,8 @@ def main() -> None:
         row["max_rel_rms_diff_vs_numpy_1"] = float(np.max(np.abs(rms - reference) / reference))
         row["speedup_over_scalar"] = round(row["lane_steps_per_s"] / scalar_rate, 1)
         rows.append(row)
-    print(json.dumps({"mission": MISSION.name, "lanes": len(lanes), "lane_steps": result.lane_steps,
+    print(json.dumps({"mission": MISSION.name, "law_inputs": law_inputs, "lanes": len(lanes),
+                      "lane_steps": result.lane_steps,
                       "scalar_steps_per_s": round(scalar_rate), "scalar_flights_compared": len(scalar),
                       "numba_compile_or_load_s": compile_s, "cpus": os.cpu_count(),
                       "load_average_1min": round(os.getloadavg()[0], 2), "runs": rows}))

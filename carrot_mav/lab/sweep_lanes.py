@@ -230,13 +230,15 @@ def _airframes(st: LaneState, lanes: Sequence[Lane], params: ModelParams, cruise
     st.accel = arr(GRAVITY_M_S2 * math.tan(b) for b in st.bank_limit_rad)
 
 
-def wind_anticipation(st: LaneState, leg: np.ndarray, wn: np.ndarray, we: np.ndarray) -> np.ndarray:
-    """sequencer.wind_turn_anticipation_m (capped as there) per lane, in the wind ``wn``, ``we``
-    [m/s] (the lane's own, or the law's estimate); NaN = use the calm rule."""
+def wind_anticipation(st: LaneState, leg: np.ndarray, wn: np.ndarray, we: np.ndarray,
+                      lanes: np.ndarray | slice = slice(None)) -> np.ndarray:
+    """sequencer.wind_turn_anticipation_m (capped as there) for the ``lanes`` (default all) on
+    their ``leg``, in the wind ``wn``, ``we`` [m/s] (the lane's own, or the law's estimate); NaN =
+    use the calm rule."""
     tb = st.table
     c1, c2 = tb.theta[leg], tb.next_theta[leg]
-    va = np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise)
-    accel = st.accel
+    va = np.where(tb.speed[leg] > 0, tb.speed[leg], st.cruise[lanes])
+    accel = st.accel[lanes]
     turn = wrap_pi_array(c2 - c1)
     det = np.sin(turn)
     cross1 = -wn * np.sin(c1) + we * np.cos(c1)

@@ -84,14 +84,25 @@ def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
     remaining = to_n * tb.cos[leg] + to_e * tb.sin[leg]
     anticipation = rho * tb.turn_tan[leg]
     if st.wind_turns:
-        wind = (st.wind_table[leg, st.lane_index] if st.l_wn is None
-                else wind_anticipation(st, leg, st.l_wn, st.l_we))
-        anticipation = np.where(np.isnan(wind), anticipation, wind)
+        anticipation = np.where(np.isnan(wind := _wind_rule(st, leg, remaining)), anticipation, wind)
     if st.lead_s > 0.0:
         anticipation = st.lead_s * speed + anticipation
     anticipation = np.minimum(anticipation, tb.cap[leg])
     anticipation = np.where(st.ta & (tb.turn_tan[leg] > 0), anticipation, 0.0)
     return done | (remaining <= anticipation)
+
+
+def _wind_rule(st: LaneState, leg: np.ndarray, remaining: np.ndarray) -> np.ndarray:
+    """The anticipation through the wind (NaN: the calm rule): in the lane's own wind from the
+    table, or through the law's wind estimate, computed only where it can end the leg (within the cap)."""
+    if st.l_wn is None:
+        return st.wind_table[leg, st.lane_index]
+    tb = st.table
+    wind = np.full(st.n, np.nan)
+    near = np.flatnonzero(st.ta & (tb.turn_tan[leg] > 0) & (remaining <= tb.cap[leg]))
+    if near.size:
+        wind[near] = wind_anticipation(st, leg[near], st.l_wn[near], st.l_we[near], near)
+    return wind
 
 
 def _orbit_done(st: LaneState, leg: np.ndarray, orbits: np.ndarray, t: float) -> np.ndarray:

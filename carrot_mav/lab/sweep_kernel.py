@@ -1,12 +1,15 @@
 """The compiled sweep kernel (numba; the optional ``fast`` extra): one lane's whole flight as a
 scalar loop, lanes shared among threads. Step for step the numpy engine (the reference):
-the sequencer of carrot_mav.lab.sweep_sequencing, the law and the model of
-carrot_mav.lab.sweep_step, the metrics of carrot_mav.lab.sweep_numpy, in the same order, with
-no fast-math. Four shortcuts, each within rounding: square roots for hypot; the heading's
-cosine and sine turned by a short series each step (recomputed every 64 steps) instead of
-four library calls; cos(course - heading) from the velocity; on a line leg the course error
-as one atan2 in the leg's frame instead of the course, the bearing to the carrot and three
-wraps (``_line_error``). The two engines agree to about 1e-12 (tests/test_sweep_numba.py).
+the law inputs of carrot_mav.lab.sweep_sensors (carrot_mav.lab.sweep_kernel_sensors), the
+sequencer of carrot_mav.lab.sweep_sequencing, the law and the model of
+carrot_mav.lab.sweep_step, the metrics of carrot_mav.lab.sweep_numpy, in the same order. Five
+shortcuts, each within rounding: square roots for hypot; the heading's cosine and sine turned
+by a short series each step (recomputed every 64 steps) instead of four library calls, and the
+measured heading's turned from them by the heading error; cos(course - heading) from the
+velocity; on a line leg the course error as one atan2 in the leg's frame instead of the
+course, the bearing to the carrot and three wraps (``_line_error``). The two engines agree to
+about 1e-12 (tests/test_sweep_numba.py). The law and the sequencer read their inputs through
+a view (``TRUTH_VIEW`` or ``MEASURED_VIEW``: which columns hold them); the model reads the truth.
 
 Lane state, lane settings and legs are rows of float matrices; the column numbers are the
 names below. Imported only through carrot_mav.lab.sweep_numba, when numba is installed.
@@ -86,6 +89,17 @@ def _half(acc):
 def _norm(x, y):
     """hypot without its overflow care (the kernel's lengths are far from overflow)."""
     return math.sqrt(x * x + y * y)
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _small_sin_cos(x):
+    """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18)."""
+    x2 = x * x
+    s3, s5, s7, s9 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
+    c2, c4, c6, c8, c10 = 0.5, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
+    sin = x * (1.0 - x2 * s3 * (1.0 - x2 * s5 * (1.0 - x2 * s7 * (1.0 - x2 * s9))))
+    cos = 1.0 - x2 * c2 * (1.0 - x2 * c4 * (1.0 - x2 * c6 * (1.0 - x2 * c8 * (1.0 - x2 * c10))))
+    return sin, cos
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

@@ -95,6 +95,7 @@ from carrot_mav.lab.sweep_kernel import (
     _ground,
     _norm,
     _sequence,
+    _small_sin_cos,
     _wrap,
 )
 from carrot_mav.lab.sweep_kernel_sensors import _measure
@@ -202,17 +203,6 @@ def _guide(S, P, i, legs, g, view, est):
     else:
         rate = u / max(speed, 1.0)
     return u, rate, e
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
-def _small_sin_cos(x):
-    """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18)."""
-    x2 = x * x
-    s3, s5, s7, s9 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
-    c2, c4, c6, c8, c10 = 0.5, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
-    sin = x * (1.0 - x2 * s3 * (1.0 - x2 * s5 * (1.0 - x2 * s7 * (1.0 - x2 * s9))))
-    cos = 1.0 - x2 * c2 * (1.0 - x2 * c4 * (1.0 - x2 * c6 * (1.0 - x2 * c8 * (1.0 - x2 * c10))))
-    return sin, cos
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

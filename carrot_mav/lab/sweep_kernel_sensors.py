@@ -13,6 +13,7 @@ from numba import njit
 
 from carrot_mav.lab.sweep_kernel import (
     AIRSPEED,
+    CH,
     EST_E,
     EST_N,
     FASTMATH,
@@ -28,9 +29,11 @@ from carrot_mav.lab.sweep_kernel import (
     M_SH,
     M_VE,
     M_VN,
+    SH,
     VE,
     VN,
     _norm,
+    _small_sin_cos,
     _wrap,
 )
 
@@ -42,13 +45,20 @@ from carrot_mav.lab.sweep_kernel import (
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _measure(S, i, k, t, dt, z, nz):
     """Step ``k`` at ``t`` [s] of lane ``i``: the measured ground velocity, airspeed and heading
-    (row ``k`` of the white noise ``z``, the biases and sigmas of ``nz``), the filtered wind
+    (row ``k`` of the white noise ``z``, the biases and sigmas of ``nz``; the measured heading's
+    cosine and sine as the truth's turned by the heading error, as the model's step turns them), the filtered wind
     estimate (started at the first sample, k = 0) and the hold's filters and entry test."""
     vn = S[i, VN] + nz[GV_SIGMA] * z[k, 0]
     ve = S[i, VE] + nz[GV_SIGMA] * z[k, 1]
     air = max(S[i, AIRSPEED] + nz[AIR_BIAS] + nz[AIR_SIGMA] * z[k, 2], 0.0)
-    heading = _wrap(S[i, HEADING] + nz[HEADING_BIAS] + nz[HEADING_SIGMA] * z[k, 3])
-    ch, sh = math.cos(heading), math.sin(heading)
+    off = nz[HEADING_SIGMA] * z[k, 3]
+    heading = _wrap(S[i, HEADING] + nz[HEADING_BIAS] + off)
+    off += nz[HEADING_BIAS]
+    if abs(off) <= 0.1:  # the truth's cosine and sine turned by the error (a series: within rounding)
+        so, co = _small_sin_cos(off)
+        ch, sh = S[i, CH] * co - S[i, SH] * so, S[i, SH] * co + S[i, CH] * so
+    else:
+        ch, sh = math.cos(heading), math.sin(heading)
     S[i, M_VN], S[i, M_VE], S[i, M_GS] = vn, ve, _norm(vn, ve)
     S[i, M_HEADING], S[i, M_CH], S[i, M_SH], S[i, M_AIRSPEED] = heading, ch, sh, air
     raw_n, raw_e = vn - air * ch, ve - air * sh

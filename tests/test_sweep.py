@@ -65,7 +65,7 @@ def inputs(law_inputs: str) -> dict:
 @pytest.mark.parametrize("law_inputs", LAW_INPUTS)
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("mission_name", ["holdout/loiter_ccw.yaml", "holdout/do_jump.yaml",
-                                          "holdout2/zigzag_sharp.yaml"])
+                                          "holdout2/jump_box.yaml"])  # jump_box: upwind reversals
 def test_every_lane_flies_the_scalar_trajectory_within_a_micrometre(mission_name, engine, law_inputs):
     mission = load_mission(ROOT / "missions" / mission_name)
     winds = [Wind(), Wind.from_meteo(8.0, math.radians(200.0)), Wind.from_meteo(12.0, math.radians(70.0))]

@@ -8,7 +8,7 @@ What the law knows (``simulation.law_inputs``): ``estimated``, the default, feed
 the sequencer what a companion would have: course, ground speed, airspeed and heading measured
 with noise (carrot_mav.lab.sensors) and the wind estimated from them
 (carrot_mav.core.wind_estimate, the companion's estimator); ``truth`` feeds the model's exact
-state and wind (the paper's figures; the vectorised sweep flies that). Either way the law plans
+state and wind (the paper's figures); the vectorised sweep flies either, as told. Either way the law plans
 with the config's bank limit (the autopilot's ROLL_LIMIT_DEG, which a companion can read) and
 ideal turns (efficiency 1): the airframe it flies, ``airframe`` (default: the ``model``
 section), may have another roll time constant and turn efficiency, which the law is not told.

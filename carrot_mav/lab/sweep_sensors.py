@@ -1,5 +1,5 @@
 """What the law of every sweep lane is given (``simulation.law_inputs``), as the scalar
-simulator's ``LawInputs`` gives it (carrot_mav.lab.simulate).
+simulator's ``LawInputs`` gives it (carrot_mav.lab.sim_companion).
 
 ``truth``: the lane's exact course, ground speed, heading, airspeed and wind. ``estimated``
 (the default): carrot_mav.lab.sensors' measurements and the companion's wind filter

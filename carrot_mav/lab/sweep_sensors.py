@@ -22,6 +22,7 @@ from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.strong_wind import ENTER_RATIO, WIND_FILTER_S
 from carrot_mav.core.wind_estimate import MAX_GAP_S, WIND_TIME_CONSTANT_S
 from carrot_mav.lab.sensors import SensorNoise, Sensors
+from carrot_mav.lab.sweep_lanes import LaneState
 
 HOLD_MAX_GAP_S = 5.0
 """strong_wind's restart gap [s] (its ``_MAX_GAP_S``)."""
@@ -48,7 +49,7 @@ class LaneSensors:
                          WIND_FILTER_S, HOLD_MAX_GAP_S, ENTER_RATIO])
 
 
-def start_law_inputs(st, sensors: LaneSensors | None) -> None:
+def start_law_inputs(st: LaneState, sensors: LaneSensors | None) -> None:
     """Give the lane state ``st`` its law inputs: ``sensors`` None = the truth."""
     st.sensors = sensors
     st.hold_at = np.full(st.n, np.nan)
@@ -57,12 +58,12 @@ def start_law_inputs(st, sensors: LaneSensors | None) -> None:
     read_truth(st)
 
 
-def read_truth(st) -> None:
+def read_truth(st: LaneState) -> None:
     """The law sees the model's own state."""
     st.l_gs, st.l_course, st.l_heading, st.l_airspeed = st.gs, st.course, st.heading, st.airspeed
 
 
-def read_lanes(st, k: int, t: float) -> None:
+def read_lanes(st: LaneState, k: int, t: float) -> None:
     """Step ``k`` at ``t`` [s]: what every lane's law and sequencer see (``LawInputs.read``), and
     the strong-wind hold's filters on it for the active lanes."""
     s = st.sensors
@@ -88,7 +89,7 @@ def read_lanes(st, k: int, t: float) -> None:
     _hold_filters(st, gap, t, airspeed)
 
 
-def _hold_filters(st, gap: float | None, t: float, airspeed: np.ndarray) -> None:
+def _hold_filters(st: LaneState, gap: float | None, t: float, airspeed: np.ndarray) -> None:
     """WindHold.apply's filtered wind and airspeed and its entry test, per lane."""
     if gap is None or not 0.0 <= gap <= HOLD_MAX_GAP_S:
         st.h_wn, st.h_we, st.h_air = st.l_wn, st.l_we, airspeed

@@ -201,7 +201,7 @@ def test_sweep_cli_prints_the_best_settings_as_json_with_progress_on_stderr(tmp_
                            "--plot", str(plot), "--json"], capture_output=True, text=True, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout)
-    assert out["lanes"] == 12 and len(out["results"]) == 6
+    assert out["lanes"] == 12 and len(out["results"]) == 6 and out["law_inputs"] == ["estimated"]
     best = out["best"]
     assert best["path_rms_m_mean"] == min(r["path_rms_m_mean"] for r in out["results"])
     assert set(best["settings"]) == {"guidance.k1", "guidance.lookahead_m"}
@@ -214,7 +214,7 @@ def test_a_setting_that_cannot_be_swept_is_bad_input():
     assert done.returncode == 2 and "model.bank_tau_s" in done.stderr
 
 
-def test_sweep_cli_engines_and_workers_give_the_same_results():
+def test_sweep_cli_engines_and_workers_give_the_same_results(tmp_path):
     base = [sys.executable, "-m", "carrot_mav.app.cli", "sweep", str(ROOT / "missions/bench/corner_060.yaml"),
             "--param", "k1=0.4:1.6:3", "--winds", "0@0,8@90", "--json"]
     runs = {}
@@ -226,5 +226,13 @@ def test_sweep_cli_engines_and_workers_give_the_same_results():
     assert len(reference) == 3 and all(math.isfinite(v) for v in reference)
     for rms in runs.values():
         assert rms == pytest.approx(reference, rel=1e-9)
+    truth = tmp_path / "truth.yaml"
+    truth.write_text("simulation:\n  law_inputs: truth\n")
+    done = subprocess.run(base + ["--engine", "numpy", "--config", str(truth)], capture_output=True, text=True,
+                          timeout=180, check=False)
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    assert out["law_inputs"] == ["truth"]
+    assert [r["path_rms_m_mean"] for r in out["results"]] != pytest.approx(reference, rel=1e-9)
     bad = subprocess.run(base + ["--workers", "0"], capture_output=True, text=True, timeout=60, check=False)
     assert bad.returncode == 2 and "--workers" in bad.stderr and "Traceback" not in bad.stderr

@@ -6,8 +6,10 @@ KEY: a ``guidance.*`` setting (``_deg`` keys in degrees) or ``sequencer.turn_ant
 ``START:STOP:N`` (N evenly spaced) or a comma list (``true,false``). Wind cases: the usual
 ``--wind-speed-m-s S --wind-from-deg D``, or ``--winds S@D,S@D,...``. The score of a setting is
 its mean path RMS over the wind cases (and missions); the best settings are printed.
-``--json``: ``{"params", "winds", "missions", "lanes", "lane_steps", "best": {...},
-"results": [{"settings", "path_rms_m_mean", "path_rms_m_max", "completed"}]}``.
+``--json``: ``{"params", "winds", "missions", "lanes", "lane_steps", "law_inputs", "best": {...},
+"results": [{"settings", "path_rms_m_mean", "path_rms_m_max", "completed"}]}``; ``law_inputs``: what
+the law was fed, from ``simulation.law_inputs`` (``estimated``: measured with noise, ``truth``),
+one value per distinct setting among the missions' configs.
 """
 
 from __future__ import annotations
@@ -121,10 +123,11 @@ def run(args: argparse.Namespace) -> int:
     combos = [dict(zip(keys, values)) for values in itertools.product(*(v for _, v in params))]
     scores = np.zeros((len(files), len(combos), len(winds)))
     completed = np.ones(len(combos), dtype=bool)
-    lane_steps, started = 0, time.perf_counter()
+    lane_steps, started, law_inputs = 0, time.perf_counter(), set()
     for m_i, path in enumerate(files):
         mission = load_mission(path)
         config = load_config(args.config, mission.config_overrides, overrides_source=f"{path} config")
+        law_inputs.add(config.simulation.law_inputs)
         lanes = lanes_from(config, [gain_overrides(c) for c in combos], winds)
         result = run_lanes(mission, config, lanes, progress=_progress(m_i, len(files), len(lanes)),
                            engine=args.engine, workers=args.workers)
@@ -141,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
                 "completed": bool(completed[i])} for i in order]
     out = {"params": {k: v for k, v in params}, "winds": [_wind(w) for w in winds],
            "missions": [str(f) for f in files], "lanes": len(combos) * len(winds) * len(files),
-           "lane_steps": lane_steps, "elapsed_s": elapsed, "lane_steps_per_s": lane_steps / max(elapsed, 1e-9),
+           "lane_steps": lane_steps, "law_inputs": sorted(law_inputs),
+           "elapsed_s": elapsed, "lane_steps_per_s": lane_steps / max(elapsed, 1e-9),
            "best": results[0], "results": results,
            "adaptive_plan": False}  # the engine flies the fixed plan, never the adaptive law's estimates
     if args.plot and len(params) >= 2:
@@ -170,6 +174,7 @@ def _progress(index: int, total: int, lanes: int):
 def _print(out: dict, top: int) -> None:
     sys.stdout.write(f"{out['lanes']} lanes, {out['lane_steps']} lane-steps in {out['elapsed_s']:.1f} s "
                      f"({out['lane_steps_per_s'] / 1e6:.2f} M lane-steps/s)\n")
+    sys.stdout.write(f"law inputs: {', '.join(out['law_inputs'])}\n")
     sys.stdout.write("best settings (mean path RMS over missions and winds; the fixed plan: the sweep does not\n"
                      "fly the adaptive law's airframe estimates, simulate and compare do):\n")
     for r in out["results"][:top]:

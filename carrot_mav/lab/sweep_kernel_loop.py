@@ -1,5 +1,5 @@
 """The compiled sweep kernel, continued: the carrot law (sweep_step.guide_lanes), the model
-(sweep_step.step_lanes), the metrics (sweep_numpy._record_step, sweep_numpy.metrics_block) and
+(sweep_step.step_lanes) and
 one lane's whole flight (sweep_numpy.run_numpy's loop), lanes dealt out in turn to the threads.
 The bigger helpers are inlined by numba (``inline="always"``): about 1.5 x faster than calls.
 """
@@ -8,12 +8,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from carrot_mav.core.geo import GRAVITY_M_S2 as G
 from carrot_mav.core.guidance import REVERSAL_MIN_CROSSWIND_M_S, UPWIND_ERROR_RAD
-from carrot_mav.core.metrics import CAPTURE_M
 from carrot_mav.lab.sweep_kernel import (
     A_E,
     A_N,
@@ -31,8 +29,6 @@ from carrot_mav.lab.sweep_kernel import (
     C_SH,
     C_VE,
     C_VN,
-    CAPTURE_TIME,
-    CAPTURED,
     CFF,
     CH,
     COMPLETE,
@@ -42,19 +38,15 @@ from carrot_mav.lab.sweep_kernel import (
     CRUISE,
     DIR,
     EAST,
-    EFFORT,
     EST_E,
     EST_N,
     FASTMATH,
-    FINAL_E,
     HEADING,
     ICPT,
     IS_LINE,
     K1,
     K2,
     L_ALT,
-    LANE_STEPS,
-    LAST_T,
     LEGNO,
     LENGTH,
     LIMIT,
@@ -70,9 +62,6 @@ from carrot_mav.lab.sweep_kernel import (
     MIN_GS,
     NORTH,
     ORB_LAM,
-    P_COUNT,
-    P_MAX,
-    P_SUM2,
     PI,
     RADIUS,
     REV,
@@ -88,9 +77,6 @@ from carrot_mav.lab.sweep_kernel import (
     WE,
     WN,
     WRC,
-    X_COUNT,
-    X_MAX,
-    X_SUM2,
     _course,
     _ground,
     _norm,
@@ -98,6 +84,7 @@ from carrot_mav.lab.sweep_kernel import (
     _small_sin_cos,
     _wrap,
 )
+from carrot_mav.lab.sweep_kernel_metrics import _distance, _record
 from carrot_mav.lab.sweep_kernel_sensors import _measure
 
 
@@ -232,42 +219,6 @@ def _step(S, P, i, legs, g, rate, dt, k):
     target = legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
     S[i, AIRSPEED] = target + (v - target) * P[i, M_SPEED_LAG]
     _ground(S, P, i)
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _distance(n, e, lines, circles):
-    """sweep_numpy._distance_to_path at one point."""
-    best2, circle = np.inf, np.inf
-    for j in range(lines.shape[0]):
-        a_n, a_e, d_n, d_e, inverse = lines[j, 0], lines[j, 1], lines[j, 2], lines[j, 3], lines[j, 4]
-        q_n, q_e = n - a_n, e - a_e
-        if inverse > 0.0:
-            t = min(max((q_n * d_n + q_e * d_e) * inverse, 0.0), 1.0)
-            q_n, q_e = q_n - t * d_n, q_e - t * d_e
-        best2 = min(best2, q_n * q_n + q_e * q_e)
-    for j in range(circles.shape[0]):
-        circle = min(circle, abs(_norm(n - circles[j, 0], e - circles[j, 1]) - circles[j, 2]))
-    return min(math.sqrt(best2), circle)
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _record(S, i, t, u, e, dt, dist):
-    """sweep_numpy._record_step and the path metric for one lane."""
-    if abs(e) < CAPTURE_M:
-        S[i, CAPTURED] = 1.0
-    if S[i, CAPTURED] != 0.0:
-        if math.isnan(S[i, CAPTURE_TIME]):
-            S[i, CAPTURE_TIME] = t
-        S[i, X_SUM2] += e * e
-        S[i, X_MAX] = max(S[i, X_MAX], abs(e))
-        S[i, X_COUNT] += 1.0
-        S[i, P_SUM2] += dist * dist
-        S[i, P_MAX] = max(S[i, P_MAX], dist)
-        S[i, P_COUNT] += 1.0
-    S[i, FINAL_E] = e
-    S[i, EFFORT] += u * u * dt
-    S[i, LAST_T] = t
-    S[i, LANE_STEPS] += 1.0
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

@@ -56,7 +56,7 @@ def test_given_a_renumbered_file_when_flown_and_uploaded_then_fly_and_upload_war
     with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", speedup=40.0, duration_s=1500.0):
         uploaded = _cli("upload", str(GAPPY), "--connect", f"udpin:127.0.0.1:{port}", "--json", timeout_s=90.0)
         flown = _cli("fly", "--connect", f"udpin:127.0.0.1:{port}", "--mission", str(GAPPY), "--upload",
-                     "--take-control", "--exit-on-complete", "--max-flight-s", "30", "--json", timeout_s=150.0)
+                     "--take-control", "--exit-on-complete", "--max-flight-s", "4", "--json", timeout_s=150.0)
     assert uploaded.returncode == 0, uploaded.stderr[-2000:]
     assert _warned(uploaded.stderr) and _one_json_line(uploaded.stdout)["notes"][0].startswith(NOTE)
     assert flown.returncode in (0, 1), flown.stderr[-2000:]

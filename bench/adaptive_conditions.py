@@ -20,6 +20,8 @@ import math
 import sys
 from pathlib import Path
 
+from suite_flights import merged, wind_flown
+
 from carrot_mav.core.model import Wind
 from carrot_mav.files.mission_files import load_mission
 from carrot_mav.lab.compare import run_law, suite_files
@@ -45,22 +47,6 @@ def winds(condition: str) -> list[Wind]:
     return [Wind()] + [Wind.from_meteo(8.0, math.radians(d)) for d in (0, 90, 180, 270)]
 
 
-def merged(a: dict, b: dict) -> dict:
-    """Config overrides ``a`` with ``b`` laid over them, section by section."""
-    out = {k: dict(v) for k, v in a.items()}
-    for k, v in b.items():
-        out.setdefault(k, {}).update(v)
-    return out
-
-
-def slowest_airspeed(mission, cruise: float) -> float:
-    """The slowest airspeed the mission flies [m/s]: cruise, its speed changes, its start."""
-    speeds = [cruise] + [float(i.param2) for i in mission.items if int(i.command) == 178 and i.param2 > 0]
-    if mission.start is not None and mission.start.airspeed_m_s is not None:
-        speeds.append(mission.start.airspeed_m_s)
-    return min(speeds)
-
-
 def main() -> None:
     """Fly every mission of the suite under each condition with carrot and L1; print the JSON."""
     parser = argparse.ArgumentParser()
@@ -79,7 +65,7 @@ def main() -> None:
             mission = load_mission(path)
             cruise = cond.get("model", {}).get("cruise_airspeed_m_s", 22.0)
             for wind in winds(name):
-                if wind.speed_m_s >= 0.95 * slowest_airspeed(mission, cruise):
+                if not wind_flown(mission, wind, cruise):
                     continue
                 l1, _ = run_law(mission, "l1", wind, extra=cond)
                 carrot, _ = run_law(mission, "carrot", wind, extra=merged(cond, extra_carrot))

@@ -238,4 +238,5 @@ def _gains(tuning: Tuning) -> CarrotGains:
     return CarrotGains(lookahead_m=20.0, lookahead_time_s=2.5, k1=0.8, k2=0.0,
                        orbit_lookahead_rad=math.radians(30.0), bank_limit_rad=min(tuning.bank_limit_rad, 1.4),
                        intercept_limit_rad=math.radians(45.0), curvature_feedforward=True,
-                       min_ground_speed_m_s=3.0, orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False)
+                       min_ground_speed_m_s=3.0, orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False,
+                       slow_wind_heading=False)

@@ -30,7 +30,7 @@ BANK_30 = math.radians(30.0)
 def _adaptive(**overrides) -> AdaptiveSettings:
     values = dict(enabled=True, roll_tau_s=0.5, turn_efficiency=1.0, efficiency_learn_s=5.0, roll_window_s=30.0,
                   lead_per_tau=1.0, lookahead_per_tau=3.6, capture_m=10.0, orbit_margin=1.1, reversal_upwind=True,
-                  fly_back=True)
+                  fly_back=True, slow_wind_heading=True)
     values.update(overrides)
     return AdaptiveSettings(**values)
 

@@ -25,7 +25,8 @@ gains_st = st.builds(CarrotGains, lookahead_m=st.floats(0.5, 200.0), lookahead_t
                      orbit_lookahead_rad=st.floats(0.05, 1.5), bank_limit_rad=st.floats(0.1, 1.3),
                      intercept_limit_rad=st.floats(0.1, math.pi), curvature_feedforward=st.booleans(),
                      min_ground_speed_m_s=st.just(3.0), orbit_tangent=st.just(False),
-                     wind_rate_correction=st.just(False), reversal_upwind=st.just(False))
+                     wind_rate_correction=st.just(False), reversal_upwind=st.just(False),
+                     slow_wind_heading=st.just(False))
 lines = st.builds(Line, start=points, end=points)
 orbits = st.builds(Orbit, centre=points, radius_m=st.floats(1.0, 2000.0), clockwise=st.booleans())
 DEFAULT = load_config().gains

@@ -45,6 +45,8 @@ class AdaptiveSettings:
     orbit_margin: orbits are flown no tighter than this x the minimum turn radius [-], >= 1
     reversal_upwind: in a reversal (course error over 150 degrees) turn toward the side the wind
         comes from (``CarrotGains.reversal_upwind``), whatever the gains say
+    slow_wind_heading: below the law's minimum ground speed, steer the heading that flies the
+        desired course in the estimated wind (``CarrotGains.slow_wind_heading``)
     fly_back: a line that would end with its waypoint not reached, while a turn toward the waypoint
         can still reach it (outside 1.2 x the planned turn circle), is held and the aircraft flies
         back to the waypoint instead of skipping it
@@ -61,6 +63,7 @@ class AdaptiveSettings:
     orbit_margin: float
     reversal_upwind: bool
     fly_back: bool
+    slow_wind_heading: bool
 
     def __post_init__(self) -> None:
         for name in ("roll_tau_s", "turn_efficiency", "efficiency_learn_s", "roll_window_s", "capture_m"):
@@ -113,6 +116,8 @@ class AirframePlan:
         floor = self.settings.lookahead_per_tau * self.estimator.roll_tau_s
         if self.settings.reversal_upwind and not gains.reversal_upwind:
             gains = replace(gains, reversal_upwind=True)
+        if self.settings.slow_wind_heading and not gains.slow_wind_heading:
+            gains = replace(gains, slow_wind_heading=True)
         if floor <= gains.lookahead_time_s:
             return gains
         return replace(gains, lookahead_time_s=floor)

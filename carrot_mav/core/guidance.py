@@ -48,6 +48,8 @@ UPWIND_ERROR_RAD = math.radians(172.0)
 (the long way round is then at most 30 degrees longer)."""
 REVERSAL_MIN_CROSSWIND_M_S = 0.5
 """``reversal_upwind``: a crosswind weaker than this [m/s] does not choose the side."""
+SLOW_CRAB_MAX = 0.95
+"""``slow_wind_heading``: the crosswind / airspeed ratio it corrects for is held within this."""
 
 
 def _steering(nav: NavState, gains: CarrotGains) -> tuple[float, float]:
@@ -61,7 +63,7 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
              nav: NavState | None = None) -> tuple[float, float]:
     """u = K1 wrap(psi_d - psi) V - K2 e (+ feed-forward), clamped; and the rate u / V
     (or, with ``wind_rate_correction`` while steering the course, u / (V_air cos crab))."""
-    error = wrap_pi(psi_d - psi)
+    error = wrap_pi(_slow_wind_heading(psi_d, nav, gains) - psi)
     if gains.reversal_upwind and nav is not None and abs(error) > UPWIND_ERROR_RAD:
         error = _upwind_turn(error, psi_d, nav)
     u = gains.k1 * error * speed - gains.k2 * e + ff
@@ -71,6 +73,18 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
         crab_cos = max(math.cos(nav.course_rad - nav.heading_rad), _MIN_CRAB_COS)
         return u, u / (max(nav.airspeed_m_s, _MIN_SPEED_M_S) * crab_cos)
     return u, u / max(speed, _MIN_SPEED_M_S)
+
+
+def _slow_wind_heading(psi_d: float, nav: NavState | None, gains: CarrotGains) -> float:
+    """The direction to steer for the desired course ``psi_d`` [rad]: ``psi_d`` itself, or while
+    the heading is steered (below min_ground_speed_m_s) with ``slow_wind_heading`` and a wind
+    estimate, the heading whose air velocity plus the wind points along it:
+    psi_d - asin(crosswind / V_air), the ratio held within +-SLOW_CRAB_MAX."""
+    if (not gains.slow_wind_heading or nav is None or nav.wind_m_s is None
+            or nav.ground_speed_m_s >= gains.min_ground_speed_m_s):
+        return psi_d
+    ratio = _crosswind(nav, psi_d) / max(nav.airspeed_m_s, _MIN_SPEED_M_S)
+    return psi_d - math.asin(min(max(ratio, -SLOW_CRAB_MAX), SLOW_CRAB_MAX))
 
 
 def _upwind_turn(error: float, psi_d: float, nav: NavState) -> float:

@@ -23,7 +23,8 @@ class NavState:
     ground_speed_m_s [m/s]; heading_rad: nose direction [rad] (used when the ground speed
     is below the fallback threshold); airspeed_m_s [m/s]; wind_m_s: the wind estimate
     (north, east) [m/s], None when unknown (no measured airspeed): the strong-wind hold
-    (carrot_mav.core.strong_wind) needs it, the law itself does not; roll_rad: the measured
+    (carrot_mav.core.strong_wind) needs it, the law uses it for the side of a reversal and for
+    ``slow_wind_heading``; roll_rad: the measured
     bank [rad] (ATTITUDE roll), None when unknown: the adaptive law learns the airframe from it.
     """
 
@@ -63,6 +64,10 @@ class CarrotGains:
     reversal_upwind: when the desired course is more than 150 degrees away, turn toward the
         side the wind comes from (estimated as ground velocity minus airspeed along the
         heading): the drift then shrinks the loop instead of stretching it
+    slow_wind_heading: below ``min_ground_speed_m_s``, where the heading is steered, steer the
+        heading that the wind triangle (the nav state's wind estimate) says flies the desired
+        course, not the desired course itself (without it a crosswind at a crawl leaves a
+        standing cross-track offset); off by default, the adaptive law turns it on
     """
 
     lookahead_m: float
@@ -77,6 +82,7 @@ class CarrotGains:
     orbit_tangent: bool
     wind_rate_correction: bool
     reversal_upwind: bool
+    slow_wind_heading: bool
 
     def __post_init__(self) -> None:
         _check(self.lookahead_m > 0.0, "lookahead_m must be > 0", self.lookahead_m)
@@ -103,7 +109,8 @@ class CarrotGains:
         return cls(lookahead_m=lookahead_m, lookahead_time_s=0.0, k1=k1, k2=k2,
                    orbit_lookahead_rad=math.radians(20.0), bank_limit_rad=math.radians(45.0),
                    intercept_limit_rad=math.pi, curvature_feedforward=False, min_ground_speed_m_s=3.0,
-                   orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False)
+                   orbit_tangent=False, wind_rate_correction=False, reversal_upwind=False,
+                   slow_wind_heading=False)
 
 
 def _check(ok: bool, message: str, value: float) -> None:

@@ -94,6 +94,7 @@ class Config:
             orbit_tangent=g.orbit_tangent,
             wind_rate_correction=g.wind_rate_correction,
             reversal_upwind=g.reversal_upwind,
+            slow_wind_heading=False,  # the adaptive law's (adaptive.slow_wind_heading)
         )
 
     @property
@@ -133,7 +134,8 @@ class Config:
                                 efficiency_learn_s=a.efficiency_learn_s, roll_window_s=a.roll_window_s,
                                 lead_per_tau=a.lead_per_tau, lookahead_per_tau=a.lookahead_per_tau,
                                 capture_m=a.capture_m, orbit_margin=a.orbit_margin,
-                                reversal_upwind=a.reversal_upwind, fly_back=a.fly_back)
+                                reversal_upwind=a.reversal_upwind, fly_back=a.fly_back,
+                                slow_wind_heading=a.slow_wind_heading)
 
     @property
     def plausibility_limits(self) -> PlausibilityLimits:

@@ -129,6 +129,8 @@ def gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:
     """The lanes' CarrotGains field by field, as arrays of shape (lanes,) (``limit`` is the
     acceleration limit)."""
     g = [lane.gains for lane in lanes]
+    if any(x.slow_wind_heading for x in g):
+        raise ValueError("the sweep does not fly slow_wind_heading (the adaptive law's option)")
     def arr(name: str) -> np.ndarray:
         return np.array([getattr(x, name) for x in g], dtype=float)
 

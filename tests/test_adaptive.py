@@ -130,16 +130,19 @@ def test_a_loiter_tighter_than_the_airframe_can_turn_is_flown_on_the_tightest_ci
     result = simulate(m, _config(), Wind.from_meteo(5.0, math.radians(200.0)))
     summary = result.summary
     assert summary["completed"] and summary["waypoints_missed"] == []
-    note = next(n for n in summary["notes"] if n.startswith("item 2: orbit radius 60 m is below 1.1 x the minimum turn radius"))
+    note = next(n for n in summary["notes"] if n.startswith("item 2: orbit radius 60 m is below the minimum turn radius"))
     assert "flown on" in note
     flown = float(note.rsplit("flown on ", 1)[1].split(" m")[0])
     radius = 35.0 ** 2 / (9.80665 * math.tan(BANK_30) * 0.74)
-    assert flown >= 1.1 * radius * 0.95  # the learnt efficiency is close to 0.74
-    # no divergence: while on the loiter the aircraft stays near the widened circle
+    assert flown >= radius * 0.95  # the learnt efficiency is close to 0.74
+    # no divergence: while on the loiter the aircraft stays between the widened circle and the
+    # tightest ground circle the 5 m/s wind allows, (V + w)^2 / a
+    ground = (35.0 + 5.0) ** 2 / (9.80665 * math.tan(BANK_30) * 0.74)
     on_loiter = result.trace["item_seq"] == 2
     dist = ((result.trace["north_m"][on_loiter] - 2500.0) ** 2 + result.trace["east_m"][on_loiter] ** 2) ** 0.5
     late = dist[len(dist) // 2:]
-    assert abs(float(late.mean()) - flown) < 40.0 and float(late.max()) < flown + 120.0
+    assert flown - 20.0 < float(late.mean()) < ground and float(late.max()) < ground + 60.0, (
+        flown, ground, float(late.mean()), float(late.max()))
 
 
 def test_short_legs_at_35_m_s_are_all_flown_and_every_waypoint_reached():

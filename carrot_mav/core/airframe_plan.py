@@ -147,8 +147,9 @@ class AirframePlan:
         if orbit.radius_m >= tightest:
             return leg, None
         self.widened[leg.item_seq] = tightest
-        note = (f"item {leg.item_seq}: orbit radius {orbit.radius_m:.0f} m is below {self.settings.orbit_margin:g} x "
+        margin = "" if self.settings.orbit_margin == 1.0 else f"{self.settings.orbit_margin:g} x "
+        note = (f"item {leg.item_seq}: orbit radius {orbit.radius_m:.0f} m is below {margin}"
                 f"the minimum turn radius {self.turn_radius_m(speed):.0f} m at {speed:.1f} m/s (bank limit "
                 f"{math.degrees(self.bank_limit_rad):.0f} deg, turn efficiency {self.estimator.turn_efficiency:.2f}): "
-                f"flown on {tightest:.0f} m")
+                f"flown on {tightest:.0f} m (an air circle: in wind the ground track drifts wider downwind)")
         return replace(leg, orbit=replace(orbit, radius_m=tightest)), note

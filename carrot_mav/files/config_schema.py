@@ -171,7 +171,7 @@ class AdaptiveSection(_Section):
     lead_per_tau: float = _num(1.0, "-", ">= 0", "turn lead = this x roll tau x ground speed")
     lookahead_per_tau: float = _num(3.6, "-", ">= 0", "lookahead time at least this x roll tau")
     capture_m: float = _num(10.0, "m", "> 0", "a line's end is anticipated only once within max(this, 0.1 R) of it")
-    orbit_margin: float = _num(1.1, "-", "[1, 5]", "orbits flown no tighter than this x the minimum turn radius")
+    orbit_margin: float = _num(1.0, "-", "[1, 5]", "orbits flown no tighter than this x the minimum turn radius")
     reversal_upwind: bool = _flag(True, "in a reversal (course error > 150 deg) turn toward the wind's side")
     slow_wind_heading: bool = _flag(True, "below guidance.min_ground_speed_m_s steer the heading that flies the "
                                           "desired course in the estimated wind")

@@ -50,6 +50,12 @@ REVERSAL_MIN_CROSSWIND_M_S = 0.5
 """``reversal_upwind``: a crosswind weaker than this [m/s] does not choose the side."""
 SLOW_CRAB_MAX = 0.95
 """``slow_wind_heading``: the crosswind / airspeed ratio it corrects for is held within this."""
+CRAWL_LOOKAHEAD_M = 5.0
+"""``slow_wind_heading`` at a crawl: the lookahead is max(this, lookahead_time_s x ground speed) [m]
+(``lookahead_m``, 20 m by default, is 25 s ahead at 0.8 m/s: the line was regained at half a metre a second)."""
+CRAWL_INTERCEPT_RAD = 0.5 * math.pi
+"""``slow_wind_heading`` at a crawl: the intercept may open to this [rad] (crabbing across the wind
+gains the line several times faster than the 60-degree cap's course does)."""
 
 
 def _steering(nav: NavState, gains: CarrotGains) -> tuple[float, float]:
@@ -75,13 +81,27 @@ def _command(psi_d: float, psi: float, speed: float, e: float, ff: float, gains:
     return u, u / max(speed, _MIN_SPEED_M_S)
 
 
+def _crawling(nav: NavState, gains: CarrotGains) -> bool:
+    """The heading is steered (below min_ground_speed_m_s) with ``slow_wind_heading`` and a wind estimate."""
+    return (gains.slow_wind_heading and nav.wind_m_s is not None
+            and nav.ground_speed_m_s < gains.min_ground_speed_m_s)
+
+
+def _approach(nav: NavState, gains: CarrotGains, speed: float) -> tuple[float, float]:
+    """(lookahead [m], intercept limit [rad]): the gains', or at a crawl (``_crawling``) the crawl's."""
+    delta = max(gains.lookahead_m, gains.lookahead_time_s * speed)
+    if not _crawling(nav, gains):
+        return delta, gains.intercept_limit_rad
+    return (max(CRAWL_LOOKAHEAD_M, gains.lookahead_time_s * nav.ground_speed_m_s),
+            max(gains.intercept_limit_rad, CRAWL_INTERCEPT_RAD))
+
+
 def _slow_wind_heading(psi_d: float, nav: NavState | None, gains: CarrotGains) -> float:
     """The direction to steer for the desired course ``psi_d`` [rad]: ``psi_d`` itself, or while
     the heading is steered (below min_ground_speed_m_s) with ``slow_wind_heading`` and a wind
     estimate, the heading whose air velocity plus the wind points along it:
     psi_d - asin(crosswind / V_air), the ratio held within +-SLOW_CRAB_MAX."""
-    if (not gains.slow_wind_heading or nav is None or nav.wind_m_s is None
-            or nav.ground_speed_m_s >= gains.min_ground_speed_m_s):
+    if nav is None or not _crawling(nav, gains):
         return psi_d
     ratio = _crosswind(nav, psi_d) / max(nav.airspeed_m_s, _MIN_SPEED_M_S)
     return psi_d - math.asin(min(max(ratio, -SLOW_CRAB_MAX), SLOW_CRAB_MAX))
@@ -133,13 +153,12 @@ def follow_line(nav: NavState, line: Line, gains: CarrotGains) -> Guidance:
     c, s = math.cos(theta), math.sin(theta)
     along = d_n * c + d_e * s
     e = -d_n * s + d_e * c
-    delta = max(gains.lookahead_m, gains.lookahead_time_s * speed)
+    delta, limit = _approach(nav, gains, speed)
     reach = along + delta
     vtp = PointNE(north_m=w.north_m + reach * c, east_m=w.east_m + reach * s)
     psi_d = math.atan2(vtp.east_m - p.east_m, vtp.north_m - p.north_m)
-    if gains.intercept_limit_rad < math.pi:
+    if limit < math.pi:
         relative = wrap_pi(psi_d - theta)
-        limit = gains.intercept_limit_rad
         psi_d = wrap_pi(theta + min(max(relative, -limit), limit))
     u, rate = _command(psi_d, psi, speed, e, 0.0, gains, nav)
     return Guidance(yaw_rate_rad_s=rate, lateral_accel_m_s2=u, desired_course_rad=psi_d,
@@ -185,21 +204,32 @@ def follow_orbit(nav: NavState, orbit: Orbit, gains: CarrotGains, *, inside_exit
                     vtp=vtp, xtrack_m=e, along_track_m=along)
 
 
+def _along_tangent_m_s(nav: NavState, gains: CarrotGains, psi: float, speed: float, tangent: float) -> float:
+    """The speed along the orbit's tangent [m/s] the feed-forward turns with: ``speed`` along ``psi``, or at
+    a crawl the ground velocity the wind triangle gives (air velocity along the heading plus the wind
+    estimate; the airspeed along the heading overstated the turn tenfold, and the loop swung inside)."""
+    if not _crawling(nav, gains):
+        return speed * math.cos(psi - tangent)
+    assert nav.wind_m_s is not None
+    g_n = nav.airspeed_m_s * math.cos(psi) + nav.wind_m_s[0]
+    g_e = nav.airspeed_m_s * math.sin(psi) + nav.wind_m_s[1]
+    return g_n * math.cos(tangent) + g_e * math.sin(tangent)
+
+
 def _follow_orbit_tangent(nav: NavState, orbit: Orbit, gains: CarrotGains, psi: float, speed: float,
                           d_n: float, d_e: float, dist: float, inside_exit: bool = False) -> Guidance:
     """The ``orbit_tangent`` variant of ``follow_orbit`` (see CarrotGains)."""
     d, r, c = orbit.direction, orbit.radius_m, orbit.centre
     phi = math.atan2(d_e, d_n) if dist > _EPS_M else psi - d * 0.5 * math.pi
     tangent = phi + d * 0.5 * math.pi
-    delta = max(gains.lookahead_m, gains.lookahead_time_s * speed)
-    intercept = min(math.atan2(dist - r, delta) * 1.0, gains.intercept_limit_rad)
-    intercept = max(intercept, -gains.intercept_limit_rad)
+    delta, limit = _approach(nav, gains, speed)
+    intercept = max(min(math.atan2(dist - r, delta) * 1.0, limit), -limit)
     psi_d = wrap_pi(tangent + d * intercept)
     if inside_exit and dist < r:
         psi_d = inside_exit_course(nav.position, psi, orbit, psi_d, _crosswind(nav, psi), nav.airspeed_m_s)
     ff = 0.0
     if gains.curvature_feedforward:
-        v_tangent = max(speed * math.cos(psi - tangent), 0.0)
+        v_tangent = max(_along_tangent_m_s(nav, gains, psi, speed, tangent), 0.0)
         ff = d * speed * v_tangent / max(0.5 * r, dist)
     e = d * (r - dist)
     u, rate = _command(psi_d, psi, speed, e, ff, gains, nav)

@@ -67,7 +67,9 @@ class CarrotGains:
     slow_wind_heading: below ``min_ground_speed_m_s``, where the heading is steered, steer the
         heading that the wind triangle (the nav state's wind estimate) says flies the desired
         course, not the desired course itself (without it a crosswind at a crawl leaves a
-        standing cross-track offset); off by default, the adaptive law turns it on
+        standing cross-track offset), with a shorter lookahead and a wider intercept
+        (guidance.CRAWL_LOOKAHEAD_M, CRAWL_INTERCEPT_RAD) and the orbit feed-forward from the
+        wind triangle's ground velocity; off by default, the adaptive law turns it on
     """
 
     lookahead_m: float

@@ -156,6 +156,8 @@ class CarrotPilot:
         the adaptive law, on an orbit the airframe can turn well inside (carrot_mav.core.orbit_entry)."""
         if self.plan is None or leg.orbit is None:
             return False
+        if nav.wind_m_s is not None and nav.airspeed_m_s - math.hypot(*nav.wind_m_s) < self.gains.min_ground_speed_m_s:
+            return False  # a crawl into the wind: flying on is a dash downwind (and the course is unreliable)
         return self.plan.turn_radius_m(max(nav.airspeed_m_s, 1.0)) <= INSIDE_EXIT_MAX_TURN_RATIO * leg.orbit.radius_m
 
     def _committed(self, nav: NavState, guidance: Guidance, gains: CarrotGains) -> Guidance:

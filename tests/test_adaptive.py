@@ -93,6 +93,8 @@ def test_anticipation_never_takes_more_than_half_the_shorter_leg(first, second, 
     plan.estimator.roll_tau_s, plan.estimator.turn_efficiency = tau_s, efficiency
     seq = _sequencer((first, second), math.radians(turn_deg), plan)
     cap = 0.5 * min(first, second)
+    if second < 2.0 * plan.turn_radius_m(35.0) and turn_deg <= 120.0:
+        cap = max(cap, min(0.5 * first, second))  # a line too short to fly as a line (short_line_cap_m)
     for k in range(int(first) + 2):  # on the first line, 1 m a step
         if seq.update(PointNE(north_m=float(k), east_m=0.0), 100.0, k * 0.03, 35.0).index != 0:
             break

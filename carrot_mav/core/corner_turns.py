@@ -7,6 +7,8 @@ the wind with ``anticipation_wind``, carrot_mav.core.leg_geometry), with the ada
 sharp to fillet within the cap, whether the turn begun at the corner itself strays less from
 the two lines than the one begun from here (carrot_mav.core.turn_predict). ``turn_reaches``:
 whether a turn toward a point at a given radius can reach it (``fly_back``).
+``short_line_cap_m``: with the adaptive plan, the cap raised before a line too short to be flown
+as a line (the lawnmower's U-turn ends), as far as the turn still passes the waypoint.
 
 Conventions (DESIGN.md): local north/east metres, courses from north clockwise. Pure
 functions of their arguments: no clock, no I/O.
@@ -18,6 +20,7 @@ import math
 
 from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
+from carrot_mav.core.completion import finish_half_width_m
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import REVERSAL_ERROR_RAD
 from carrot_mav.core.leg import Leg
@@ -25,6 +28,12 @@ from carrot_mav.core.leg_geometry import wind_turn_anticipation_m
 from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.turn_predict import turn_excursion_m
 
+SHORT_LINE_MAX_TURN_RAD = math.radians(120.0)
+"""``short_line_cap_m`` raises the cap only at a corner turning at most this [rad] (sharper, the turn
+begun early swung past the waypoint: grid cells 30, 431, hairpins and a 169-degree reversal)."""
+SHORT_LINE_PASS_D = 0.8
+"""``short_line_cap_m``: the turn begun at the raised cap passes within this x D of the waypoint
+(D = max(acceptance radius, 50 m), the completion rule's reach) [-]."""
 CORNER_WIND_RATIO = 0.5
 """The corner turn is chosen by prediction only in a wind below this x the airspeed (above it the
 prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
@@ -89,3 +98,23 @@ def turn_reaches(point: PointNE, position: PointNE, course_rad: float | None, ra
     c_n = position.north_m + radius_m * math.cos(course_rad + side * 0.5 * math.pi)
     c_e = position.east_m + radius_m * math.sin(course_rad + side * 0.5 * math.pi)
     return math.hypot(point.north_m - c_n, point.east_m - c_e) >= radius_m
+
+
+def short_line_cap_m(leg: Leg, after: Leg, radius_m: float, cap_m: float) -> float:
+    """The anticipation cap [m] before the corner from line ``leg`` onto line ``after`` with the
+    adaptive plan (turn radius ``radius_m`` [m]; ``cap_m``: leg_geometry.anticipation_cap_m).
+
+    When ``after`` is shorter than the turn's diameter 2R it cannot be flown as a line: the turn takes
+    in both of its corners, and half of it is too little room to begin the first (the lawnmower's
+    pass ends, 130 m between 900 m passes: the U swung 60 m wide and skipped its second corner). The
+    cap is then raised to at most half of ``leg`` and all of ``after``, but no farther than a turn
+    of radius R begun there still passes within ``SHORT_LINE_PASS_D`` x D of the waypoint
+    (``sqrt((R + kD)^2 - R^2)``: the completion rule then reaches it); only at a corner of at most
+    ``SHORT_LINE_MAX_TURN_RAD`` and when ``after`` reaches its item (not a loiter's entry line)."""
+    assert leg.line is not None and after.line is not None
+    turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
+    if after.line.length_m >= 2.0 * radius_m or turn > SHORT_LINE_MAX_TURN_RAD or not after.reaches_item:
+        return cap_m
+    pass_m = SHORT_LINE_PASS_D * finish_half_width_m(leg.acceptance_radius_m)
+    reach = math.sqrt((radius_m + pass_m) ** 2 - radius_m * radius_m)
+    return max(cap_m, min(0.5 * leg.line.length_m, after.line.length_m, reach))

@@ -13,7 +13,8 @@ turn efficiency, a line's end is anticipated only once the line is captured (nea
 flying along it, not crossing it at an angle), except at a corner too sharp to fillet within the
 cap, which is turned as soon as the aircraft is in the line's finish zone, and, once captured, from
 the cap or at the corner itself, whichever turn is predicted to stray less from the two lines
-(carrot_mav.core.turn_predict); and (``fly_back``)
+(carrot_mav.core.turn_predict), with the cap raised before a line shorter than the turn's
+diameter (carrot_mav.core.corner_turns.short_line_cap_m); and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
@@ -33,7 +34,7 @@ from typing import Protocol
 from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict, orbit_reach_m
-from carrot_mav.core.corner_turns import corner_strays_less, turn_anticipation_m, turn_reaches
+from carrot_mav.core.corner_turns import corner_strays_less, short_line_cap_m, turn_anticipation_m, turn_reaches
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m
@@ -207,10 +208,10 @@ class CarrotSwitching:
         after = following()
         if after is None or after.line is None or after.line.length_m < 1e-6:
             return False
-        cap = anticipation_cap_m(leg, after)
+        speed = self._speed_m_s(leg, ground_speed_m_s)
+        cap = self._cap_m(leg, after, speed)
         if remaining > cap or abs(across) > finish_half_width_m(leg.acceptance_radius_m):
             return False
-        speed = self._speed_m_s(leg, ground_speed_m_s)
         return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan) > cap
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
@@ -244,12 +245,20 @@ class CarrotSwitching:
             return 0.0
         speed = self._speed_m_s(leg, ground_speed_m_s)
         wanted = turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan)
-        cap = anticipation_cap_m(leg, after)
+        cap = self._cap_m(leg, after, speed)
         if self.plan is not None and wanted > cap and corner_strays_less(
                 leg, after, self._seen, self._course, speed, leg.speed_m_s or self.settings.cruise_speed_m_s,
                 wind_m_s, self.plan):
             return min(self.plan.lead_m(speed), cap)
         return min(wanted, cap)
+
+    def _cap_m(self, leg: Leg, after: Leg, speed_m_s: float) -> float:
+        """leg_geometry.anticipation_cap_m; with an AirframePlan raised before a line too short to be
+        flown as a line (corner_turns.short_line_cap_m)."""
+        cap = anticipation_cap_m(leg, after)
+        if self.plan is None:
+            return cap
+        return short_line_cap_m(leg, after, self.plan.turn_radius_m(speed_m_s), cap)
 
     def _turn_radius_m(self, speed_m_s: float) -> float:
         if self.plan is not None:

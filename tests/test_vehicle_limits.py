@@ -46,9 +46,13 @@ def test_given_an_arduplanes_roll_limit_then_fly_plans_and_commands_within_the_s
     assert summary["bank_limit_deg"] == pytest.approx(flown_deg)
     lowered = [note for note in summary["notes"] if "ROLL_LIMIT_DEG is" in note]
     assert len(lowered) == (1 if flown_deg < 45.0 else 0)
-    # the orbits are planned with it: the 70 m loiter is widened for this airframe, at this limit
-    assert any(note.startswith("item 3: orbit radius 70 m") and f"bank limit {flown_deg:g} deg" in note
-               for note in summary["notes"])
+    # the orbits are planned with it: at 35 degrees the 70 m loiter is below the turn radius (about
+    # 95 m at 22 m/s and the ArduPilot efficiency 0.74) and is widened, at this limit; at 45 degrees
+    # (about 67 m) it is flown as it is unless the learnt efficiency says otherwise, and then at 45
+    widened = [note for note in summary["notes"] if note.startswith("item 3: orbit radius 70 m")]
+    assert all(f"bank limit {flown_deg:g} deg" in note for note in widened), widened
+    if flown_deg < 45.0:
+        assert widened, summary["notes"]
     banks = read_flight_log(tmp_path / "flight.csv")["bank_cmd_deg"]
     banks = banks[np.isfinite(banks)]
     assert len(banks) > 100

@@ -34,6 +34,7 @@ from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance_values import CarrotGains, Guidance, NavState
 from carrot_mav.core.orbit_entry import inside_exit_course
 from carrot_mav.core.shapes import Line, Orbit
+from carrot_mav.core.wind_estimate import crab_angle
 
 __all__ = ["REVERSAL_ERROR_RAD", "REVERSAL_MIN_CROSSWIND_M_S", "UPWIND_ERROR_RAD", "CarrotGains", "Guidance",
            "NavState", "follow_line", "follow_orbit"]
@@ -100,11 +101,14 @@ def _slow_wind_heading(psi_d: float, nav: NavState | None, gains: CarrotGains) -
     """The direction to steer for the desired course ``psi_d`` [rad]: ``psi_d`` itself, or while
     the heading is steered (below min_ground_speed_m_s) with ``slow_wind_heading`` and a wind
     estimate, the heading whose air velocity plus the wind points along it:
-    psi_d - asin(crosswind / V_air), the ratio held within +-SLOW_CRAB_MAX."""
+    psi_d - asin(crosswind / V_air) (carrot_mav.core.wind_estimate.crab_angle), the ratio held
+    within +-SLOW_CRAB_MAX."""
     if nav is None or not _crawling(nav, gains):
         return psi_d
-    ratio = _crosswind(nav, psi_d) / max(nav.airspeed_m_s, _MIN_SPEED_M_S)
-    return psi_d - math.asin(min(max(ratio, -SLOW_CRAB_MAX), SLOW_CRAB_MAX))
+    airspeed = max(nav.airspeed_m_s, _MIN_SPEED_M_S)
+    limit = SLOW_CRAB_MAX * airspeed
+    crab = crab_angle(min(max(_crosswind(nav, psi_d), -limit), limit), airspeed)
+    return psi_d if crab is None else psi_d - crab
 
 
 def _upwind_turn(error: float, psi_d: float, nav: NavState) -> float:

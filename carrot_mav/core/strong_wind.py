@@ -37,7 +37,7 @@ from typing import Any
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import Guidance, NavState
-from carrot_mav.core.wind_estimate import LowPassWind
+from carrot_mav.core.wind_estimate import LowPassWind, crab_angle
 
 ENTER_RATIO = 1.0
 """Headings instead of course rates once the wind is this fraction of the airspeed [-]."""
@@ -60,10 +60,10 @@ def make_good_heading(course_rad: float, wind_n_m_s: float, wind_e_m_s: float,
     crosswind to the course exceeds the airspeed (by more than rounding)."""
     along = wind_n_m_s * math.cos(course_rad) + wind_e_m_s * math.sin(course_rad)
     across = -wind_n_m_s * math.sin(course_rad) + wind_e_m_s * math.cos(course_rad)  # + = toward the right
-    if abs(across) > airspeed_m_s * (1.0 + 1e-9):
+    crab = crab_angle(across, airspeed_m_s)
+    if crab is None:
         return None
-    air_along = math.sqrt(max(airspeed_m_s * airspeed_m_s - across * across, 0.0))
-    return wrap_pi(course_rad + math.atan2(-across, air_along)), along + air_along
+    return wrap_pi(course_rad - crab), along + airspeed_m_s * math.cos(crab)
 
 
 def nearest_reachable_course(course_rad: float, wind_n_m_s: float, wind_e_m_s: float,

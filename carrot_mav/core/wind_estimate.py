@@ -35,6 +35,16 @@ def wind_triangle(ground_north_m_s: float, ground_east_m_s: float, airspeed_m_s:
             ground_east_m_s - airspeed_m_s * math.sin(heading_rad))
 
 
+def crab_angle(crosswind_m_s: float, airspeed_m_s: float) -> float | None:
+    """The wind triangle's crab [rad]: how far to turn the heading from a course, toward the
+    wind, so that the air velocity plus a wind ``crosswind_m_s`` [m/s] across that course
+    (+ = blowing toward its right) points along it: asin(crosswind / V_air), the heading being
+    course - crab. None when the crosswind exceeds the airspeed (by more than rounding)."""
+    if not airspeed_m_s > 0.0 or abs(crosswind_m_s) > airspeed_m_s * (1.0 + 1e-9):
+        return None
+    return math.asin(min(max(crosswind_m_s / airspeed_m_s, -1.0), 1.0))
+
+
 class LowPassWind:
     """First-order low-pass filter of a wind vector on the vehicle's time.
 

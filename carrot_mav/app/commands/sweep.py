@@ -121,6 +121,20 @@ def run(args: argparse.Namespace) -> int:
     files = suite_files(target) if target.is_dir() else [target]
     keys = [k for k, _ in params]
     combos = [dict(zip(keys, values)) for values in itertools.product(*(v for _, v in params))]
+    out = {"params": {k: v for k, v in params}, **_sweep(args, files, combos, winds)}
+    if args.plot and len(params) >= 2:
+        _heat_map(params, combos, np.array([r["path_rms_m_mean"] for r in out.pop("_by_combo")]), args.plot)
+        out["plot"] = args.plot
+    out.pop("_by_combo", None)
+    if args.json:
+        args.json_out.emit(out)
+    else:
+        _print(out, args.top)
+    return EXIT_OK
+
+
+def _sweep(args: argparse.Namespace, files: list[Path], combos: list[dict], winds: list[Wind]) -> dict:
+    """Fly the lanes of every mission; the summary (best first), with ``_by_combo`` in combo order."""
     scores = np.zeros((len(files), len(combos), len(winds)))
     completed = np.ones(len(combos), dtype=bool)
     lane_steps, started, law_inputs = 0, time.perf_counter(), set()
@@ -137,25 +151,16 @@ def run(args: argparse.Namespace) -> int:
         completed &= result.metrics["completed"].reshape(len(combos), len(winds)).all(axis=1)
     sys.stderr.write("\n")
     elapsed = time.perf_counter() - started
-    mean = scores.mean(axis=(0, 2))
-    worst = scores.max(axis=(0, 2))
-    order = np.argsort(mean)
-    results = [{"settings": combos[i], "path_rms_m_mean": float(mean[i]), "path_rms_m_max": float(worst[i]),
-                "completed": bool(completed[i])} for i in order]
-    out = {"params": {k: v for k, v in params}, "winds": [_wind(w) for w in winds],
-           "missions": [str(f) for f in files], "lanes": len(combos) * len(winds) * len(files),
-           "lane_steps": lane_steps, "law_inputs": sorted(law_inputs),
-           "elapsed_s": elapsed, "lane_steps_per_s": lane_steps / max(elapsed, 1e-9),
-           "best": results[0], "results": results,
-           "adaptive_plan": False}  # the engine flies the fixed plan, never the adaptive law's estimates
-    if args.plot and len(params) >= 2:
-        _heat_map(params, combos, mean, args.plot)
-        out["plot"] = args.plot
-    if args.json:
-        args.json_out.emit(out)
-    else:
-        _print(out, args.top)
-    return EXIT_OK
+    mean, worst = scores.mean(axis=(0, 2)), scores.max(axis=(0, 2))
+    by_combo = [{"settings": combos[i], "path_rms_m_mean": float(mean[i]), "path_rms_m_max": float(worst[i]),
+                 "completed": bool(completed[i])} for i in range(len(combos))]
+    results = [by_combo[i] for i in np.argsort(mean)]
+    return {"winds": [_wind(w) for w in winds],
+            "missions": [str(f) for f in files], "lanes": len(combos) * len(winds) * len(files),
+            "lane_steps": lane_steps, "law_inputs": sorted(law_inputs),
+            "elapsed_s": elapsed, "lane_steps_per_s": lane_steps / max(elapsed, 1e-9),
+            "best": results[0], "results": results, "_by_combo": by_combo,
+            "adaptive_plan": False}  # the engine flies the fixed plan, never the adaptive law's estimates
 
 
 def _wind(w: Wind) -> dict:

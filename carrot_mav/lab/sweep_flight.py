@@ -19,7 +19,8 @@ from carrot_mav.core.strong_wind import ENTER_RATIO as HOLD_RATIO
 from carrot_mav.files.config import Config
 from carrot_mav.lab.sensors import SensorNoise
 from carrot_mav.lab.simulate import lab_mission, model_params, start_aircraft_state, start_plan
-from carrot_mav.lab.sweep_lanes import Lane, LaneState, LegTable, gain_arrays
+from carrot_mav.lab.sweep_lanes import Lane, LaneState, gain_arrays
+from carrot_mav.lab.sweep_legs import LegTable
 from carrot_mav.lab.sweep_sensors import LaneSensors, start_law_inputs
 
 

@@ -1,7 +1,7 @@
 """The lanes of the vectorised sweep and what they hold: the lane settings (``Lane``, built
-by ``lanes_from`` from a config and the swept values), the planned legs as arrays
-(``LegTable``), and every lane's aircraft, sequencer and metric state (``LaneState``, arrays
-of shape (lanes,)). The stepping lives in carrot_mav.lab.sweep_sequencing and
+by ``lanes_from`` from a config and the swept values) and every lane's aircraft, sequencer and
+metric state (``LaneState``, arrays of shape (lanes,)) on the planned legs
+(carrot_mav.lab.sweep_legs). The stepping lives in carrot_mav.lab.sweep_sequencing and
 carrot_mav.lab.sweep_step; the loop in carrot_mav.lab.sweep.
 """
 
@@ -10,18 +10,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 
-from carrot_mav.core.angles import wrap_pi, wrap_pi_array
+from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.guidance import CarrotGains
-from carrot_mav.core.leg_geometry import anticipation_cap_m, loiter_exit_bearing, orbit_follows
 from carrot_mav.core.model import ModelParams, Wind
 from carrot_mav.files.config import Config
-
-EXIT_CODES = {"end": 0, "turns": 1, "time": 2, "alt": 3, "never": 4}
-"""A leg's exit condition (``Leg.exit``) as the integer ``LegTable.exit`` holds."""
+from carrot_mav.lab.sensors import SensorNoise
+from carrot_mav.lab.sweep_legs import EXIT_CODES, LegTable
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -51,7 +50,7 @@ def lanes_from(config: Config, gain_sets: Sequence[dict], winds: Sequence[Wind])
     """Lanes for every (gain override, wind): overrides are CarrotGains fields plus
     ``turn_anticipation`` / ``orbit_entry_anticipation``; the rest comes from ``config``."""
     base, seq = config.gains, config.sequencer_settings
-    lanes = []
+    lanes: list[Lane] = []
     for over in gain_sets:
         over = dict(over)
         ta = bool(over.pop("turn_anticipation", seq.turn_anticipation))
@@ -61,68 +60,6 @@ def lanes_from(config: Config, gain_sets: Sequence[dict], winds: Sequence[Wind])
         lanes.extend(Lane(gains=gains, turn_anticipation=ta, orbit_entry_anticipation=oe, wind=w,
                           loiter_exit_alignment=la) for w in winds)
     return lanes
-
-
-class LegTable:
-    """The planned legs as arrays indexed by leg number."""
-
-    def __init__(self, legs, settings) -> None:
-        n = len(legs)
-        def f() -> np.ndarray:
-            return np.zeros(n)
-
-        self.n = n
-        self.is_line = np.array([leg.line is not None for leg in legs])
-        self.a_n, self.a_e, self.b_n, self.b_e = f(), f(), f(), f()
-        self.length, self.theta, self.cos, self.sin = f(), f(), f(), f()
-        self.c_n, self.c_e, self.radius, self.dir = f(), f(), f(), f()
-        self.acc, self.alt, self.speed = f(), f(), f()
-        self.exit = np.array([EXIT_CODES[leg.exit] for leg in legs])
-        self.exit_value = np.array([leg.exit_value for leg in legs])
-        self.turn_tan = f()  # tan(min(turn, cap) / 2) into the next line leg, 0 if none
-        self.turn_tan_full = np.ones(n)  # tan(turn / 2)
-        self.cap = f()  # leg_geometry.anticipation_cap_m
-        self.next_theta = f()
-        self.entry = np.zeros(n, dtype=bool)  # next leg is this item's orbit
-        self.entry_r = f()
-        self.exit_bearing = np.full(n, np.nan)  # loiter_exit_alignment target, NaN = none
-        for i, leg in enumerate(legs):
-            self.alt[i] = leg.alt_m
-            self.speed[i] = leg.speed_m_s or 0.0
-            self.acc[i] = leg.acceptance_radius_m
-            nxt = legs[i + 1] if i + 1 < n else None
-            if leg.line is not None:
-                self._line_row(i, leg, nxt, settings)
-            else:
-                self._orbit_row(i, leg, nxt)
-
-    def _line_row(self, i: int, leg, nxt, settings) -> None:
-        """Row ``i`` for a line leg: its geometry, the turn into the next line, the orbit it leads into."""
-        ln = leg.line
-        self.a_n[i], self.a_e[i], self.b_n[i], self.b_e[i] = (ln.start.north_m, ln.start.east_m,
-                                                              ln.end.north_m, ln.end.east_m)
-        self.length[i], self.theta[i] = ln.length_m, ln.bearing_rad
-        self.cos[i], self.sin[i] = math.cos(ln.bearing_rad), math.sin(ln.bearing_rad)
-        self.cap[i] = anticipation_cap_m(leg, nxt)
-        if nxt is not None and nxt.line is not None and nxt.line.length_m >= 1e-6:
-            full = abs(wrap_pi(nxt.line.bearing_rad - ln.bearing_rad))
-            turn = min(full, settings.anticipation_max_turn_rad)
-            self.turn_tan[i] = math.tan(turn / 2.0)
-            self.turn_tan_full[i] = math.tan(full / 2.0)
-            self.next_theta[i] = nxt.line.bearing_rad
-        if orbit_follows(leg, nxt):
-            self.entry[i] = True
-            self.c_n[i], self.c_e[i] = nxt.orbit.centre.north_m, nxt.orbit.centre.east_m
-            self.entry_r[i] = nxt.orbit.radius_m
-
-    def _orbit_row(self, i: int, leg, nxt) -> None:
-        """Row ``i`` for an orbit leg: its circle and the loiter-exit bearing toward the next leg."""
-        o = leg.orbit
-        self.c_n[i], self.c_e[i], self.radius[i], self.dir[i] = (o.centre.north_m, o.centre.east_m,
-                                                                 o.radius_m, o.direction)
-        bearing = loiter_exit_bearing(o, nxt)
-        if bearing is not None:
-            self.exit_bearing[i] = bearing
 
 
 def gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:
@@ -142,8 +79,99 @@ def gain_arrays(lanes: Sequence[Lane]) -> dict[str, np.ndarray]:
     return out
 
 
+class SensorStream(Protocol):
+    """What the lane state keeps of the sensor stream its lanes share
+    (carrot_mav.lab.sweep_sensors.LaneSensors, which imports this module)."""
+
+    noise: SensorNoise
+    airspeed_bias_m_s: float
+    heading_bias_rad: float
+    white: np.ndarray
+
+
 class LaneState:
-    """Aircraft, sequencer and metric state of every lane (arrays of shape (lanes,))."""
+    """Aircraft, sequencer and metric state of every lane (arrays of shape (lanes,)), set by
+    ``start`` and carrot_mav.lab.sweep_sensors.start_law_inputs; the engines step it in place."""
+
+    # the run's settings: lanes, legs, gain arrays (sweep_lanes.gain_arrays), step [s], sequencer settings
+    n: int
+    table: LegTable
+    g: dict[str, np.ndarray]
+    dt: float
+    alt_tol: float
+    wind_turns: bool
+    lead_s: float
+    wind_table: np.ndarray  # (legs, lanes) wind_anticipation in the lane's own wind; only with wind_turns
+    # each lane's airframe (_airframes) and switches
+    m_bank_limit: np.ndarray
+    m_bank_tau: np.ndarray
+    m_bank_lag: np.ndarray
+    m_turn_eff: np.ndarray
+    m_alt_lag: np.ndarray
+    m_climb: np.ndarray
+    m_speed_lag: np.ndarray
+    cruise: np.ndarray
+    bank_limit_rad: np.ndarray
+    rho_k: np.ndarray
+    accel: np.ndarray
+    ta: np.ndarray
+    oe: np.ndarray
+    la: np.ndarray
+    # the aircraft (the truth) in its wind, and the ground velocity ``ground`` derives
+    north: np.ndarray
+    east: np.ndarray
+    alt: np.ndarray
+    heading: np.ndarray
+    bank: np.ndarray
+    airspeed: np.ndarray
+    wn: np.ndarray
+    we: np.ndarray
+    vn: np.ndarray
+    ve: np.ndarray
+    gs: np.ndarray
+    course: np.ndarray
+    # the sequencer and core.completion
+    leg: np.ndarray
+    pend: np.ndarray
+    missed: np.ndarray
+    leg_start: np.ndarray
+    orbit_phi: np.ndarray
+    turned: np.ndarray
+    active: np.ndarray
+    complete: np.ndarray
+    complete_at: np.ndarray
+    # the metrics
+    capture_time: np.ndarray
+    captured: np.ndarray
+    x_sum2: np.ndarray
+    x_max: np.ndarray
+    x_count: np.ndarray
+    p_sum2: np.ndarray
+    p_max: np.ndarray
+    p_count: np.ndarray
+    final_e: np.ndarray
+    effort: np.ndarray
+    last_t: np.ndarray
+    lane_index: np.ndarray
+    # the law's inputs (sweep_sensors): the stream (None = the truth), the readings, the wind
+    # estimate (None = the truth), the last reading's time [s], the strong-wind hold's filters
+    sensors: SensorStream | None
+    l_gs: np.ndarray
+    l_course: np.ndarray
+    l_heading: np.ndarray
+    l_airspeed: np.ndarray
+    l_wn: np.ndarray | None
+    l_we: np.ndarray | None
+    read_s: float | None
+    h_wn: np.ndarray
+    h_we: np.ndarray
+    h_air: np.ndarray
+    hold_at: np.ndarray
+    # the numba engine's extra columns (sweep_numba sets its kernel-only ones by name)
+    ch: np.ndarray
+    sh: np.ndarray
+    cos_icpt: np.ndarray
+    sin_icpt: np.ndarray
 
     @classmethod
     def start(cls, s0, n: int, lanes: Sequence[Lane], gains: dict, table: LegTable, settings, params,

@@ -81,21 +81,25 @@ def read_lanes(st: LaneState, k: int, t: float) -> None:
     raw_n, raw_e = vn - airspeed * np.cos(heading), ve - airspeed * np.sin(heading)
     gap = None if st.read_s is None else t - st.read_s
     st.read_s = t
-    if st.l_wn is None or gap is None or not 0.0 <= gap <= MAX_GAP_S:  # LowPassWind's start
-        st.l_wn, st.l_we = raw_n, raw_e
+    wn, we = st.l_wn, st.l_we
+    if wn is None or we is None or gap is None or not 0.0 <= gap <= MAX_GAP_S:  # LowPassWind's start
+        wn, we = raw_n, raw_e
     else:
         alpha = gap / (WIND_TIME_CONSTANT_S + gap)
-        st.l_wn, st.l_we = st.l_wn + alpha * (raw_n - st.l_wn), st.l_we + alpha * (raw_e - st.l_we)
-    _hold_filters(st, gap, t, airspeed)
+        wn, we = wn + alpha * (raw_n - wn), we + alpha * (raw_e - we)
+    st.l_wn, st.l_we = wn, we
+    _hold_filters(st, gap, t, airspeed, wn, we)
 
 
-def _hold_filters(st: LaneState, gap: float | None, t: float, airspeed: np.ndarray) -> None:
-    """WindHold.apply's filtered wind and airspeed and its entry test, per lane."""
+def _hold_filters(st: LaneState, gap: float | None, t: float, airspeed: np.ndarray, wn: np.ndarray,
+                  we: np.ndarray) -> None:
+    """WindHold.apply's filtered wind and airspeed and its entry test, per lane, on the law's wind
+    estimate ``wn``, ``we`` [m/s]."""
     if gap is None or not 0.0 <= gap <= HOLD_MAX_GAP_S:
-        st.h_wn, st.h_we, st.h_air = st.l_wn, st.l_we, airspeed
+        st.h_wn, st.h_we, st.h_air = wn, we, airspeed
     else:
         alpha = gap / (WIND_FILTER_S + gap)
-        st.h_wn, st.h_we = st.h_wn + alpha * (st.l_wn - st.h_wn), st.h_we + alpha * (st.l_we - st.h_we)
+        st.h_wn, st.h_we = st.h_wn + alpha * (wn - st.h_wn), st.h_we + alpha * (we - st.h_we)
         dt = min(max(gap, 0.0), HOLD_MAX_GAP_S)
         st.h_air = st.h_air + dt / (WIND_FILTER_S + dt) * (airspeed - st.h_air)
     with np.errstate(divide="ignore", invalid="ignore"):

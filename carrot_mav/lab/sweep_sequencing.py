@@ -15,7 +15,8 @@ import numpy as np
 from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict
 from carrot_mav.core.sequencer import LOITER_EXIT_LATE_RAD
-from carrot_mav.lab.sweep_lanes import EXIT_CODES, LaneState, wind_anticipation
+from carrot_mav.lab.sweep_lanes import LaneState, wind_anticipation
+from carrot_mav.lab.sweep_legs import EXIT_CODES
 
 
 def sequence_lanes(st: LaneState, t: float) -> None:
@@ -95,13 +96,14 @@ def _line_done(st: LaneState, leg: np.ndarray) -> np.ndarray:
 def _wind_rule(st: LaneState, leg: np.ndarray, remaining: np.ndarray) -> np.ndarray:
     """The anticipation through the wind (NaN: the calm rule): in the lane's own wind from the
     table, or through the law's wind estimate, computed only where it can end the leg (within the cap)."""
-    if st.l_wn is None:
+    wn, we = st.l_wn, st.l_we
+    if wn is None or we is None:  # set together (sweep_sensors)
         return st.wind_table[leg, st.lane_index]
     tb = st.table
     wind = np.full(st.n, np.nan)
     near = np.flatnonzero(st.ta & (tb.turn_tan[leg] > 0) & (remaining <= tb.cap[leg]))
     if near.size:
-        wind[near] = wind_anticipation(st, leg[near], st.l_wn[near], st.l_we[near], near)
+        wind[near] = wind_anticipation(st, leg[near], wn[near], we[near], near)
     return wind
 
 

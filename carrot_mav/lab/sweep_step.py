@@ -36,7 +36,7 @@ def guide_lanes(st: LaneState) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     rev = g["reversal_upwind"] & (np.abs(error) > UPWIND_ERROR_RAD)
     if rev.any():  # guidance._upwind_turn: the crosswind across the desired course
         wind_n, wind_e = st.l_wn, st.l_we  # the filtered estimate, else the truth's triangle
-        if wind_n is None:
+        if wind_n is None or wind_e is None:  # set together (sweep_sensors)
             wind_n = st.gs * np.cos(st.course) - st.airspeed * np.cos(st.heading)
             wind_e = st.gs * np.sin(st.course) - st.airspeed * np.sin(st.heading)
         cross = -wind_n * np.sin(psi_d) + wind_e * np.cos(psi_d)

@@ -32,7 +32,7 @@ from carrot_mav.core.l1 import L1Params
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Cmd, Mission, MissionItem
 from carrot_mav.core.model import AircraftState
-from carrot_mav.core.pilot import LawChoice, make_pilot
+from carrot_mav.core.pilot import LawChoice, Steer, make_pilot
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.mavlink.kept_params import ardupilot_read_back, as_flown
@@ -46,7 +46,8 @@ class MissionRunner:
         self.home = home
         self.law = law
         self.stored_forms = stored_forms  # fly the items as ArduPlane stores them (module docstring)
-        self._steer = None
+        self._steer: Steer | None = None  # made with the sequencer
+        self._start_seq: int  # the item AUTO starts from (set when it starts flying)
         self.mission: Mission | None = None
         self.current_seq = 1
         self.sequencer: Sequencer | None = None
@@ -158,7 +159,7 @@ class MissionRunner:
         """Advance the sequencer to this position and steer along the active leg."""
         wind = tuning.wind
         position = PointNE(north_m=state.north_m, east_m=state.east_m)
-        if self.sequencer is None:
+        if self.sequencer is None or self._steer is None:  # both made, and reset, together
             settings = SequencerSettings(
                 acceptance_radius_m=tuning.acceptance_radius_m, loiter_radius_m=tuning.loiter_radius_m,
                 bank_limit_rad=min(tuning.bank_limit_rad, 1.4), cruise_speed_m_s=tuning.cruise_airspeed_m_s,

@@ -52,7 +52,7 @@ class Outgoing:
     """A message to send: on ``link``, or on every link when ``link`` is None."""
 
     link: int | None
-    msg: object
+    msg: mavlink2.MAVLink_message
 
 
 class Autopilot:

@@ -41,7 +41,7 @@ MANUAL, CIRCLE, FBWA, AUTO, RTL, LOITER, GUIDED = (Mode.MANUAL, Mode.CIRCLE, Mod
 
 M = mavlink2
 SEVERITY_CRITICAL = 2
-_FLOWN_BY = {
+_FLOWN_BY: dict[tuple[int, int], Mode] = {
     (Main.MANUAL, 0): MANUAL, (Main.POSCTL, 0): FBWA, (Main.AUTO, Sub.MISSION): AUTO,
     (Main.AUTO, Sub.LOITER): LOITER, (Main.AUTO, Sub.RTL): RTL, (Main.AUTO, Sub.TAKEOFF): LOITER,
     (Main.OFFBOARD, 0): GUIDED,

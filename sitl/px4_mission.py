@@ -49,8 +49,8 @@ WITHOUT_POSITION = frozenset({
 })
 """Commands PX4 takes in MAV_FRAME_MISSION (among them DO_SET_SERVO, in PX4's list of fixed-wing
 mission commands; DO_SET_RELAY, DO_REPEAT_SERVO / _RELAY and DO_GRIPPER are not in that documented list)."""
-_INT_FRAMES = {Frame.GLOBAL: Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT: Frame.GLOBAL_RELATIVE_ALT_INT,
-               Frame.GLOBAL_TERRAIN_ALT: Frame.GLOBAL_TERRAIN_ALT_INT}
+_INT_FRAMES: dict[int, int] = {Frame.GLOBAL: Frame.GLOBAL_INT, Frame.GLOBAL_RELATIVE_ALT: Frame.GLOBAL_RELATIVE_ALT_INT,
+                                Frame.GLOBAL_TERRAIN_ALT: Frame.GLOBAL_TERRAIN_ALT_INT}
 _TAKEOFFS = frozenset({Cmd.NAV_TAKEOFF, Cmd.NAV_VTOL_TAKEOFF})
 _LANDINGS = frozenset({Cmd.NAV_LAND, Cmd.NAV_VTOL_LAND})
 _REJECTIONS = {

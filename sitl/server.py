@@ -22,6 +22,7 @@ import select
 import struct
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil
@@ -46,7 +47,7 @@ class Endpoint:
     """One MAVLink endpoint: its connection string, pymavlink connection, link number and counters."""
 
     url: str
-    conn: object
+    conn: Any  # pymavlink's connection (untyped)
     link: int
     stats: LinkStats = field(default_factory=LinkStats)
 

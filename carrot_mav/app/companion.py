@@ -136,11 +136,18 @@ class Companion:
     def _in_control(self) -> bool:
         return self.control.in_control(current_mode(self.link))
 
+    def _prepared(self) -> tuple[ProfileSender, GeoPoint]:
+        """The sender and the origin ``prepare`` set (RuntimeError before it)."""
+        if self.sender is None or self.origin is None:
+            raise RuntimeError("Companion.prepare() must come first")
+        return self.sender, self.origin
+
     def _hold(self) -> None:
         """One hold-course setpoint (before the law runs; PX4 needs the stream to enter OFFBOARD)."""
         self.trusted.update(self.link)
         if self.trusted.position is not None and self.origin is not None:
-            self.sender.hold(self.trusted.sample(self.origin, self.link.now(), self.config.companion.stale_timeout_s))
+            sender, origin = self._prepared()
+            sender.hold(self.trusted.sample(origin, self.link.now(), self.config.companion.stale_timeout_s))
 
     # -- the loop -----------------------------------------------------------------------
 
@@ -173,7 +180,7 @@ class Companion:
                     return
                 if msg is None or msg.get_type() != "GLOBAL_POSITION_INT" or not fresh:
                     if self.control.needs_stream:
-                        self.sender.keep_alive()
+                        self._prepared()[0].keep_alive()
                     continue
                 if self._step(writer) and (self.options.exit_on_complete or self.handed_over is not None):
                     self.record.stop_reason = self.record.stop_reason or "complete"
@@ -192,7 +199,7 @@ class Companion:
             self.link.recv(0.05)
             self.commands.service()
             if stream and self.control.needs_stream:
-                self.sender.keep_alive()
+                self._prepared()[0].keep_alive()
 
     def _watch_reboot(self) -> None:
         if not self.sync.restarted():
@@ -216,15 +223,16 @@ class Companion:
         return self.sync.reread()
 
     def _step(self, writer: FlightLogWriter | None) -> bool:
-        sample = self.trusted.sample(self.origin, self.link.now(), self.config.companion.stale_timeout_s)
+        sender, origin = self._prepared()
+        sample = self.trusted.sample(origin, self.link.now(), self.config.companion.stale_timeout_s)
         if sample.time_s <= self._last_sample_boot_s:
             return False  # a duplicate or reordered packet: nothing new to act on
         self._last_sample_boot_s = sample.time_s
         self.gate.resume()
         if self.follower is None:
-            self.follower = Follower(self.mission, self.origin, self.choice, start=sample.position,
+            self.follower = Follower(self.mission, origin, self.choice, start=sample.position,
                                      start_alt_m=sample.alt_m, start_seq=self._start_seq)
-            self.outline = plan_outline(self.mission, self.origin, self.choice.settings, sample.position,
+            self.outline = plan_outline(self.mission, origin, self.choice.settings, sample.position,
                                         sample.alt_m, first_seq=self._start_seq)
             self.record.tracking = RunningTracking(self.outline.shapes)
             log.info("following from (%.1f, %.1f) m", sample.position.north_m, sample.position.east_m)
@@ -236,7 +244,7 @@ class Companion:
             self.handed_over = hand_over_step(self.link, out, self.mission, self.modes, self._end)
             self.record.stop_reason = "hand-over failed" if "error" in self.handed_over else "handed-over"
             return True
-        sent = self.sender.send(sample, out)
+        sent = sender.send(sample, out)
         if sent.bank_rad is not None:
             self.follower.note_bank_command(sent.bank_rad)
         self._record(sample, out, sent, writer)
@@ -253,10 +261,10 @@ class Companion:
         return self.control.mode_name(current_mode(self.link))
 
     def _status(self, out) -> None:
-        if not self.status.due(self.link.now()):
+        if not self.status.due(self.link.now()) or self.follower is None:  # _step made the follower
             return
         end, pos = out.leg.end_point, self.trusted.position
-        north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self.origin)
+        north, east = geodetic_to_ne(pos.lat_deg, pos.lon_deg, self._prepared()[1])
         self.status.show(status_text(out, self.follower.sequencer.legs_completed,
                                      math.hypot(end.north_m - north, end.east_m - east),
                                      mode=self._mode_name(), profile=self.profile))

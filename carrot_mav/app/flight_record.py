@@ -87,7 +87,7 @@ def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer,
         "legs_total": outline.legs_total if outline else 0,
         "legs_total_bounded": bool(outline.bounded) if outline else False,
         "legs_completed": seq.legs_completed if seq else 0,
-        "flight_time_s": (rec.last_time_s - rec.first_time_s) if rec.first_time_s is not None else 0.0,
+        "flight_time_s": _span_s(rec.first_time_s, rec.last_time_s),
         **rec.tracking.summary(),
         "waypoints_reached": reached,
         "waypoints_reached_count": reached_count,
@@ -98,7 +98,7 @@ def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer,
         "log_csv": log_csv,
         "paused_s": round(rec.paused_s, 3),
         "skipped_samples": rec.skipped_samples,
-        "wall_time_s": (rec.last_wall_s - rec.first_wall_s) if rec.first_wall_s is not None else 0.0,
+        "wall_time_s": _span_s(rec.first_wall_s, rec.last_wall_s),
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         "stop_reason": rec.stop_reason,
         "setpoints_sent": setpoints_sent,
@@ -107,3 +107,8 @@ def flight_summary(record: FlightRecord, outline: PlanOutline | None, sequencer,
         "notes": notes,
         "notes_count": notes_count,
     }
+
+
+def _span_s(first_s: float | None, last_s: float | None) -> float:
+    """``last_s - first_s`` [s] (both are set at the first sample), 0 before any sample."""
+    return last_s - first_s if first_s is not None and last_s is not None else 0.0

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import NoReturn
+from typing import Literal, NoReturn, TypeVar, overload
 
 from carrot_mav.core.mission import Cmd, Frame, Mission, MissionItem, command_name
 from carrot_mav.files.jsontext import parse_json
@@ -51,6 +51,7 @@ _REFUSED_TYPES = {
     "stays with the autopilot; use plain DO_LAND_START / loiter / NAV_LAND items instead",
 }
 _ALT_MODE_CALC_ABOVE_TERRAIN = 3
+_T = TypeVar("_T")
 
 
 class _Reader:
@@ -64,8 +65,20 @@ class _Reader:
     def fail(self, path: str, message: str, item: int | None = None) -> NoReturn:
         fail(f"{path}: {message}", self.source, item=item)
 
-    def get(self, obj: dict, key: str, path: str, kind: type | tuple, item: int | None = None,
+    @overload
+    def get(self, obj: dict, key: str, path: str, kind: type[_T], item: int | None = None,
+            required: Literal[True] = True) -> _T: ...
+    @overload
+    def get(self, obj: dict, key: str, path: str, kind: type[_T], item: int | None = None,
+            required: bool = True) -> _T | None: ...
+    @overload
+    def get(self, obj: dict, key: str, path: str, kind: tuple[type, ...], item: int | None = None,
+            required: bool = True) -> object: ...
+
+    def get(self, obj: dict, key: str, path: str, kind: type | tuple[type, ...], item: int | None = None,
             required: bool = True) -> object:
+        """``obj[key]``, of type ``kind`` (a bool is not a number), else a failure naming the key
+        path; a missing key fails when ``required``, else is None."""
         if key not in obj:
             if required:
                 self.fail(path, f"missing key '{key}'", item)
@@ -83,11 +96,11 @@ class _Reader:
         number = as_float(value)
         if number is None or not whole(number) or not low <= number <= high:
             self.fail(f"{path}.{key}", f"must be a whole number within [{low}, {high}], got {value!r}", item)
-        return int(number)  # type: ignore[arg-type]
+        return int(number)
 
 
 def _kind_name(kind: type | tuple) -> str:
-    names = {dict: "an object", list: "an array", str: "a string", bool: "true or false"}
+    names: dict[type, str] = {dict: "an object", list: "an array", str: "a string", bool: "true or false"}
     if isinstance(kind, tuple):
         return "a number"
     return names.get(kind, kind.__name__)
@@ -98,7 +111,8 @@ def _json_type(value: object) -> str:
         return "null"
     if isinstance(value, bool):
         return "true/false"
-    return {dict: "an object", list: "an array", str: "a string"}.get(type(value), "a number")
+    names: dict[type, str] = {dict: "an object", list: "an array", str: "a string"}
+    return names.get(type(value), "a number")
 
 
 def _older_params(reader: _Reader, obj: dict, path: str, seq: int) -> list | None:
@@ -108,7 +122,7 @@ def _older_params(reader: _Reader, obj: dict, path: str, seq: int) -> list | Non
     if "params" not in obj and all(f"param{n}" in obj for n in (1, 2, 3, 4)):
         params: list | None = [obj[f"param{n}"] for n in (1, 2, 3, 4)]
     elif "coordinate" in obj:
-        params = reader.get(obj, "params", path, list, seq)  # type: ignore[assignment]
+        params = reader.get(obj, "params", path, list, seq)
     else:
         return None
     if "coordinate" not in obj:
@@ -124,11 +138,11 @@ def _older_params(reader: _Reader, obj: dict, path: str, seq: int) -> list | Non
 def _params(reader: _Reader, obj: dict, path: str, seq: int) -> list[float]:
     params = _older_params(reader, obj, path, seq)
     if params is None:
-        params = reader.get(obj, "params", path, list, seq)  # type: ignore[assignment]
-        if len(params) != 7:  # type: ignore[arg-type]
-            reader.fail(f"{path}.params", f"must hold 7 values, got {len(params)}", seq)  # type: ignore[arg-type]
+        params = reader.get(obj, "params", path, list, seq)
+        if len(params) != 7:
+            reader.fail(f"{path}.params", f"must hold 7 values, got {len(params)}", seq)
     values = []
-    for index, value in enumerate(params):  # type: ignore[arg-type]
+    for index, value in enumerate(params):
         number = math.nan if value is None else as_float(value)
         if number is None or math.isinf(number):
             message = f"must be a finite number or null, got {value!r}"[:120]
@@ -174,14 +188,14 @@ def _complex(reader: _Reader, obj: dict, path: str, first_seq: int) -> list[tupl
         reader.fail(path, f"unknown complexItemType {kind!r}"[:120], first_seq)
     transect = reader.get(obj, "TransectStyleComplexItem", path, dict, first_seq)
     inner = f"{path}.TransectStyleComplexItem"
-    generated = reader.get(transect, "Items", inner, list, first_seq)  # type: ignore[arg-type]
+    generated = reader.get(transect, "Items", inner, list, first_seq)
     if not generated:
         reader.fail(f"{inner}.Items", f"the {kind} holds no generated items (save it again with "
                     "QGroundControl)", first_seq)
-    if first_seq + len(generated) > MAX_ITEMS + 1:  # type: ignore[arg-type]
+    if first_seq + len(generated) > MAX_ITEMS + 1:
         fail(f"too many items (the limit is {MAX_ITEMS})", reader.source)
     return [_simple(reader, entry, f"{inner}.Items[{j}]", first_seq + j)
-            for j, entry in enumerate(generated)]  # type: ignore[arg-type]
+            for j, entry in enumerate(generated)]
 
 
 def _expand(reader: _Reader, entries: list) -> tuple[list[MissionItem], list[int | None], list[str]]:
@@ -231,7 +245,7 @@ def _resolve_jumps(reader: _Reader, items: list[MissionItem], jump_ids: list[int
 
 def _home(reader: _Reader, mission: dict) -> MissionItem:
     home = reader.get(mission, "plannedHomePosition", "mission", list, 0)
-    numbers = [as_float(value) for value in home]  # type: ignore[union-attr]
+    numbers = [as_float(value) for value in home]
     if len(numbers) != 3 or any(n is None or not math.isfinite(n) for n in numbers):
         reader.fail("mission.plannedHomePosition", f"must be [lat, lon, alt] numbers, got {home!r}"[:120], 0)
     lat, lon, alt = numbers
@@ -249,12 +263,12 @@ def loads_plan(data: str | bytes, source: str = "<string>") -> Mission:
         found = f"{document.get('fileType')!r}"[:60]
         fail(f"not a QGroundControl plan: fileType must be 'Plan', got {found}", source)
     mission = reader.get(document, "mission", "<top>", dict)
-    version = mission.get("version", 2)  # type: ignore[union-attr]
+    version = mission.get("version", 2)
     if version != 2:
         fail(f"mission.version {version!r} is not supported (only version 2)"[:120], source)
-    entries = reader.get(mission, "items", "mission", list)  # type: ignore[arg-type]
-    items, jump_ids, paths = _expand(reader, entries)  # type: ignore[arg-type]
-    home = _home(reader, mission)  # type: ignore[arg-type]
+    entries = reader.get(mission, "items", "mission", list)
+    items, jump_ids, paths = _expand(reader, entries)
+    home = _home(reader, mission)
     items = [home, *_resolve_jumps(reader, items, jump_ids, paths)]
     items, notes = settle_items(items, source)
     if reader.older_format:

@@ -92,7 +92,7 @@ def _circle(section: _Section, entry: object, path: str) -> FenceCircle:
     inclusion = section.key(entry, "inclusion", path, bool)
     circle = section.key(entry, "circle", path, dict)
     lat, lon = section.numbers(section.key(circle, "center", f"{path}.circle", list), f"{path}.circle.center", 2)
-    radius = section.numbers([section.key(circle, "radius", f"{path}.circle", (int, float))],  # type: ignore[arg-type]
+    radius = section.numbers([section.key(circle, "radius", f"{path}.circle", (int, float))],
                              f"{path}.circle.radius", 1)[0]
     return section.build(path, FenceCircle, inclusion=inclusion, lat_deg=lat, lon_deg=lon,  # type: ignore[return-value]
                          radius_m=radius)

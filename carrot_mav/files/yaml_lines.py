@@ -21,6 +21,8 @@ class LineMap(dict):
     (``key_lines``)."""
 
     __slots__ = ("key_lines", "line")
+    key_lines: dict[object, int]
+    line: int
 
 
 def line_of(mapping: object, key: object = None) -> int | None:
@@ -35,7 +37,7 @@ class LineLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore
     """Safe YAML loader (libyaml's parser when present): no aliases, no duplicate keys,
     mappings carry their lines."""
 
-    def construct_object(self, node, deep=False):  # type: ignore[no-untyped-def]
+    def construct_object(self, node, deep=False):
         # An alias is the same node met a second time.
         if node in self.constructed_objects or node in self.recursive_objects:
             raise yaml.constructor.ConstructorError(

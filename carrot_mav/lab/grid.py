@@ -231,7 +231,8 @@ def run_cells(cells: Iterable[Cell], *, config_path: str | None = None, law: str
     """Fly every feasible cell (on ``jobs`` processes): (records in cell order, the cells
     skipped because the wind reaches ``WIND_RATIO_MAX`` of the slowest airspeed)."""
     cells = list(cells)
-    flown, skipped = [], []
+    flown: list[Cell] = []
+    skipped: list[Cell] = []
     for cell in cells:
         try:
             (flown if feasible(cell) else skipped).append(cell)

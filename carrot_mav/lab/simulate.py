@@ -209,14 +209,14 @@ class _ClosedLoop:
         """The flight's summary (DESIGN.md keys) from its trace."""
         sequencer, wind, banker = self.sequencer, self.wind, self.banker
         metrics = tracking_summary(trace["xtrack_m"], trace["path_m"])
+        capture = metrics["capture_step"]  # a step index (the summary's values are float | None)
         summary = {
             "completed": sequencer.complete,
             "legs_total": len(self.legs),
             "legs_completed": sequencer.legs_completed,
             "flight_time_s": round(float(trace["time_s"][-1]), 6),
             **{k: v for k, v in metrics.items() if k != "capture_step"},
-            "capture_time_s": (None if metrics["capture_step"] is None
-                               else float(trace["time_s"][metrics["capture_step"]])),
+            "capture_time_s": None if capture is None else float(trace["time_s"][int(capture)]),
             "waypoints_reached": list(sequencer.reached),
             "waypoints_missed": list(sequencer.missed),
             "jump_capped": sequencer.capped,

@@ -33,8 +33,9 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
     from carrot_mav.lab.sweep_flight import SweepResult, start_state
     from carrot_mav.lab.sweep_kernel_loop import fly_lanes
 
-    # numba.config sets its NUMBA_* settings at import time, out of the type checker's sight
-    threads = max(1, min(workers, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+    # numba.config sets its NUMBA_* settings at import time, out of the type checker's sight (and
+    # without numba installed there is nothing to ignore)
+    threads = max(1, min(workers, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined,unused-ignore]
     numba.set_num_threads(threads)
     st = start_state(flight, config, lanes)
     _kernel_columns(st)

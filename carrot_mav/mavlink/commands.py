@@ -13,7 +13,7 @@ from typing import Any
 
 from carrot_mav.core.errors import LinkTimeout, ProtocolError
 from carrot_mav.core.mission import command_name
-from carrot_mav.core.modes import arduplane_mode_name, px4_custom_mode, px4_mode_name
+from carrot_mav.core.modes import Px4MainMode, arduplane_mode_name, px4_custom_mode, px4_mode_name
 from carrot_mav.mavlink import encode
 from carrot_mav.mavlink.decoders import CommandAck, decode_command_ack
 from carrot_mav.mavlink.port import MessagePort, VehiclePort, target_of, wait_for
@@ -84,7 +84,7 @@ def set_mode(port: VehiclePort, custom_mode: int, *, timeout_s: float = 3.0) -> 
                      arduplane_mode_name(custom_mode), timeout_s)
 
 
-def set_px4_mode(port: VehiclePort, main: int, sub: int = 0, *, timeout_s: float = 3.0) -> CommandAck:
+def set_px4_mode(port: VehiclePort, main: Px4MainMode, sub: int = 0, *, timeout_s: float = 3.0) -> CommandAck:
     """PX4's MAV_CMD_DO_SET_MODE: param1 = 1, param2 = main mode, param3 = sub-mode (for
     AUTO); as ``set_mode``, the heartbeat's ``custom_mode`` (main in bits 16-23, sub in
     24-31) standing in for a lost ACK."""

@@ -62,7 +62,7 @@ class UploadReport:
 
 
 def _client(link: MessagePort, timing: MissionTiming, mission_type: int = MAV_MISSION_TYPE_MISSION) -> MissionClient:
-    if link.target_system is None:
+    if link.target_system is None or link.target_component is None:
         raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
     return MissionClient(
         target_system=link.target_system, target_component=link.target_component, timing=timing,

@@ -30,8 +30,9 @@ class MessagePort(Protocol):
         ...
 
     @property
-    def target_component(self) -> int:
-        """The vehicle's component id (the autopilot's, 1 by default)."""
+    def target_component(self) -> int | None:
+        """The vehicle's component id (the autopilot's; None, like ``target_system``, until its
+        heartbeat is heard, unless given)."""
         ...
 
     def now(self) -> float:
@@ -66,7 +67,7 @@ class VehiclePort(MessagePort, Protocol):
 
 def target_of(port: MessagePort) -> encode.Target:
     """The vehicle the port talks to; LinkTimeout before its heartbeat was heard."""
-    if port.target_system is None:
+    if port.target_system is None or port.target_component is None:
         raise LinkTimeout("no autopilot heard yet (call wait_heartbeat first)")
     return encode.Target(system=port.target_system, component=port.target_component)
 

@@ -68,8 +68,8 @@ def run(args: argparse.Namespace) -> int:
                   f"{len(mission.rally_points)} rally points\n")
     for note in notes:
         out.write(f"  note: {note}\n")
-    for item in unsupported_items(mission):
-        out.write(f"  unsupported: item {item.seq} {item.name}\n")
+    for refused in unsupported_items(mission):
+        out.write(f"  unsupported: item {refused.seq} {refused.name}\n")
     for warning in warnings:
         out.write(f"  warning: {warning}\n")
     return 0

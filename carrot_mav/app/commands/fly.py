@@ -159,6 +159,8 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
     from carrot_mav.app.vehicle_limits import with_vehicle_bank_limit
     from carrot_mav.mavlink.link import Link
 
+    if upload and mission is None:  # ``run`` refuses it first (--upload needs --mission)
+        raise ValueError("fly_session: upload needs a mission")
     out_dir = options.out_dir
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -175,11 +177,11 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
         if mission is not None:  # nor one that cannot carry the mission's altitude references
             check_altitude_references(profile, mission)
         sent = dict(NOT_SENT)
-        if upload:
+        if upload and mission is not None:  # not None: refused above
             sent = _upload(link, vehicle, mission)
         resync = "upload" if upload else "check" if mission is None else "none"
         held = mission is None
-        if held:
+        if mission is None:
             mission = _vehicle_mission(link, vehicle, config.sequencer_settings.loiter_radius_m)
         config, limits, limit_notes = with_vehicle_bank_limit(link, vehicle, config)
         companion = Companion(link, mission, config, replace(options, resync=resync))

@@ -66,6 +66,7 @@ def parse_param(text: str) -> tuple[str, list]:
     if key not in SCHEMA or not allowed or key == "guidance.law":
         raise UsageError(f"--param {key}: not a sweepable setting (guidance.* or sequencer.{'/'.join(_SEQ_KEYS)})")
     kind = SCHEMA[key].kind
+    values: list[bool] | list[float]
     try:
         if kind is bool:
             values = [{"true": True, "false": False}[v.strip().lower()] for v in spec.split(",")]

@@ -113,3 +113,15 @@ def test_a_failed_flight_still_answers_json_with_exit_1(tmp_path, capsys):
     assert code == 1
     answer = _json(capsys)
     assert answer["ok"] is False and answer["completed"] is False and "heartbeat" in answer["error"]
+
+
+def test_given_no_mission_when_fly_session_is_asked_to_upload_then_it_refuses_before_connecting(tmp_path):
+    """``run`` refuses --upload without --mission; ``fly_session`` itself does too, before any link
+    or output folder exists (it used to fail inside the upload, after connecting)."""
+    from carrot_mav.app.commands.fly import fly_session
+    from carrot_mav.app.session import FlyOptions
+
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match="upload needs a mission"):
+        fly_session("udpin:127.0.0.1:9", None, load_config(), FlyOptions(out_dir=out), upload=True)
+    assert not out.exists()

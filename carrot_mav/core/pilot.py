@@ -27,9 +27,10 @@ from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
 from carrot_mav.core.orbit_entry import INSIDE_EXIT_MAX_TURN_RATIO
+from carrot_mav.core.reversal_bulb import BULB_MAX_WIND_RATIO, bulb_done, bulb_orbit, reverses
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
-from carrot_mav.core.shapes import Line
+from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.strong_wind import WindHold
 from carrot_mav.core.turn_predict import turn_side
 
@@ -100,6 +101,8 @@ class CarrotPilot:
         self._prev: Line | None = None  # the line flown before the present one (adaptive law)
         self._line: Line | None = None
         self._away: float | None = 0.0  # flying to a point: the side held (+1 right), 0 = none yet, None = done
+        self._bulb: Orbit | None = None  # the bulb turn's circle, while one is flown (adaptive law)
+        self._bulb_line: Line | None = None  # the reversed line the bulb was decided for
         self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
 
     def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
@@ -117,6 +120,8 @@ class CarrotPilot:
         else:
             self._away = 0.0
             guidance = carrot_steer(nav, leg, gains, inside_exit=self._inside_exit(nav, leg))
+            if self.plan is not None and leg.line is not None:
+                guidance = self._bulb_turn(nav, leg.line, gains, guidance)
         if self.plan is not None and not self._away:
             guidance = self._committed(nav, guidance, gains)
         if self.hold is not None:
@@ -150,6 +155,30 @@ class CarrotPilot:
         rate = (guidance.yaw_rate_rad_s * u / guidance.lateral_accel_m_s2 if guidance.lateral_accel_m_s2 != 0.0
                 else u / max(nav.ground_speed_m_s, 1.0))
         return replace(guidance, lateral_accel_m_s2=u, yaw_rate_rad_s=rate)
+
+    def _bulb_turn(self, nav: NavState, line: Line, gains: CarrotGains, guidance: Guidance) -> Guidance:
+        """On a line that reverses the one before it, a reversal is flown as a bulb turn
+        (carrot_mav.core.reversal_bulb) on the turn radius at the airspeed plus the wind, unless the wind
+        is over BULB_MAX_WIND_RATIO x the airspeed (the circle would grow too wide): the bulb's circle is
+        chosen when the reversal begins and flown until the aircraft is round it."""
+        assert self.plan is not None
+        if self._bulb_line != line:
+            error = wrap_pi(guidance.desired_course_rad - nav.course_rad)
+            if abs(error) <= REVERSAL_ERROR_RAD or not reverses(self._prev, line):
+                return guidance
+            wind = math.hypot(*nav.wind_m_s) if nav.wind_m_s is not None else 0.0
+            airspeed = max(nav.airspeed_m_s, 1.0)
+            side = 1.0 if guidance.lateral_accel_m_s2 >= 0.0 else -1.0
+            self._bulb_line = line  # decided once: a bulb, or (no room for one, or strong wind) the plain reversal
+            self._bulb = (bulb_orbit(nav.position, line, self.plan.turn_radius_m(airspeed), side)
+                          if wind <= BULB_MAX_WIND_RATIO * airspeed else None)
+        orbit = self._bulb
+        if orbit is None:
+            return guidance
+        if bulb_done(nav.position, nav.course_rad, line, orbit):
+            self._bulb = None
+            return guidance
+        return follow_orbit(nav, orbit, gains)
 
     def _inside_exit(self, nav: NavState, leg: Leg) -> bool:
         """Fly on to where the course leaves the orbit's circle (``follow_orbit``'s ``inside_exit``):

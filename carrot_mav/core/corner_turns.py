@@ -39,10 +39,21 @@ CORNER_WIND_RATIO = 0.5
 prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
 
 
+def slowing_m_s(leg: Leg, after: Leg, cruise_m_s: float) -> float:
+    """How much slower [m/s] the turn from ``leg`` onto ``after`` is flown than ``leg``: the drop to
+    ``after``'s airspeed setpoint when it is lower (a DO_CHANGE_SPEED between them; the aircraft slows
+    as it turns, and planned at the old speed a sharp corner was turned 390 m early: grid cell 192),
+    else 0; ``cruise_m_s``: the airspeed of a leg without a setpoint [m/s]."""
+    before = leg.speed_m_s or cruise_m_s
+    nxt = after.speed_m_s or cruise_m_s
+    return max(before - nxt, 0.0)
+
+
 def turn_anticipation_m(leg: Leg, after: Leg, speed_m_s: float, wind_m_s: tuple[float, float] | None,
-                        settings: SequencerSettings, plan: AirframePlan | None) -> float:
+                        settings: SequencerSettings, plan: AirframePlan | None, slower_m_s: float = 0.0) -> float:
     """The distance before the corner the turn from line ``leg`` onto line ``after`` should begin,
-    before the cap [m]; ``speed_m_s``: the ground speed to plan with [m/s]."""
+    before the cap [m]; ``speed_m_s``: the ground speed to plan with [m/s]; ``slower_m_s``: the turn
+    itself is flown this much slower (``slowing_m_s``; the roll-in lead at ``speed_m_s``) [m/s]."""
     assert leg.line is not None and after.line is not None
     turn = abs(wrap_pi(after.line.bearing_rad - leg.line.bearing_rad))
     capped = min(turn, settings.anticipation_max_turn_rad)
@@ -50,13 +61,14 @@ def turn_anticipation_m(leg: Leg, after: Leg, speed_m_s: float, wind_m_s: tuple[
     lead = settings.anticipation_lead_s * speed_m_s
     if plan is not None:
         accel, lead = plan.accel_m_s2, plan.lead_m(speed_m_s)
+    turning = max(speed_m_s - slower_m_s, 1.0)
     if settings.anticipation_wind and wind_m_s is not None:
-        airspeed = leg.speed_m_s or settings.cruise_speed_m_s
+        airspeed = max((leg.speed_m_s or settings.cruise_speed_m_s) - slower_m_s, 1.0)
         x = wind_turn_anticipation_m(leg.line.bearing_rad, after.line.bearing_rad, airspeed, accel,
                                      *wind_m_s)
         if x is not None:
             return lead + (x * math.tan(capped / 2.0) / math.tan(turn / 2.0) if turn > capped else x)
-    return lead + speed_m_s * speed_m_s / accel * math.tan(capped / 2.0)
+    return lead + turning * turning / accel * math.tan(capped / 2.0)
 
 
 def corner_strays_less(leg: Leg, after: Leg, position: PointNE | None, course_rad: float | None,

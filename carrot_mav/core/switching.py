@@ -34,7 +34,13 @@ from typing import Protocol
 from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.completion import finish_half_width_m, finish_verdict, orbit_reach_m
-from carrot_mav.core.corner_turns import corner_strays_less, short_line_cap_m, turn_anticipation_m, turn_reaches
+from carrot_mav.core.corner_turns import (
+    corner_strays_less,
+    short_line_cap_m,
+    slowing_m_s,
+    turn_anticipation_m,
+    turn_reaches,
+)
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.leg_geometry import anticipation_cap_m, orbit_follows, turn_radius_m
@@ -212,7 +218,8 @@ class CarrotSwitching:
         cap = self._cap_m(leg, after, speed)
         if remaining > cap or abs(across) > finish_half_width_m(leg.acceptance_radius_m):
             return False
-        return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan) > cap
+        slower = self._slower_m_s(leg, after)
+        return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan, slower) > cap
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
         return ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
@@ -244,21 +251,29 @@ class CarrotSwitching:
         if after is None or after.line is None or after.line.length_m < 1e-6:
             return 0.0
         speed = self._speed_m_s(leg, ground_speed_m_s)
-        wanted = turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan)
+        slower = self._slower_m_s(leg, after)
+        wanted = turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan, slower)
         cap = self._cap_m(leg, after, speed)
+        airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
         if self.plan is not None and wanted > cap and corner_strays_less(
-                leg, after, self._seen, self._course, speed, leg.speed_m_s or self.settings.cruise_speed_m_s,
+                leg, after, self._seen, self._course, max(speed - slower, 1.0), max(airspeed - slower, 1.0),
                 wind_m_s, self.plan):
             return min(self.plan.lead_m(speed), cap)
         return min(wanted, cap)
 
+    def _slower_m_s(self, leg: Leg, after: Leg) -> float:
+        """With an AirframePlan, how much slower the turn onto ``after`` is flown (corner_turns.slowing_m_s)."""
+        return 0.0 if self.plan is None else slowing_m_s(leg, after, self.settings.cruise_speed_m_s)
+
     def _cap_m(self, leg: Leg, after: Leg, speed_m_s: float) -> float:
         """leg_geometry.anticipation_cap_m; with an AirframePlan raised before a line too short to be
-        flown as a line (corner_turns.short_line_cap_m)."""
+        flown as a line (corner_turns.short_line_cap_m; the turn's radius at the ground speed or the
+        airspeed, whichever is higher: in a headwind the turn downwind swings out on the air circle)."""
         cap = anticipation_cap_m(leg, after)
         if self.plan is None:
             return cap
-        return short_line_cap_m(leg, after, self.plan.turn_radius_m(speed_m_s), cap)
+        speed = max(speed_m_s, leg.speed_m_s or self.settings.cruise_speed_m_s)
+        return short_line_cap_m(leg, after, self.plan.turn_radius_m(speed), cap)
 
     def _turn_radius_m(self, speed_m_s: float) -> float:
         if self.plan is not None:

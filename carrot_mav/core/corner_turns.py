@@ -9,6 +9,8 @@ the two lines than the one begun from here (carrot_mav.core.turn_predict). ``tur
 whether a turn toward a point at a given radius can reach it (``fly_back``).
 ``short_line_cap_m``: with the adaptive plan, the cap raised before a line too short to be flown
 as a line (the lawnmower's U-turn ends), as far as the turn still passes the waypoint.
+``slowing_m_s``: with the adaptive plan, a turn into a leg with a lower airspeed setpoint is planned
+at that airspeed (the roll-in lead at the present speed).
 
 Conventions (DESIGN.md): local north/east metres, courses from north clockwise. Pure
 functions of their arguments: no clock, no I/O.

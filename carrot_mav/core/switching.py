@@ -14,7 +14,8 @@ flying along it, not crossing it at an angle), except at a corner too sharp to f
 cap, which is turned as soon as the aircraft is in the line's finish zone, and, once captured, from
 the cap or at the corner itself, whichever turn is predicted to stray less from the two lines
 (carrot_mav.core.turn_predict), with the cap raised before a line shorter than the turn's
-diameter (carrot_mav.core.corner_turns.short_line_cap_m); and (``fly_back``)
+diameter (carrot_mav.core.corner_turns.short_line_cap_m), a turn into a slower leg planned at that
+leg's airspeed (``slowing_m_s``); and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft

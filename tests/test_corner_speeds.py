@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from carrot_mav.core.corner_turns import slowing_m_s
+from carrot_mav.core.corner_turns import SLOWING_SHARE, slowing_m_s
 from carrot_mav.core.leg import Leg
 from carrot_mav.lab.grid import Cell, fly_cell
 
@@ -43,8 +43,9 @@ def _mission(tmp_path: Path, name: str, text: str) -> str:
 
 def test_a_reversal_after_a_slow_down_is_planned_at_the_new_speed_not_turned_half_a_leg_early(tmp_path):
     """At 27.6 m/s the 162-degree corner wants more anticipation than the cap (half the 782 m line), so
-    the turn began 390 m early; but the aircraft slows to 10 m/s in the turn, where its radius is 14 m,
-    not 103 m. Planned at the old speed the legs were 1.47 x L1's path RMS; at the new speed 1.04."""
+    the turn began 390 m early; but the aircraft slows toward 10 m/s in the turn (radius 14 m there,
+    103 m at 27.6 m/s). Planned at the old speed the legs were 1.47 x L1's path RMS; at the mean of the
+    two speeds 0.34."""
     cell = Cell(index=192, suite="bench", mission=_mission(tmp_path, "reversal.yaml", REVERSAL),
                 airspeed_m_s=27.57, bank_deg=36.78, tau_s=0.337, efficiency=0.977, wind_m_s=0.13,
                 wind_from_deg=90.0, seed=192)
@@ -52,7 +53,7 @@ def test_a_reversal_after_a_slow_down_is_planned_at_the_new_speed_not_turned_hal
     assert "error" not in record
     assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
     assert record["l1_missed"] == 0
-    assert record["law_path_rms_legs_m"] <= 1.2 * record["l1_path_rms_legs_m"]
+    assert record["law_path_rms_legs_m"] <= record["l1_path_rms_legs_m"]
 
 
 def test_a_turn_into_a_tailwind_before_a_short_line_reaches_the_waypoint_at_its_end(tmp_path):
@@ -73,7 +74,8 @@ def test_the_turn_is_planned_slower_only_when_the_next_leg_is_slower():
     def leg(speed: float | None) -> Leg:
         return Leg(index=0, kind="line", item_seq=1, alt_m=100.0, speed_m_s=speed)
 
-    assert slowing_m_s(leg(None), leg(10.0), 27.0) == 17.0
-    assert slowing_m_s(leg(20.0), leg(15.0), 27.0) == 5.0
+    assert slowing_m_s(leg(None), leg(10.0), 27.0) == SLOWING_SHARE * 17.0
+    assert slowing_m_s(leg(20.0), leg(15.0), 27.0) == SLOWING_SHARE * 5.0
+    assert 0.0 < SLOWING_SHARE <= 1.0
     assert slowing_m_s(leg(10.0), leg(20.0), 27.0) == 0.0
     assert slowing_m_s(leg(None), leg(None), 27.0) == 0.0

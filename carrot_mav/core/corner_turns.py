@@ -10,7 +10,7 @@ whether a turn toward a point at a given radius can reach it (``fly_back``).
 ``short_line_cap_m``: with the adaptive plan, the cap raised before a line too short to be flown
 as a line (the lawnmower's U-turn ends), as far as the turn still passes the waypoint.
 ``slowing_m_s``: with the adaptive plan, a turn into a leg with a lower airspeed setpoint is planned
-at that airspeed (the roll-in lead at the present speed).
+at the mean of the two airspeeds (the roll-in lead at the present speed).
 
 Conventions (DESIGN.md): local north/east metres, courses from north clockwise. Pure
 functions of their arguments: no clock, no I/O.
@@ -41,14 +41,20 @@ CORNER_WIND_RATIO = 0.5
 prediction, a constant-bank turn, misled: grid cell 770, 0.53 -> 0.88 x L1) [-]."""
 
 
+SLOWING_SHARE = 0.5
+"""``slowing_m_s``: the turn into a slower leg is planned this share of the way from the present
+airspeed to the next leg's (the aircraft slows while it turns; 0.5, the mean of the two: the 42
+DO_CHANGE_SPEED / ap1 cells 0.747 -> 0.660 x L1; 0.75 and 1.0 of the way measured worse) [-]."""
+
+
 def slowing_m_s(leg: Leg, after: Leg, cruise_m_s: float) -> float:
-    """How much slower [m/s] the turn from ``leg`` onto ``after`` is flown than ``leg``: the drop to
-    ``after``'s airspeed setpoint when it is lower (a DO_CHANGE_SPEED between them; the aircraft slows
-    as it turns, and planned at the old speed a sharp corner was turned 390 m early: grid cell 192),
-    else 0; ``cruise_m_s``: the airspeed of a leg without a setpoint [m/s]."""
+    """How much slower [m/s] the turn from ``leg`` onto ``after`` is planned than ``leg`` is flown:
+    ``SLOWING_SHARE`` of the drop to ``after``'s airspeed setpoint when it is lower (a DO_CHANGE_SPEED
+    between them; planned at the old speed a 162-degree corner was turned 390 m early, grid cell
+    192), else 0; ``cruise_m_s``: the airspeed of a leg without a setpoint [m/s]."""
     before = leg.speed_m_s or cruise_m_s
     nxt = after.speed_m_s or cruise_m_s
-    return max(before - nxt, 0.0)
+    return SLOWING_SHARE * max(before - nxt, 0.0)
 
 
 def turn_anticipation_m(leg: Leg, after: Leg, speed_m_s: float, wind_m_s: tuple[float, float] | None,

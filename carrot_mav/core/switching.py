@@ -14,8 +14,8 @@ flying along it, not crossing it at an angle), except at a corner too sharp to f
 cap, which is turned as soon as the aircraft is in the line's finish zone, and, once captured, from
 the cap or at the corner itself, whichever turn is predicted to stray less from the two lines
 (carrot_mav.core.turn_predict), with the cap raised before a line shorter than the turn's
-diameter (carrot_mav.core.corner_turns.short_line_cap_m), a turn into a slower leg planned at that
-leg's airspeed (``slowing_m_s``); and (``fly_back``)
+diameter (carrot_mav.core.corner_turns.short_line_cap_m), a turn into a slower leg planned at the
+mean of the two airspeeds (``slowing_m_s``); and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
@@ -209,7 +209,8 @@ class CarrotSwitching:
         """An uncaptured line may still end here when the corner at its end cannot be filleted
         within the cap (the turn it wants begins before the cap) and the aircraft is in the
         finish zone (within the cap before the end and D of the line): any later, the turn only
-        swings wider."""
+        swings wider. Judged at the present speed, not slowed for a slower next leg (slowed, a
+        180-degree corner after a slow-down was turned at the line's end: grid cell 629, 0.98 -> 1.17)."""
         if not self.settings.turn_anticipation or leg.line is None:
             return False
         after = following()
@@ -219,8 +220,7 @@ class CarrotSwitching:
         cap = self._cap_m(leg, after, speed)
         if remaining > cap or abs(across) > finish_half_width_m(leg.acceptance_radius_m):
             return False
-        slower = self._slower_m_s(leg, after)
-        return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan, slower) > cap
+        return turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan) > cap
 
     def _speed_m_s(self, leg: Leg, ground_speed_m_s: float | None) -> float:
         return ground_speed_m_s or leg.speed_m_s or self.settings.cruise_speed_m_s
@@ -255,9 +255,8 @@ class CarrotSwitching:
         slower = self._slower_m_s(leg, after)
         wanted = turn_anticipation_m(leg, after, speed, wind_m_s, self.settings, self.plan, slower)
         cap = self._cap_m(leg, after, speed)
-        airspeed = leg.speed_m_s or self.settings.cruise_speed_m_s
         if self.plan is not None and wanted > cap and corner_strays_less(
-                leg, after, self._seen, self._course, max(speed - slower, 1.0), max(airspeed - slower, 1.0),
+                leg, after, self._seen, self._course, speed, leg.speed_m_s or self.settings.cruise_speed_m_s,
                 wind_m_s, self.plan):
             return min(self.plan.lead_m(speed), cap)
         return min(wanted, cap)

@@ -14,7 +14,8 @@ speed:
   captured that line (|cross-track| <= max(``capture_m``, 0.1 R)), so anticipation never
   chains from one corner into the next;
 - feasible orbits: an orbit whose radius is below ``orbit_margin`` x R (at its airspeed) is
-  flown on that radius instead, with a note.
+  flown on that radius instead, with a note; one planned below ``TINY_ORBIT_RATIO`` of it is a
+  loiter round a point (``tiny``).
 
 Pure: no clock, no I/O.
 """
@@ -28,6 +29,9 @@ from carrot_mav.core.airframe_estimate import AirframeEstimator
 from carrot_mav.core.geo import GRAVITY_M_S2
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.leg import Leg
+
+TINY_ORBIT_RATIO = 0.25
+"""An orbit planned below this fraction of the radius it is flown at is a loiter round a point [-]."""
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -92,6 +96,8 @@ class AirframePlan:
                                            roll_window_s=settings.roll_window_s)
         self.widened: dict[int, float] = {}
         """Orbit item seq -> the radius it was flown at, for the orbits below the minimum [m]."""
+        self.planned: dict[int, float] = {}
+        """Orbit item seq -> its radius as planned, for the orbits widened [m]."""
 
     @property
     def accel_m_s2(self) -> float:
@@ -136,6 +142,13 @@ class AirframePlan:
         """The bank [rad] the output stage really sent for the last command."""
         self.estimator.command(bank_rad)
 
+    def tiny(self, leg: Leg) -> bool:
+        """``leg`` is an orbit widened from less than TINY_ORBIT_RATIO x the radius it is flown at
+        (a loiter round a point: the circle is all the airframe's, none of the plan's)."""
+        if leg.orbit is None or leg.item_seq not in self.planned:
+            return False
+        return self.planned[leg.item_seq] < TINY_ORBIT_RATIO * leg.orbit.radius_m
+
     def feasible(self, leg: Leg) -> tuple[Leg, str | None]:
         """``leg``, or for an orbit tighter than orbit_margin x R at its airspeed, the same orbit on
         that radius and a note saying so."""
@@ -145,8 +158,10 @@ class AirframePlan:
         speed = leg.speed_m_s or self.cruise_speed_m_s
         tightest = self.settings.orbit_margin * self.turn_radius_m(speed)
         if orbit.radius_m >= tightest:
+            self.planned.pop(leg.item_seq, None)
             return leg, None
         self.widened[leg.item_seq] = tightest
+        self.planned[leg.item_seq] = orbit.radius_m
         margin = "" if self.settings.orbit_margin == 1.0 else f"{self.settings.orbit_margin:g} x "
         note = (f"item {leg.item_seq}: orbit radius {orbit.radius_m:.0f} m is below {margin}"
                 f"the minimum turn radius {self.turn_radius_m(speed):.0f} m at {speed:.1f} m/s (bank limit "

@@ -19,7 +19,8 @@ mean of the two airspeeds (``slowing_m_s``); and (``fly_back``)
 a line that would end with its waypoint not reached (carrot_mav.core.completion's verdict)
 while a turn can still reach it is held instead: ``returning`` names it and the sequencer
 flies the aircraft back to its end. An orbit's entry is anticipated only while the aircraft
-closes on its centre.
+closes on its centre, and not at all into a loiter to an altitude round a point (an orbit widened
+from below a quarter of R, ``AirframePlan.tiny``).
 
 This module owns the line rule and its state (the last line captured); the turns it plans are
 carrot_mav.core.corner_turns, which leg is active is carrot_mav.core.sequencer. Pure: no clock,
@@ -230,6 +231,10 @@ class CarrotSwitching:
         if not orbit_follows(leg, following):
             return False
         assert following is not None and following.orbit is not None
+        if self.plan is not None and following.exit == "alt" and self.plan.tiny(following):
+            # a loiter to an altitude round a point (AirframePlan.tiny): the line is flown to the point and
+            # the circle of R begun there, leaving as soon as its exit lines up, not joined by an S-turn
+            return False
         centre = following.orbit.centre
         radius = self._turn_radius_m(self._speed_m_s(leg, ground_speed_m_s))
         dist = math.hypot(position.north_m - centre.north_m, position.east_m - centre.east_m)

@@ -11,15 +11,20 @@ Two exceptions keep the law's own course (measured on the evaluation grid): a tu
 a crosswind of more than ``INSIDE_EXIT_CROSSWIND`` x the airspeed (flying on would take the
 aircraft downwind, out past the circle), and an airframe whose turn radius is more than
 ``INSIDE_EXIT_MAX_TURN_RATIO`` x the orbit's (it cannot turn inside the circle either way).
+Outside the circle, ``ahead_on_arc`` is where the aircraft will be a roll lag on along the arc it is
+turning on: the adaptive law joins the circle from there (carrot_mav.core.pilot), so the bank reversal
+of the S-turn onto it is not a roll lag late.
 Pure geometry: no clock, no I/O.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from carrot_mav.core.angles import wrap_pi
 from carrot_mav.core.geo import PointNE
+from carrot_mav.core.guidance_values import NavState
 from carrot_mav.core.shapes import Orbit
 
 INSIDE_EXIT_CROSSWIND = 0.25
@@ -56,3 +61,19 @@ def inside_exit_course(position: PointNE, course_rad: float, orbit: Orbit, desir
         return desired_rad
     exit_course = exit_tangent_course(position, course_rad, orbit)
     return desired_rad if exit_course is None else exit_course
+
+
+def ahead_on_arc(nav: NavState, course_rate_rad_s: float, lead_s: float) -> NavState:
+    """``nav`` as it will be ``lead_s`` [s] from now if the course keeps turning at ``course_rate_rad_s``
+    [rad/s] (+ = right) at the present ground speed: the position along that arc, the course and heading
+    turned by rate x lead. Flown from, a law leads the aircraft's roll lag instead of lagging it."""
+    turn = course_rate_rad_s * lead_s
+    psi, speed = nav.course_rad, nav.ground_speed_m_s
+    if abs(turn) < 1e-6:
+        d_n, d_e = speed * lead_s * math.cos(psi), speed * lead_s * math.sin(psi)
+    else:
+        radius = speed / course_rate_rad_s
+        d_n = radius * (math.sin(psi + turn) - math.sin(psi))
+        d_e = radius * (math.cos(psi) - math.cos(psi + turn))
+    position = PointNE(north_m=nav.position.north_m + d_n, east_m=nav.position.east_m + d_e)
+    return replace(nav, position=position, course_rad=wrap_pi(psi + turn), heading_rad=wrap_pi(nav.heading_rad + turn))

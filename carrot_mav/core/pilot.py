@@ -26,7 +26,7 @@ from carrot_mav.core.l1_pilot import L1Pilot, L1Sequencer
 from carrot_mav.core.legs import Leg
 from carrot_mav.core.mission import Mission
 from carrot_mav.core.npfg import NpfgParams, NpfgSwitching, follow_leg
-from carrot_mav.core.orbit_entry import INSIDE_EXIT_MAX_TURN_RATIO
+from carrot_mav.core.orbit_entry import INSIDE_EXIT_MAX_TURN_RATIO, ahead_on_arc
 from carrot_mav.core.reversal_bulb import BULB_MAX_WIND_RATIO, bulb_done, bulb_orbit, reverses
 from carrot_mav.core.sequencer import Sequencer
 from carrot_mav.core.sequencer_settings import SequencerSettings
@@ -44,6 +44,11 @@ POINT_TURN_MARGIN = 1.2
 """Flying to a point: the turn circle it must lie outside of is this x the planned turn radius [-]."""
 POINT_RELEASE_RAD = math.radians(20.0)
 """Flying to a point: the turn chosen is held at the limit until the point is this near ahead [rad]."""
+
+ORBIT_RATE_MAX_DT_S = 1.0
+"""The course rate is measured between two calls at most this far apart [s] (else taken as 0)."""
+ORBIT_RATE_FILTER_S = 0.3
+"""Time constant of the low-pass filter on the measured course rate [s]."""
 
 Steer = Callable[[NavState, Leg, float], Guidance]
 """(nav, active leg, time_s) -> the law's output."""
@@ -103,6 +108,8 @@ class CarrotPilot:
         self._away: float | None = 0.0  # flying to a point: the side held (+1 right), 0 = none yet, None = done
         self._bulb: Orbit | None = None  # the bulb turn's circle, while one is flown (adaptive law)
         self._bulb_line: Line | None = None  # the reversed line the bulb was decided for
+        self._last_course: tuple[float, float] | None = None  # (time [s], course [rad]) of the last call
+        self._course_rate = 0.0  # the course rate measured between the last two calls [rad/s]
         self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
 
     def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
@@ -119,7 +126,7 @@ class CarrotPilot:
             guidance = self._to_point(nav, leg.line, gains)  # the sequencer's way back to a waypoint
         else:
             self._away = 0.0
-            guidance = carrot_steer(nav, leg, gains, inside_exit=self._inside_exit(nav, leg))
+            guidance = self._orbit_led(nav, leg, gains, time_s)
             if self.plan is not None and leg.line is not None:
                 guidance = self._bulb_turn(nav, leg.line, gains, guidance)
         if self.plan is not None and not self._away:
@@ -179,6 +186,35 @@ class CarrotPilot:
             self._bulb = None
             return guidance
         return follow_orbit(nav, orbit, gains)
+
+    def _orbit_led(self, nav: NavState, leg: Leg, gains: CarrotGains, time_s: float) -> Guidance:
+        """``carrot_steer``; with a ``plan``, a loiter (an orbit not at the mission's end) not yet captured
+        (farther from its circle than the plan's ``capture_m``) is flown from where the aircraft will be
+        one roll lead (lead_per_tau x tau) on along the arc it is turning on (``ahead_on_arc``), with
+        the cross-track error of now: the S-turn onto a circle reverses its bank a roll lag earlier."""
+        self._measure_course_rate(nav, time_s)
+        inside_exit = self._inside_exit(nav, leg)
+        if self.plan is None or leg.orbit is None or leg.end or nav.ground_speed_m_s < gains.min_ground_speed_m_s:
+            return carrot_steer(nav, leg, gains, inside_exit=inside_exit)
+        orbit = leg.orbit
+        dist = math.hypot(nav.position.north_m - orbit.centre.north_m, nav.position.east_m - orbit.centre.east_m)
+        if abs(dist - orbit.radius_m) <= self.plan.capture_m(max(nav.airspeed_m_s, 1.0)):
+            return carrot_steer(nav, leg, gains, inside_exit=inside_exit)
+        lead_s = self.plan.settings.lead_per_tau * self.plan.estimator.roll_tau_s
+        guidance = carrot_steer(ahead_on_arc(nav, self._course_rate, lead_s), leg, gains, inside_exit=inside_exit)
+        return replace(guidance, xtrack_m=orbit.direction * (orbit.radius_m - dist))
+
+    def _measure_course_rate(self, nav: NavState, time_s: float) -> None:
+        """The course rate [rad/s] from this call's course and the last one's, low-passed
+        (ORBIT_RATE_FILTER_S: the raw difference of two GPS courses 0.05 s apart is noise of about
+        0.3 rad/s); 0 after a gap of more than ORBIT_RATE_MAX_DT_S."""
+        last, self._last_course = self._last_course, (time_s, nav.course_rad)
+        if last is None or not 0.0 < time_s - last[0] <= ORBIT_RATE_MAX_DT_S:
+            self._course_rate = 0.0
+            return
+        dt = time_s - last[0]
+        gain = dt / (dt + ORBIT_RATE_FILTER_S)
+        self._course_rate += gain * (wrap_pi(nav.course_rad - last[1]) / dt - self._course_rate)
 
     def _inside_exit(self, nav: NavState, leg: Leg) -> bool:
         """Fly on to where the course leaves the orbit's circle (``follow_orbit``'s ``inside_exit``):

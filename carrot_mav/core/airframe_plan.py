@@ -15,7 +15,9 @@ speed:
   chains from one corner into the next;
 - feasible orbits: an orbit whose radius is below ``orbit_margin`` x R (at its airspeed) is
   flown on that radius instead, with a note; one planned below ``TINY_ORBIT_RATIO`` of it is a
-  loiter round a point (``tiny``).
+  loiter round a point (``tiny``);
+- orbits in wind (``wind_orbit``, ``wind_bias_m``): where the downwind side of a circle needs more
+  than the bank limit, the law steers for a circle tightened where the tangent runs with the wind.
 
 Pure: no clock, no I/O.
 """
@@ -26,9 +28,16 @@ import math
 from dataclasses import dataclass, replace
 
 from carrot_mav.core.airframe_estimate import AirframeEstimator
-from carrot_mav.core.geo import GRAVITY_M_S2
+from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.leg import Leg
+from carrot_mav.core.shapes import Orbit
+
+WIND_BIAS_MAX_RATIO = 0.7
+"""``wind_bias_m``: no bias with the wind estimate over this x the airspeed [-]."""
+WIND_BIAS_MAX_SHARE = 0.5
+"""``wind_bias_m``: the circle steered for is at least (1 - this) x the orbit's radius [-]."""
+_EPS_M_S = 0.1
 
 TINY_ORBIT_RATIO = 0.25
 """An orbit planned below this fraction of the radius it is flown at is a loiter round a point [-]."""
@@ -168,3 +177,39 @@ class AirframePlan:
                 f"{math.degrees(self.bank_limit_rad):.0f} deg, turn efficiency {self.estimator.turn_efficiency:.2f}): "
                 f"flown on {tightest:.0f} m (an air circle: in wind the ground track drifts wider downwind)")
         return replace(leg, orbit=replace(orbit, radius_m=tightest)), note
+
+    def wind_orbit(self, orbit: Orbit, position: PointNE, airspeed_m_s: float,
+                   wind_m_s: tuple[float, float] | None) -> Orbit:
+        """The circle the law steers for at ``position`` on ``orbit`` in the estimated wind ``wind_m_s``
+        (north, east) [m/s] at ``airspeed_m_s`` [m/s]: ``orbit`` itself, or where the bank limit cannot hold
+        it downwind, a circle tightened where its tangent runs with the wind (see ``wind_bias_m``)."""
+        bias = wind_bias_m(orbit, position, airspeed_m_s, wind_m_s, self.accel_m_s2)
+        return orbit if bias <= 0.0 else replace(orbit, radius_m=orbit.radius_m - bias)
+
+
+def wind_bias_m(orbit: Orbit, position: PointNE, airspeed_m_s: float, wind_m_s: tuple[float, float] | None,
+                accel_m_s2: float) -> float:
+    """How much tighter than ``orbit`` [m] the law steers at ``position`` in the wind ``wind_m_s`` [m/s].
+
+    Downwind a circle needs (V + w)^2 / r of lateral acceleration; where that is more than the bank
+    limit's ``accel_m_s2`` [m/s^2] the track is blown out past the circle by about
+    excess = (V + w)^2 / a - r. Steering for a circle tighter by excess x (the share of the wind
+    along the tangent at the aircraft's bearing from the centre, 0 where the tangent runs across or
+    into the wind) begins the downwind turn inside the circle, so the blown-out arc straddles it
+    instead of lying all outside; upwind, where the circle can be held, nothing changes. At most
+    ``WIND_BIAS_MAX_SHARE`` x r; none without a wind estimate or with the wind over
+    ``WIND_BIAS_MAX_RATIO`` x the airspeed (a crawl upwind: a tighter circle only swings wider)."""
+    if wind_m_s is None:
+        return 0.0
+    wind = math.hypot(*wind_m_s)
+    airspeed = max(airspeed_m_s, 1.0)
+    if wind < _EPS_M_S or wind > WIND_BIAS_MAX_RATIO * airspeed:
+        return 0.0
+    excess = (airspeed + wind) ** 2 / accel_m_s2 - orbit.radius_m
+    if excess <= 0.0:
+        return 0.0
+    d_n = position.north_m - orbit.centre.north_m
+    d_e = position.east_m - orbit.centre.east_m
+    tangent = math.atan2(d_e, d_n) + orbit.direction * 0.5 * math.pi
+    share = (wind_m_s[0] * math.cos(tangent) + wind_m_s[1] * math.sin(tangent)) / wind
+    return min(max(share, 0.0) * excess, WIND_BIAS_MAX_SHARE * orbit.radius_m)

@@ -191,18 +191,22 @@ class CarrotPilot:
         """``carrot_steer``; with a ``plan``, a loiter (an orbit not at the mission's end) not yet captured
         (farther from its circle than the plan's ``capture_m``) is flown from where the aircraft will be
         one roll lead (lead_per_tau x tau) on along the arc it is turning on (``ahead_on_arc``), with
-        the cross-track error of now: the S-turn onto a circle reverses its bank a roll lag earlier."""
+        the cross-track error of now: the S-turn onto a circle reverses its bank a roll lag earlier.
+        With a ``plan`` every orbit is steered for the plan's circle in the wind (``AirframePlan.wind_orbit``),
+        its cross-track and along-track still measured on the leg's own circle."""
         self._measure_course_rate(nav, time_s)
-        inside_exit = self._inside_exit(nav, leg)
-        if self.plan is None or leg.orbit is None or leg.end or nav.ground_speed_m_s < gains.min_ground_speed_m_s:
-            return carrot_steer(nav, leg, gains, inside_exit=inside_exit)
+        if self.plan is None or leg.orbit is None:
+            return carrot_steer(nav, leg, gains, inside_exit=self._inside_exit(nav, leg))
+        steered = replace(leg, orbit=self.plan.wind_orbit(leg.orbit, nav.position, nav.airspeed_m_s, nav.wind_m_s))
+        inside_exit = self._inside_exit(nav, steered)
         orbit = leg.orbit
         dist = math.hypot(nav.position.north_m - orbit.centre.north_m, nav.position.east_m - orbit.centre.east_m)
-        if abs(dist - orbit.radius_m) <= self.plan.capture_m(max(nav.airspeed_m_s, 1.0)):
-            return carrot_steer(nav, leg, gains, inside_exit=inside_exit)
+        if (leg.end or nav.ground_speed_m_s < gains.min_ground_speed_m_s
+                or abs(dist - orbit.radius_m) <= self.plan.capture_m(max(nav.airspeed_m_s, 1.0))):
+            return _on_leg(carrot_steer(nav, steered, gains, inside_exit=inside_exit), orbit, steered, dist)
         lead_s = self.plan.settings.lead_per_tau * self.plan.estimator.roll_tau_s
-        guidance = carrot_steer(ahead_on_arc(nav, self._course_rate, lead_s), leg, gains, inside_exit=inside_exit)
-        return replace(guidance, xtrack_m=orbit.direction * (orbit.radius_m - dist))
+        guidance = carrot_steer(ahead_on_arc(nav, self._course_rate, lead_s), steered, gains, inside_exit=inside_exit)
+        return _on_leg(guidance, orbit, steered, dist)
 
     def _measure_course_rate(self, nav: NavState, time_s: float) -> None:
         """The course rate [rad/s] from this call's course and the last one's, low-passed
@@ -253,6 +257,15 @@ def airframe_plan_of(steer: Steer) -> AirframePlan | None:
 def wind_hold_of(steer: Steer) -> WindHold | None:
     """The strong-wind hold inside a steering function from ``make_pilot``, if it has one."""
     return steer.hold if isinstance(steer, CarrotPilot) else None
+
+
+def _on_leg(guidance: Guidance, orbit: Orbit, steered: Leg, dist_m: float) -> Guidance:
+    """``guidance`` computed on ``steered``'s circle, its cross-track and along-track on ``orbit`` (the leg's),
+    the aircraft ``dist_m`` [m] from its centre."""
+    along = guidance.along_track_m
+    if steered.orbit is not None and steered.orbit.radius_m != orbit.radius_m:
+        along *= orbit.radius_m / steered.orbit.radius_m
+    return replace(guidance, xtrack_m=orbit.direction * (orbit.radius_m - dist_m), along_track_m=along)
 
 
 def carrot_steer(nav: NavState, leg: Leg, gains: CarrotGains, *, inside_exit: bool = False) -> Guidance:

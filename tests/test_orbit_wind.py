@@ -40,11 +40,33 @@ def test_the_circle_is_tightened_only_where_its_tangent_runs_with_the_wind():
                         rel_tol=1e-9)
 
 
+def _corner_150(index, airspeed_m_s, bank_deg, tau_s, efficiency, wind_m_s):
+    cell = grid.Cell(index=index, suite="bench", mission=str(MISSIONS / "bench" / "corner_150.yaml"),
+                     airspeed_m_s=airspeed_m_s, bank_deg=bank_deg, tau_s=tau_s, efficiency=efficiency,
+                     wind_m_s=wind_m_s, wind_from_deg=90.0, seed=index)
+    record = grid.fly_cell(cell)
+    assert record["law_completed"] and record["law_missed"] == 0 and not record["law_diverged"]
+    return record
+
+
+def test_the_home_loiter_tighter_than_the_turn_in_wind_is_flown_closer():
+    """Grid cells 319 and 758 (corner_150 at 30.7 m/s, bank 29 degrees, 6.8 m/s from the east; and at
+    25.5 m/s, bank 30 degrees, 9.2 m/s from the east): the 80 m home loiter is widened to R (149 and 185 m),
+    and downwind the bank holds only about 1.5 R. Steered for the plain widened circle the track drifted to
+    1.7-2.2 R: flights 1.21 and 1.31 x L1's path RMS, the end 1.69 and 1.42 x (main before the wind bias);
+    steered for the circle tightened downwind, 1.03 and 1.21, the end 1.44 and 1.31."""
+    fast = _corner_150(319, 30.655, 29.124, 0.599, 0.930, 6.830)
+    assert fast["ratio"] < 1.1 and fast["ratio_end"] < 1.55, (fast["ratio"], fast["ratio_end"])
+    slow = _corner_150(758, 25.540, 29.982, 0.735, 0.772, 9.241)
+    assert slow["ratio"] < 1.26 and slow["ratio_end"] < 1.37, (slow["ratio"], slow["ratio_end"])
+
+
 def test_the_home_loiter_in_wind_is_flown_at_least_as_close_as_l1():
     """Grid cell 579 (holdout rtl at 19.8 m/s, bank 39 degrees, tau 1.03 s, efficiency 0.72, 10.7 m/s
     from the south): the 80 m home loiter needs 157 m of turn downwind. Steered for the plain circle
-    the aircraft was blown out past it (end phase 13.0 m RMS, 1.33 x L1's 9.8 m); steered for the
-    tightened circle downwind, its end phase is flown closer than L1's, with every waypoint reached."""
+    the aircraft was blown out past it (end phase 13.0 m RMS, 1.33 x L1's 9.8 m; the roll lead on a
+    loiter's entry, orbit_entry.ahead_on_arc, brought it to 0.42 x); with the tightened circle downwind
+    too, the end phase stays closer than L1's (0.48 x), with every waypoint reached."""
     cell = grid.Cell(index=579, suite="holdout", mission=str(MISSIONS / "holdout" / "rtl.yaml"),
                      airspeed_m_s=19.802, bank_deg=39.274, tau_s=1.033, efficiency=0.717, wind_m_s=10.722,
                      wind_from_deg=180.0, seed=579)

@@ -45,6 +45,11 @@ def test_the_bulb_is_centred_on_the_line_ahead_and_only_where_it_has_room():
     assert abs(orbit.centre.east_m) < 1e-9
     # begun 100 m before the waypoint the bulb would reach far past it: no bulb
     assert bulb_orbit(PointNE(north_m=600.0, east_m=0.0), back, radius, -1.0) is None
+    # a centre that would lie only 0.2 R before the waypoint: the flown circle, wider than R, would
+    # run well past it: no bulb; 0.4 R before it: a bulb
+    assert bulb_orbit(PointNE(north_m=700.0 - (BULB_CENTRE_R + 0.2) * radius, east_m=0.0), back, radius, 1.0) is None
+    near = bulb_orbit(PointNE(north_m=700.0 - (BULB_CENTRE_R + 0.4) * radius, east_m=0.0), back, radius, 1.0)
+    assert near is not None and math.isclose(near.centre.north_m, 700.0 - 0.4 * radius)
     # round it: past the centre, heading down the line
     assert not bulb_done(PointNE(north_m=400.0, east_m=0.0), 0.0, back, orbit)  # still heading away
     assert bulb_done(PointNE(north_m=500.0, east_m=-90.0), math.pi + 0.5, back, orbit)

@@ -27,6 +27,10 @@ BULB_CENTRE_R = math.sqrt(3.0)
 """The bulb's centre lies this many turn radii ahead of where the reversal begins [-]."""
 BULB_EXIT_RAD = math.radians(65.0)
 """The bulb is left once the course is within this of the line's bearing [rad], past its centre."""
+BULB_MIN_BACK_R = 0.3
+"""The bulb's centre must lie at least this many radii before the waypoint, back along the line [-]:
+the circle is flown wider than R (roll lag, the carrot's lookahead), and one begun closer runs well past
+the waypoint (DO_CHANGE_SPEED's mission.txt at 13 m/s: 60 m past it on a 164 m line home)."""
 BULB_MAX_WIND_RATIO = 0.25
 """No bulb in a wind over this x the airspeed [-]: flown as a ground circle it must be as wide as the
 turn radius at the airspeed plus the wind, and a plain reversal strays less than that."""
@@ -46,13 +50,14 @@ def bulb_orbit(position: PointNE, line: Line, radius_m: float, side: float) -> O
     """The bulb's circle for a reversal beginning at ``position`` [m] onto ``line``: radius
     ``radius_m`` [m], centred on the line BULB_CENTRE_R radii back from the position's foot
     (against the line's direction, where the aircraft is heading), flown turning to ``side``
-    (+1 right: clockwise); None when that centre would lie before the line's start (the bulb
-    would reach more than a radius past the waypoint: a plain reversal strays less there)."""
+    (+1 right: clockwise); None when that centre would lie less than BULB_MIN_BACK_R radii from the
+    line's start (the circle would reach more than 0.7 R past the waypoint, and it is flown wider
+    still: a plain reversal strays less there)."""
     theta = line.bearing_rad
     u_n, u_e = math.cos(theta), math.sin(theta)
     along = (position.north_m - line.start.north_m) * u_n + (position.east_m - line.start.east_m) * u_e
     back = along - BULB_CENTRE_R * radius_m
-    if back < 0.0:
+    if back < BULB_MIN_BACK_R * radius_m:
         return None
     centre = PointNE(north_m=line.start.north_m + back * u_n, east_m=line.start.east_m + back * u_e)
     return Orbit(centre=centre, radius_m=radius_m, clockwise=side > 0.0)

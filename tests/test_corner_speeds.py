@@ -41,17 +41,23 @@ def _mission(tmp_path: Path, name: str, text: str) -> str:
     return str(path)
 
 
+def _fly_to_completion(tmp_path: Path, name: str, text: str, *, index: int, **conditions: float) -> dict:
+    """Fly the grid cell ``index`` (its seed too) on the mission ``text``; the record, after checking
+    that carrot completed it, reaching every waypoint, without diverging."""
+    cell = Cell(index=index, suite="bench", mission=_mission(tmp_path, name, text), seed=index, **conditions)
+    record = fly_cell(cell)
+    assert "error" not in record
+    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    return record
+
+
 def test_a_reversal_after_a_slow_down_is_planned_at_the_new_speed_not_turned_half_a_leg_early(tmp_path):
     """At 27.6 m/s the 162-degree corner wants more anticipation than the cap (half the 782 m line), so
     the turn began 390 m early; but the aircraft slows toward 10 m/s in the turn (radius 14 m there,
     103 m at 27.6 m/s). Planned at the old speed the legs were 1.47 x L1's path RMS; at the mean of the
     two speeds 0.34."""
-    cell = Cell(index=192, suite="bench", mission=_mission(tmp_path, "reversal.yaml", REVERSAL),
-                airspeed_m_s=27.57, bank_deg=36.78, tau_s=0.337, efficiency=0.977, wind_m_s=0.13,
-                wind_from_deg=90.0, seed=192)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = _fly_to_completion(tmp_path, "reversal.yaml", REVERSAL, index=192, airspeed_m_s=27.57,
+                                bank_deg=36.78, tau_s=0.337, efficiency=0.977, wind_m_s=0.13, wind_from_deg=90.0)
     assert record["l1_missed"] == 0
     assert record["law_path_rms_legs_m"] <= record["l1_path_rms_legs_m"]
 
@@ -61,12 +67,8 @@ def test_a_turn_into_a_tailwind_before_a_short_line_reaches_the_waypoint_at_its_
     turn's radius at the ground speed (55 m) called the 146 m line long enough to fly as a line, and
     the turn begun at the plain cap swung 60 m past the line's end (waypoint 2 skipped). The air circle
     (128 m) says the line is shorter than the turn's diameter: the cap is raised, the waypoint reached."""
-    cell = Cell(index=163, suite="bench", mission=_mission(tmp_path, "circuit.yaml", CIRCUIT),
-                airspeed_m_s=32.30, bank_deg=41.66, tau_s=0.878, efficiency=0.917, wind_m_s=14.39,
-                wind_from_deg=135.0, seed=163)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = _fly_to_completion(tmp_path, "circuit.yaml", CIRCUIT, index=163, airspeed_m_s=32.30,
+                                bank_deg=41.66, tau_s=0.878, efficiency=0.917, wind_m_s=14.39, wind_from_deg=135.0)
     assert record["law_path_rms_m"] <= record["l1_path_rms_m"]
 
 

@@ -16,12 +16,17 @@ import math
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from carrot_mav.core.geo import GeoPoint
 from sitl.params import ARDUPILOT_TABLE, ParamStore, ParamTable
 from sitl.personality import PERSONALITIES, personality
 from sitl.px4_params import PX4_TABLE
 from sitl.terrain import load_terrain
+
+if TYPE_CHECKING:
+    from sitl.autopilot import Autopilot
+    from sitl.terrain import Terrain
 
 log = logging.getLogger("sitl")
 DEFAULT_HOME = "-35.363261,149.165230,584"  # ArduPilot SITL's CMAC field
@@ -146,6 +151,20 @@ def build_params(args: argparse.Namespace) -> ParamStore:
     return ParamStore(overrides, table=table)
 
 
+def _build_autopilot(args: argparse.Namespace, params: ParamStore, terrain: Terrain | None) -> Autopilot:
+    """The simulated airframe of the chosen personality and the autopilot that flies it."""
+    from sitl.autopilot import Autopilot  # imported late: keeps --help fast
+    from sitl.px4 import Px4Vehicle
+    from sitl.vehicle import Vehicle
+
+    pers = personality(args.personality)
+    kind = Px4Vehicle if pers.is_px4 else Vehicle
+    vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg),
+                   on_ground=args.on_ground, terrain=terrain)
+    sysid = int(params[param_table(pers.name).roles["sysid"]])
+    return Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the fake vehicle; the exit code (0 clean stop, 2 bad arguments)."""
     parser = build_parser()
@@ -160,17 +179,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:
         print(f"python -m sitl: error: {exc}", file=sys.stderr)
         return 2
-    from sitl.autopilot import Autopilot  # imported late: keeps --help fast
-    from sitl.px4 import Px4Vehicle
-    from sitl.server import SitlServer
-    from sitl.vehicle import Vehicle
+    from sitl.server import SitlServer  # imported late: keeps --help fast
 
-    pers = personality(args.personality)
-    kind = Px4Vehicle if pers.is_px4 else Vehicle
-    vehicle = kind(home=args.home, personality=pers, tuning=params.tuning(), heading_rad=math.radians(args.heading_deg),
-                   on_ground=args.on_ground, terrain=terrain)
-    sysid = int(params[param_table(pers.name).roles["sysid"]])
-    autopilot = Autopilot(vehicle=vehicle, params=params, personality=pers, sysid=sysid, seed=args.seed)
+    autopilot = _build_autopilot(args, params, terrain)
+    vehicle, pers, sysid = autopilot.vehicle, autopilot.personality, autopilot.sysid
     try:
         endpoints = args.endpoint or DEFAULT_ENDPOINTS.get(pers.name, _DEFAULT_ENDPOINT)
         server = SitlServer(autopilot, endpoints, speedup=args.speedup,

@@ -12,7 +12,7 @@ import pytest
 from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
 from carrot_mav.files.mission_files import load_mission
 from tests.sitl_helpers import AUTO, ROOT, M, running_sitl
-from tests.vs_auto import auto_track, fly_listening_first, path_rms_after_capture
+from tests.vs_auto import AUTO_SPEEDUP, auto_track, fly_listening_first, path_rms_after_capture
 
 MISSION = ROOT / "tests" / "data" / "e2e" / "loop_jump.yaml"
 SPEEDUP = 40.0
@@ -20,7 +20,7 @@ SPEEDUP = 40.0
 
 def _auto_flight(wind: tuple[str, ...]):
     mission = load_mission(MISSION)
-    with running_sitl(*wind, personality="arduplane", speedup=SPEEDUP, duration_s=1500.0) as (gcs, _):
+    with running_sitl(*wind, personality="arduplane", speedup=AUTO_SPEEDUP, duration_s=1500.0) as (gcs, _):
         assert gcs.set_rate(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20.0) == M.MAV_RESULT_ACCEPTED
         assert gcs.upload(list(mission.items)) == M.MAV_MISSION_ACCEPTED
         gcs.set_mode(AUTO)

@@ -13,7 +13,7 @@ from carrot_mav.core.modes import Px4AutoSubMode, Px4MainMode
 from carrot_mav.core.numbering import without_home
 from carrot_mav.files.mission_files import load_mission
 from tests.sitl_helpers import ROOT, M, running_sitl
-from tests.vs_auto import auto_track, fly_listening_first, path_rms_after_capture
+from tests.vs_auto import AUTO_SPEEDUP, auto_track, fly_listening_first, path_rms_after_capture
 
 MISSION = ROOT / "carrot_mav" / "app" / "missions" / "demo-px4.plan"
 SPEEDUP = 40.0
@@ -23,7 +23,7 @@ HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 
 def _auto_flight():
     mission = load_mission(MISSION)
-    with running_sitl(*NO_LANDING_NEEDED, personality="px4", speedup=SPEEDUP, duration_s=1500.0) as (gcs, _):
+    with running_sitl(*NO_LANDING_NEEDED, personality="px4", speedup=AUTO_SPEEDUP, duration_s=1500.0) as (gcs, _):
         assert gcs.set_rate(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20.0) == M.MAV_RESULT_ACCEPTED
         assert gcs.upload(list(without_home(mission.items))) == M.MAV_MISSION_ACCEPTED
         assert gcs.command_long(M.MAV_CMD_DO_SET_MODE, 1, Px4MainMode.AUTO,

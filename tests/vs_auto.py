@@ -24,6 +24,13 @@ from tests.udp_proxy import free_udp_port
 AUTO_LIMIT_S = 900.0
 """Simulated seconds the vehicle's AUTO may take to say "Mission complete" (PX4: "Mission finished, ...")."""
 MISSION_END_TEXTS = ("Mission complete", "Mission finished, loitering")
+AUTO_SPEEDUP = 200.0
+"""Speed-up for the AUTO flight: nothing in its loop runs on the wall clock (the vehicle flies
+its own mission; the ground station only listens), so its track is the same at any speed-up
+the vehicle keeps up with, and where it cannot, simulated time slips rather than jumps
+(sitl/server.py). Measured: the same path RMS and number of positions at 40, 100 and 200
+(PX4 demo 4.614 m, loop_jump calm 6.106 m). The `fly` flight keeps its own speed-up: the
+companion runs on the wall clock, so its speed-up changes what it flies."""
 
 
 def path_rms_after_capture(north: np.ndarray, east: np.ndarray, mission, origin: GeoPoint) -> float:

@@ -18,14 +18,13 @@ import pytest
 
 from carrot_mav.core.metrics import distance_to_path
 from carrot_mav.core.modes import Px4AutoSubMode, Px4MainMode, px4_custom_mode, px4_modes
-from carrot_mav.files.flightlog import read_flight_log, shapes_from_log
+from carrot_mav.files.flightlog import shapes_from_log
 from carrot_mav.files.mission_files import load_mission
 from tests.sitl_helpers import ROOT, running_sitl
 from tests.udp_proxy import UdpProxy, free_udp_port
 
 PX4_MISSION = ROOT / "carrot_mav" / "app" / "missions" / "demo-px4.plan"
 CLI = [sys.executable, "-m", "carrot_mav.app.cli"]
-NO_LANDING_NEEDED = ("--param", "MIS_TKO_LAND_REQ=0")  # the demo mission has no landing: PX4's default 2 refuses it
 SETPOINT = "SET_POSITION_TARGET_GLOBAL_INT"
 MAV_CMD_DO_SET_MODE = 176
 OFFBOARD = Px4MainMode.OFFBOARD
@@ -52,13 +51,11 @@ def _in_offboard(msg) -> bool:
     return msg.get_srcSystem() == 1 and px4_modes(msg.custom_mode)[0] == OFFBOARD
 
 
-def test_fly_auto_on_px4_picks_course_streams_before_offboard_and_flies_the_px4_demo(tmp_path):
-    port = free_udp_port()
-    with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *NO_LANDING_NEEDED, personality="px4",
-                      speedup=20.0, duration_s=1500.0) as (_, sitl):
-        fly = _fly(port, tmp_path, "--upload", "--exit-on-complete", "--max-flight-s", "120")
-        code, summary, _ = _summary(fly, 180.0)
-        vehicle_log = sitl.log()
+def test_fly_auto_on_px4_picks_course_streams_before_offboard_and_flies_the_px4_demo(px4_demo_flight):
+    """The flight is the session's ``px4_demo_flight`` (tests/conftest.py: `fly --upload
+    --take-control --exit-on-complete` at speed-up 40), shared with tests/test_px4_vs_auto.py."""
+    code, summary, log, vehicle_log = (px4_demo_flight.returncode, px4_demo_flight.summary, px4_demo_flight.log,
+                                       px4_demo_flight.vehicle_log)
     assert code == 0 and summary["completed"] is True and summary["profile"] == "course", json.dumps(summary)[:3000]
     assert summary["legs_completed"] == summary["legs_total"]
     # the section 1-6 twice (DO_JUMP to item 1, once), then RTL: file numbering, PX4's is one lower
@@ -66,7 +63,6 @@ def test_fly_auto_on_px4_picks_course_streams_before_offboard_and_flies_the_px4_
     # the mission ends with NAV_RETURN_TO_LAUNCH: PX4's own AUTO.MISSION flies it in AUTO.RTL
     assert summary["stop_reason"] == "handed-over" and summary["handed_over"] == {
         "seq": 8, "command": "NAV_RETURN_TO_LAUNCH", "reason": "mission end", "mode": "AUTO.RTL"}
-    log = read_flight_log(tmp_path / "flight.csv")
     assert set(log["profile"]) == {"course"} and set(log["mode"]) == {"OFFBOARD"}
     path = distance_to_path(log["north_m"], log["east_m"], shapes_from_log(log))
     assert float(np.sqrt(np.mean(path * path))) < PATH_RMS_BOUND_M

@@ -12,12 +12,11 @@ from carrot_mav.core.geo import GeoPoint, geodetic_to_ne
 from carrot_mav.core.modes import Px4AutoSubMode, Px4MainMode
 from carrot_mav.core.numbering import without_home
 from carrot_mav.files.mission_files import load_mission
-from tests.sitl_helpers import ROOT, M, running_sitl
-from tests.vs_auto import AUTO_SPEEDUP, auto_track, fly_listening_first, path_rms_after_capture
+from tests.sitl_helpers import M, running_sitl
+from tests.vs_auto import AUTO_SPEEDUP, PX4_DEMO, PX4_NO_LANDING_NEEDED, FlyRun, auto_track, path_rms_after_capture
 
-MISSION = ROOT / "carrot_mav" / "app" / "missions" / "demo-px4.plan"
-SPEEDUP = 40.0
-NO_LANDING_NEEDED = ("--param", "MIS_TKO_LAND_REQ=0")
+MISSION = PX4_DEMO
+NO_LANDING_NEEDED = PX4_NO_LANDING_NEEDED
 HOME = GeoPoint(lat_deg=-35.363261, lon_deg=149.165230, alt_m=584.0)
 
 
@@ -33,16 +32,16 @@ def _auto_flight():
     return path_rms_after_capture(np.asarray(north), np.asarray(east), mission, HOME)
 
 
-def _fly_flight(tmp_path) -> float:
-    run = fly_listening_first(MISSION, tmp_path, *NO_LANDING_NEEDED, personality="px4", speedup=SPEEDUP,
-                              wait_s=180.0)
+def _fly_flight(run: FlyRun) -> float:
     assert run.returncode == 0, run.stderr[-4000:]
     assert run.summary["completed"] and run.summary["profile"] == "course"
     return path_rms_after_capture(run.log["north_m"], run.log["east_m"], load_mission(MISSION), HOME)
 
 
-def test_fly_through_offboard_flies_the_px4_demo_at_least_as_closely_as_px4s_own_mission_mode(tmp_path):
+def test_fly_through_offboard_flies_the_px4_demo_at_least_as_closely_as_px4s_own_mission_mode(px4_demo_flight):
+    """The `fly` flight is the session's ``px4_demo_flight`` (tests/conftest.py: fly_listening_first
+    at speed-up 40), shared with tests/test_px4_e2e.py, which asserts other things about it."""
     auto = _auto_flight()
-    fly = _fly_flight(tmp_path)
+    fly = _fly_flight(px4_demo_flight)
     print(f"path RMS after capture: fly (course) {fly:.2f} m, AUTO.MISSION (NPFG stand-in) {auto:.2f} m")
     assert fly <= auto

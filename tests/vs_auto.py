@@ -57,12 +57,14 @@ def auto_track(gcs) -> np.ndarray:
 
 @dataclass
 class FlyRun:
-    """What one `carrot-mav fly` run left: its exit code, its --json summary, its stderr, its log."""
+    """What one `carrot-mav fly` run left: its exit code, its --json summary, its stderr, its log
+    and the fake vehicle's own log."""
 
     returncode: int
     summary: dict
     stderr: str
     log: dict
+    vehicle_log: str
 
 
 def fly_listening_first(mission: Path, tmp_path: Path, *vehicle_args: str, personality: str, speedup: float,
@@ -93,11 +95,26 @@ def fly_listening_first(mission: Path, tmp_path: Path, *vehicle_args: str, perso
     try:
         assert listening.wait(timeout=30.0), "".join(lines)
         with running_sitl("--endpoint", f"udpout:127.0.0.1:{port}", *vehicle_args, personality=personality,
-                          speedup=speedup, duration_s=1500.0):
+                          speedup=speedup, duration_s=1500.0) as (_, sitl):
             fly.wait(timeout=wait_s)
+            vehicle_log = sitl.log()
     finally:
         stop_process(fly)
         reader.join(timeout=5.0)
     summary = json.loads(stdout_path.read_text(encoding="utf-8").strip().splitlines()[-1])
     return FlyRun(returncode=fly.returncode, summary=summary, stderr="".join(lines),
-                  log=read_flight_log(tmp_path / "flight.csv"))
+                  log=read_flight_log(tmp_path / "flight.csv"), vehicle_log=vehicle_log)
+
+
+PX4_DEMO = ROOT / "carrot_mav" / "app" / "missions" / "demo-px4.plan"
+PX4_NO_LANDING_NEEDED = ("--param", "MIS_TKO_LAND_REQ=0")
+"""The PX4 demo mission has no landing: PX4's default MIS_TKO_LAND_REQ 2 refuses it."""
+PX4_DEMO_SPEEDUP = 40.0
+
+
+def fly_px4_demo(out_dir: Path) -> FlyRun:
+    """`carrot-mav fly` (``fly_listening_first``) through the PX4 demo on the px4 personality: the
+    one flight that tests/conftest.py's ``px4_demo_flight`` shares between the tests asserting
+    different things about it (tests/test_px4_e2e.py, tests/test_px4_vs_auto.py)."""
+    return fly_listening_first(PX4_DEMO, out_dir, *PX4_NO_LANDING_NEEDED, personality="px4",
+                               speedup=PX4_DEMO_SPEEDUP, wait_s=180.0)

@@ -35,23 +35,25 @@ STATE = ("north", "east", "alt", "heading", "airspeed", "bank", "gs", "course", 
          "pend", "missed", "leg_start", "orbit_phi", "turned", "complete", "complete_at", "capture_time", "captured",
          "x_sum2", "x_max", "x_count", "p_sum2", "p_max", "p_count", "final_e", "effort", "last_t", "lane_steps",
          "m_gs", "m_vn", "m_ve", "m_heading", "m_ch", "m_sh", "m_airspeed", "est_n", "est_e", "hold_n", "hold_e",
-         "hold_air", "hold_at")
+         "hold_air", "hold_at", "tan_bank")
 """The lane state's columns; ``m_*``: this step's measurements, ``est_*``: the wind estimate,
-``hold_*``: the strong-wind hold's filters (law inputs ``estimated``, carrot_mav.lab.sweep_sensors)."""
+``hold_*``: the strong-wind hold's filters (law inputs ``estimated``, carrot_mav.lab.sweep_sensors);
+``tan_bank``: tan of the bank (turned with it, recomputed every 64 steps)."""
 LANE = ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad", "intercept_limit_rad",
         "min_ground_speed_m_s", "limit", "curvature_feedforward", "orbit_tangent", "wind_rate_correction",
         "reversal_upwind", "ta", "oe", "la", "wn", "we", "m_bank_limit", "m_bank_tau", "m_bank_lag",
-        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k", "cos_icpt", "sin_icpt", "accel")
+        "m_turn_eff", "m_alt_lag", "m_climb", "m_speed_lag", "cruise", "rho_k", "cos_icpt", "sin_icpt", "accel",
+        "m_tan_limit")
 LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "c_n", "c_e", "radius", "dir",
        "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing",
        "next_theta", "turn_tan_full")
 (NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, VN, VE, CH, SH, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI,
  TURNED, COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
  EFFORT, LAST_T, LANE_STEPS, M_GS, M_VN, M_VE, M_HEADING, M_CH, M_SH, M_AIRSPEED, EST_N, EST_E, HOLD_N, HOLD_E,
- HOLD_AIR, HOLD_AT) = range(len(STATE))
+ HOLD_AIR, HOLD_AT, TAN_BANK) = range(len(STATE))
 (LOOK_M, LOOK_T, K1, K2, ORB_LAM, ICPT, MIN_GS, LIMIT, CFF, TANGENT, WRC, REV, TA, OE, LA, WN, WE,
  M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K, COS_ICPT,
- SIN_ICPT, ACCEL) = range(len(LANE))
+ SIN_ICPT, ACCEL, M_TAN_LIMIT) = range(len(LANE))
 (IS_LINE, A_N, A_E, B_N, B_E, LENGTH, THETA, COS, SIN, C_N, C_E, RADIUS, DIR, ACC, L_ALT, SPEED, EXIT,
  EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING, NEXT_THETA, TURN_TAN_FULL) = range(len(LEG))
 TRUTH_VIEW = (GS, VN, VE, HEADING, CH, SH, AIRSPEED)
@@ -100,6 +102,30 @@ def _small_sin_cos(x):
     sin = x * (1.0 - x2 * s3 * (1.0 - x2 * s5 * (1.0 - x2 * s7 * (1.0 - x2 * s9))))
     cos = 1.0 - x2 * c2 * (1.0 - x2 * c4 * (1.0 - x2 * c6 * (1.0 - x2 * c8 * (1.0 - x2 * c10))))
     return sin, cos
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _small_tan(x):
+    """tan x for |x| <= 0.1 by its series (to x^13: the rest below 2e-17 of it)."""
+    w = x * x
+    return x * (1.0 + w * (1.0 / 3.0 + w * (2.0 / 15.0 + w * (17.0 / 315.0 + w * (
+        62.0 / 2835.0 + w * (1382.0 / 155925.0 + w * (21844.0 / 6081075.0)))))))
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _small_atan(x):
+    """atan x for |x| <= 0.1 by its series (to x^15: the rest below 1e-17 of it)."""
+    w = x * x
+    return x * (1.0 - w * (1.0 / 3.0 - w * (1.0 / 5.0 - w * (1.0 / 7.0 - w * (
+        1.0 / 9.0 - w * (1.0 / 11.0 - w * (1.0 / 13.0 - w * (1.0 / 15.0))))))))
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _atan2(y, x):
+    """math.atan2 within rounding: the series of atan(y / x) where that is within 0.1 (x > 0)."""
+    if x > 0.0 and abs(y) <= 0.1 * x:
+        return _small_atan(y / x)
+    return math.atan2(y, x)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

@@ -58,6 +58,7 @@ from carrot_mav.lab.sweep_kernel import (
     M_BANK_TAU,
     M_CLIMB,
     M_SPEED_LAG,
+    M_TAN_LIMIT,
     M_TURN_EFF,
     MIN_GS,
     NORTH,
@@ -69,6 +70,7 @@ from carrot_mav.lab.sweep_kernel import (
     SIN,
     SIN_ICPT,
     SPEED,
+    TAN_BANK,
     TANGENT,
     THETA,
     TWO_PI,
@@ -77,11 +79,14 @@ from carrot_mav.lab.sweep_kernel import (
     WE,
     WN,
     WRC,
+    _atan2,
     _course,
     _ground,
     _norm,
     _sequence,
+    _small_atan,
     _small_sin_cos,
+    _small_tan,
     _wrap,
 )
 from carrot_mav.lab.sweep_kernel_metrics import _distance, _record
@@ -123,7 +128,7 @@ def _line_error(S, P, i, legs, g, fast, speed, view):
     to_along, to_across = delta, -e
     if P[i, ICPT] < PI and abs(e) * P[i, COS_ICPT] > delta * P[i, SIN_ICPT]:  # beyond the intercept cap
         to_along, to_across = P[i, COS_ICPT], -math.copysign(P[i, SIN_ICPT], e)
-    return math.atan2(v_along * to_across - v_across * to_along, v_along * to_along + v_across * to_across), e
+    return _atan2(v_along * to_across - v_across * to_along, v_along * to_along + v_across * to_across), e
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
@@ -155,8 +160,9 @@ def _orbit_law(S, P, i, legs, g, psi, speed):
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _guide(S, P, i, legs, g, view, est):
-    """(u, rate, cross-track) of the carrot law on the law's inputs (the columns ``view``; ``est``:
-    the reversal's wind is the estimate, else the truth's)."""
+    """(u, the turn rate as numerator and positive denominator, cross-track) of the carrot law
+    on the law's inputs (the columns ``view``; ``est``: the reversal's wind is the estimate,
+    else the truth's)."""
     gs, airspeed = S[i, view[C_GS]], S[i, view[C_AIRSPEED]]
     fast = gs >= P[i, MIN_GS]
     speed = gs if fast else max(max(airspeed, gs), 0.0)
@@ -183,27 +189,49 @@ def _guide(S, P, i, legs, g, view, est):
     u = P[i, K1] * error * speed - P[i, K2] * e + ff
     u = min(max(u, -P[i, LIMIT]), P[i, LIMIT])
     if P[i, WRC] != 0.0 and fast:
-        # cos(course - heading) from the ground velocity and the heading's cosine and sine
-        v_n, v_e = S[i, view[C_VN]], S[i, view[C_VE]]
-        crab_cos = 1.0 if gs < 1e-9 else (v_n * S[i, view[C_CH]] + v_e * S[i, view[C_SH]]) / gs
-        rate = u / (max(airspeed, 1.0) * max(crab_cos, 0.5))
-    else:
-        rate = u / max(speed, 1.0)
-    return u, rate, e
+        # cos(course - heading) = dot / gs, from the ground velocity and the heading's cosine and sine
+        dot = S[i, view[C_VN]] * S[i, view[C_CH]] + S[i, view[C_VE]] * S[i, view[C_SH]]
+        if gs >= 1e-9 and dot < 0.5 * gs:
+            return u, u, max(airspeed, 1.0) * 0.5, e
+        if gs >= 1e-9:
+            return u, u * gs, max(airspeed, 1.0) * dot, e
+        return u, u, max(airspeed, 1.0), e
+    return u, u, max(speed, 1.0), e
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _step(S, P, i, legs, g, rate, dt, k):
+def _bank(S, P, i, rate_n, rate_d, k):
+    """core.model.step's bank (the atan of the commanded tan, clipped, lagged) for the turn rate
+    ``rate_n`` / ``rate_d`` and its tan as a fraction, within rounding and with two divisions
+    and no library call where the bank moves less than 0.1 rad: the commanded bank as the last
+    plus the series atan of tan(difference) (from the two tans), the new tan from the last by
+    the tan addition formula (recomputed every 64 steps)."""
+    b0, t0, lim = S[i, BANK], S[i, TAN_BANK], P[i, M_BANK_LIMIT]
+    top, bottom = max(S[i, AIRSPEED], 0.0) * rate_n, G * rate_d  # tan of the commanded bank: top / bottom
+    if abs(top) >= P[i, M_TAN_LIMIT] * bottom:
+        cmd = math.copysign(lim, top)
+    else:
+        q = bottom + top * t0
+        z = (top - t0 * bottom) / q  # tan(cmd - b0) where q > 0
+        cmd = min(max(b0 + _small_atan(z) if q > 0.0 and abs(z) <= 0.1 else math.atan(top / bottom), -lim), lim)
+    bank = cmd + (b0 - cmd) * P[i, M_BANK_LAG] if P[i, M_BANK_TAU] > 0 else cmd
+    d = bank - b0
+    if abs(d) <= 0.1 and k % 64 != 63:
+        td = _small_tan(d)
+        return bank, t0 + td, 1.0 - t0 * td
+    return bank, math.tan(bank), 1.0
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
+def _step(S, P, i, legs, g, rate_n, rate_d, dt, k):
     """core.model.step with the lane's airframe. The heading's cosine and sine turn with it
     (two rotations by half the step's turn), recomputed from the heading every 64 steps."""
     v = S[i, AIRSPEED]
-    bank_cmd = math.atan(max(v, 0.0) * rate / G)
-    bank_cmd = min(max(bank_cmd, -P[i, M_BANK_LIMIT]), P[i, M_BANK_LIMIT])
-    bank = bank_cmd + (S[i, BANK] - bank_cmd) * P[i, M_BANK_LAG] if P[i, M_BANK_TAU] > 0 else bank_cmd
-    turn = 0.0 if v < 1e-3 else P[i, M_TURN_EFF] * G * math.tan(bank) / v
+    bank, tan_n, tan_d = _bank(S, P, i, rate_n, rate_d, k)  # tan(bank) = tan_n / tan_d
+    turn = 0.0 if v < 1e-3 else P[i, M_TURN_EFF] * G * tan_n / (v * tan_d)
     half = 0.5 * turn * dt
     mid = S[i, HEADING] + half
-    S[i, BANK], S[i, HEADING] = bank, _wrap(S[i, HEADING] + turn * dt)
+    S[i, BANK], S[i, TAN_BANK], S[i, HEADING] = bank, tan_n / tan_d, _wrap(S[i, HEADING] + turn * dt)
     if abs(half) <= 0.1 and k % 64 != 63:
         sq, cq = _small_sin_cos(half)
         cm, sm = S[i, CH] * cq - S[i, SH] * sq, S[i, SH] * cq + S[i, CH] * sq
@@ -233,7 +261,7 @@ def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg, z, nz, view):
     if S[i, COMPLETE] != 0.0 and math.isnan(S[i, COMPLETE_AT]):
         S[i, COMPLETE_AT] = t
     g = int(S[i, LEGNO])
-    u, rate, e = _guide(S, P, i, legs, g, view, est)
+    u, rate_n, rate_d, e = _guide(S, P, i, legs, g, view, est)
     _record(S, i, t, u, e, dt, _distance(S[i, NORTH], S[i, EAST], lines, circles))
     if rec.shape[1] > 1:
         column = i + int(cfg[6])
@@ -242,7 +270,7 @@ def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg, z, nz, view):
         return False
     if not fixed and not math.isnan(S[i, COMPLETE_AT]) and t - S[i, COMPLETE_AT] >= settle_s:
         return False
-    _step(S, P, i, legs, g, rate, dt, k)
+    _step(S, P, i, legs, g, rate_n, rate_d, dt, k)
     return True
 
 
@@ -255,7 +283,13 @@ def fly_lanes(state, lanes, legs, wind, lines, circles, rec, cfg, workers, z, nz
     (sweep_kernel.TRUTH_VIEW or MEASURED_VIEW); ``cfg[8]``: anticipation from the wind estimate."""
     n = state.shape[0]
     for w in prange(workers):
-        for i in range(w, n, workers):
+        for i in range(w, n, 2 * workers):
+            j = i + workers  # a second lane flown alongside: the two lanes' steps overlap in the core
+            a, b = True, j < n
             for k in range(int(cfg[1]) + 1):
-                if not _lane_step(state, lanes, i, legs, wind, lines, circles, rec, k, cfg, z, nz, view):
+                if a:
+                    a = _lane_step(state, lanes, i, legs, wind, lines, circles, rec, k, cfg, z, nz, view)
+                if b:
+                    b = _lane_step(state, lanes, j, legs, wind, lines, circles, rec, k, cfg, z, nz, view)
+                if not (a or b):
                     break

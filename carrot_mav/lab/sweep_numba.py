@@ -15,7 +15,7 @@ from carrot_mav.core.shapes import Line
 from carrot_mav.files.config import Config
 
 _KERNEL_ONLY = ("gs", "course", "vn", "ve", "ch", "sh", "lane_steps", "m_gs", "m_vn", "m_ve", "m_heading", "m_ch",
-                "m_sh", "m_airspeed", "est_n", "est_e", "hold_n", "hold_e", "hold_air")
+                "m_sh", "m_airspeed", "est_n", "est_e", "hold_n", "hold_e", "hold_air", "tan_bank")
 """State columns not read back into the numpy engine's lane arrays (``hold_at`` is)."""
 BATCH_LANES = 4096
 """Lanes per kernel call (per thread): the progress callback runs between calls."""
@@ -68,11 +68,12 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
 
 
 def _kernel_columns(st) -> None:
-    """The lane arrays only the kernel keeps: the heading's cosine and sine, the intercept cap's,
-    the measurements and filters of the law inputs (filled at the first step)."""
+    """The lane arrays only the kernel keeps: the heading's cosine and sine, the tans of the bank
+    and of its limit, the measurements and filters of the law inputs (filled at the first step)."""
     st.ch, st.sh = np.cos(st.heading), np.sin(st.heading)
-    for name in _KERNEL_ONLY[7:]:
+    for name in _KERNEL_ONLY[7:-1]:
         setattr(st, name, np.zeros(st.n))
+    st.tan_bank, st.m_tan_limit = np.tan(st.bank), np.tan(st.m_bank_limit)
 
 
 def _pack(st, names: Sequence[str]) -> np.ndarray:

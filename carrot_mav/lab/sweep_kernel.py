@@ -46,7 +46,7 @@ LANE = ("lookahead_m", "lookahead_time_s", "k1", "k2", "orbit_lookahead_rad", "i
         "m_tan_limit")
 LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "c_n", "c_e", "radius", "dir",
        "acc", "alt", "speed", "exit", "exit_value", "turn_tan", "cap", "entry", "entry_r", "exit_bearing",
-       "next_theta", "turn_tan_full")
+       "next_theta", "turn_tan_full", "next_cos", "next_sin", "turn", "det")
 (NORTH, EAST, ALT, HEADING, AIRSPEED, BANK, GS, COURSE, VN, VE, CH, SH, LEGNO, PEND, MISSED, LEG_START, ORBIT_PHI,
  TURNED, COMPLETE, COMPLETE_AT, CAPTURE_TIME, CAPTURED, X_SUM2, X_MAX, X_COUNT, P_SUM2, P_MAX, P_COUNT, FINAL_E,
  EFFORT, LAST_T, LANE_STEPS, M_GS, M_VN, M_VE, M_HEADING, M_CH, M_SH, M_AIRSPEED, EST_N, EST_E, HOLD_N, HOLD_E,
@@ -55,7 +55,11 @@ LEG = ("is_line", "a_n", "a_e", "b_n", "b_e", "length", "theta", "cos", "sin", "
  M_BANK_LIMIT, M_BANK_TAU, M_BANK_LAG, M_TURN_EFF, M_ALT_LAG, M_CLIMB, M_SPEED_LAG, CRUISE, RHO_K, COS_ICPT,
  SIN_ICPT, ACCEL, M_TAN_LIMIT) = range(len(LANE))
 (IS_LINE, A_N, A_E, B_N, B_E, LENGTH, THETA, COS, SIN, C_N, C_E, RADIUS, DIR, ACC, L_ALT, SPEED, EXIT,
- EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING, NEXT_THETA, TURN_TAN_FULL) = range(len(LEG))
+ EXIT_VALUE, TURN_TAN, CAP, ENTRY, ENTRY_R, EXIT_BEARING, NEXT_THETA, TURN_TAN_FULL, NEXT_COS, NEXT_SIN, TURN,
+ DET) = range(len(LEG))
+LEG_DERIVED = 4
+"""The last columns of LEG, not in the leg table: the next leg's cos and sin, the turn onto it
+(wrapped) and its sine (sweep_numba computes them)."""
 TRUTH_VIEW = (GS, VN, VE, HEADING, CH, SH, AIRSPEED)
 MEASURED_VIEW = (M_GS, M_VN, M_VE, M_HEADING, M_CH, M_SH, M_AIRSPEED)
 """The columns the law and the sequencer read (ground speed, ground velocity, heading, its cosine
@@ -151,25 +155,39 @@ def _seq_speed(S, P, i, legs, g, view):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _mod_two_pi(x):
+    """x % (2 pi) as Python computes it, for |x| < 4 pi without the library call (exact steps)."""
+    if 0.0 <= x < TWO_PI:
+        return x
+    if TWO_PI <= x < 2.0 * TWO_PI:
+        return x - TWO_PI
+    if -TWO_PI <= x < 0.0:
+        return x + TWO_PI
+    return x % TWO_PI
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _wind_turn(P, i, legs, g, wn, we):
-    """sweep_lanes.wind_anticipation for one lane in the wind ``wn``, ``we`` [m/s]; NaN = the calm rule."""
+    """sweep_lanes.wind_anticipation for one lane in the wind ``wn``, ``we`` [m/s]; NaN = the calm
+    rule. The legs' cosines and sines from the leg matrix; those of the crab-corrected headings
+    psi = theta - asin(x) as cos theta sqrt(1 - x^2) + sin theta x and so on (within rounding)."""
     c1, c2 = legs[g, THETA], legs[g, NEXT_THETA]
     va = legs[g, SPEED] if legs[g, SPEED] > 0 else P[i, CRUISE]
-    turn = _wrap(c2 - c1)
-    det = math.sin(turn)
-    s1, k1, s2, k2 = math.sin(c1), math.cos(c1), math.sin(c2), math.cos(c2)
+    det = legs[g, DET]
+    s1, k1, s2, k2 = legs[g, SIN], legs[g, COS], legs[g, NEXT_SIN], legs[g, NEXT_COS]
     cross1, cross2 = -wn * s1 + we * k1, -wn * s2 + we * k2
     if not (legs[g, TURN_TAN] > 0 and abs(det) >= 1e-3 and max(abs(cross1), abs(cross2)) < 0.95 * va):
         return np.nan
-    side = 1.0 if turn >= 0.0 else -1.0
-    psi1 = c1 - math.asin(min(max(cross1 / va, -1.0), 1.0))
-    psi2 = c2 - math.asin(min(max(cross2 / va, -1.0), 1.0))
-    dpsi = (side * (psi2 - psi1)) % TWO_PI
+    side = 1.0 if legs[g, TURN] >= 0.0 else -1.0
+    x1, x2 = min(max(cross1 / va, -1.0), 1.0), min(max(cross2 / va, -1.0), 1.0)
+    dpsi = _mod_two_pi(side * ((c2 - math.asin(x2)) - (c1 - math.asin(x1))))
     accel = P[i, ACCEL]
     radius, duration = va * va / accel, dpsi * va / accel
-    psi_end = psi1 + side * dpsi
-    d_n = side * radius * (math.sin(psi_end) - math.sin(psi1)) + wn * duration
-    d_e = side * radius * (math.cos(psi1) - math.cos(psi_end)) + we * duration
+    r1, r2 = math.sqrt(1.0 - x1 * x1), math.sqrt(1.0 - x2 * x2)
+    sin1, cos1 = s1 * r1 - k1 * x1, k1 * r1 + s1 * x1  # of psi1
+    sin2, cos2 = s2 * r2 - k2 * x2, k2 * r2 + s2 * x2  # of psi2, the end heading (psi1 + side dpsi)
+    d_n = side * radius * (sin2 - sin1) + wn * duration
+    d_e = side * radius * (cos1 - cos2) + we * duration
     along = max((d_n * s2 - d_e * k2) / det, 0.0)
     return along * legs[g, TURN_TAN] / legs[g, TURN_TAN_FULL]
 

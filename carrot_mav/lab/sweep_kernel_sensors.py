@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from carrot_mav.lab.sweep_kernel import (
@@ -72,11 +71,12 @@ def _measure(S, i, k, t, dt, z, nz):
     if k == 0 or not 0.0 <= gap <= nz[HOLD_GAP]:
         S[i, HOLD_N], S[i, HOLD_E], S[i, HOLD_AIR] = S[i, EST_N], S[i, EST_E], air
     else:
-        alpha = gap / (nz[HOLD_TAU] + gap)
+        alpha = gap / (nz[HOLD_TAU] + gap)  # the airspeed's too: its clipped step is the gap here
         S[i, HOLD_N] = S[i, HOLD_N] + alpha * (S[i, EST_N] - S[i, HOLD_N])
         S[i, HOLD_E] = S[i, HOLD_E] + alpha * (S[i, EST_E] - S[i, HOLD_E])
-        step = min(max(gap, 0.0), nz[HOLD_GAP])
-        S[i, HOLD_AIR] = S[i, HOLD_AIR] + step / (nz[HOLD_TAU] + step) * (air - S[i, HOLD_AIR])
-    ratio = _norm(S[i, HOLD_N], S[i, HOLD_E]) / S[i, HOLD_AIR] if S[i, HOLD_AIR] > 0.0 else np.inf
-    if ratio >= nz[HOLD_RATIO] and math.isnan(S[i, HOLD_AT]):
-        S[i, HOLD_AT] = t
+        S[i, HOLD_AIR] = S[i, HOLD_AIR] + alpha * (air - S[i, HOLD_AIR])
+    if math.isnan(S[i, HOLD_AT]):  # |hold wind| / hold airspeed >= the ratio, squared (no root, no division)
+        bound = nz[HOLD_RATIO] * S[i, HOLD_AIR]
+        hold2 = S[i, HOLD_N] * S[i, HOLD_N] + S[i, HOLD_E] * S[i, HOLD_E]
+        if not S[i, HOLD_AIR] > 0.0 or nz[HOLD_RATIO] <= 0.0 or hold2 >= bound * bound:
+            S[i, HOLD_AT] = t

@@ -11,6 +11,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from carrot_mav.core.angles import wrap_pi_array
 from carrot_mav.core.shapes import Line
 from carrot_mav.files.config import Config
 
@@ -40,7 +41,7 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
     st = start_state(flight, config, lanes)
     _kernel_columns(st)
     st.cos_icpt, st.sin_icpt = np.cos(st.g["intercept_limit_rad"]), np.sin(st.g["intercept_limit_rad"])
-    state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG)
+    state, settings, legs = _pack(st, K.STATE), _pack(st, K.LANE), _legs(st.table, K.LEG, K.LEG_DERIVED)
     wind = st.wind_table.T.copy() if st.wind_turns else np.full((st.n, st.table.n), np.nan)
     lines, circles = _shapes(flight.shapes)
     sensors = flight.sensors
@@ -87,9 +88,15 @@ def _pack(st, names: Sequence[str]) -> np.ndarray:
     return out
 
 
-def _legs(table, names: Sequence[str]) -> np.ndarray:
-    """The leg table as one (legs x names) matrix."""
-    return np.column_stack([np.asarray(getattr(table, name), dtype=float) for name in names])
+def _legs(table, names: Sequence[str], derived: int) -> np.ndarray:
+    """The leg table as one (legs x names) matrix; its last ``derived`` columns (sweep_kernel.LEG):
+    the next leg's cos and sin, the turn onto it (wrapped) and its sine."""
+    own = [np.asarray(getattr(table, name), dtype=float) for name in names[:len(names) - derived]]
+    nxt = np.asarray(table.next_theta, dtype=float)
+    turn = wrap_pi_array(nxt - np.asarray(table.theta, dtype=float))
+    with np.errstate(invalid="ignore"):  # NaN where there is no next leg
+        extra = [np.cos(nxt), np.sin(nxt), turn, np.sin(turn)]
+    return np.column_stack(own + extra)
 
 
 def _shapes(shapes) -> tuple[np.ndarray, np.ndarray]:

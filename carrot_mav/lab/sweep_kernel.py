@@ -98,13 +98,21 @@ def _norm(x, y):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
+def _within(x, y, r):
+    """hypot(x, y) <= r, on squares (no square root; the same but at rounding's distance of r)."""
+    return r >= 0.0 and x * x + y * y <= r * r
+
+
+@njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _small_sin_cos(x):
-    """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18)."""
-    x2 = x * x
-    s3, s5, s7, s9 = 1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0
-    c2, c4, c6, c8, c10 = 0.5, 1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0
-    sin = x * (1.0 - x2 * s3 * (1.0 - x2 * s5 * (1.0 - x2 * s7 * (1.0 - x2 * s9))))
-    cos = 1.0 - x2 * c2 * (1.0 - x2 * c4 * (1.0 - x2 * c6 * (1.0 - x2 * c8 * (1.0 - x2 * c10))))
+    """sin x, cos x for |x| <= 0.1 by their series (to x^9 and x^10: below 1e-18). The series
+    here are summed in pairs of terms (Estrin's scheme): fewer dependent steps than Horner's."""
+    w = x * x
+    w2 = w * w
+    w4 = w2 * w2
+    sin = x * ((1.0 - w * (1.0 / 6.0)) + w2 * ((1.0 / 120.0 - w * (1.0 / 5040.0)) + w2 * (1.0 / 362880.0)))
+    cos = ((1.0 - w * 0.5) + w2 * (1.0 / 24.0 - w * (1.0 / 720.0))
+           + w4 * (1.0 / 40320.0 - w * (1.0 / 3628800.0)))
     return sin, cos
 
 
@@ -112,16 +120,20 @@ def _small_sin_cos(x):
 def _small_tan(x):
     """tan x for |x| <= 0.1 by its series (to x^13: the rest below 2e-17 of it)."""
     w = x * x
-    return x * (1.0 + w * (1.0 / 3.0 + w * (2.0 / 15.0 + w * (17.0 / 315.0 + w * (
-        62.0 / 2835.0 + w * (1382.0 / 155925.0 + w * (21844.0 / 6081075.0)))))))
+    w2 = w * w
+    low = (1.0 + w * (1.0 / 3.0)) + w2 * (2.0 / 15.0 + w * (17.0 / 315.0))
+    high = (62.0 / 2835.0 + w * (1382.0 / 155925.0)) + w2 * (21844.0 / 6081075.0)
+    return x * (low + (w2 * w2) * high)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
 def _small_atan(x):
     """atan x for |x| <= 0.1 by its series (to x^15: the rest below 1e-17 of it)."""
     w = x * x
-    return x * (1.0 - w * (1.0 / 3.0 - w * (1.0 / 5.0 - w * (1.0 / 7.0 - w * (
-        1.0 / 9.0 - w * (1.0 / 11.0 - w * (1.0 / 13.0 - w * (1.0 / 15.0))))))))
+    w2 = w * w
+    low = (1.0 - w * (1.0 / 3.0)) + w2 * (1.0 / 5.0 - w * (1.0 / 7.0))
+    high = (1.0 / 9.0 - w * (1.0 / 11.0)) + w2 * (1.0 / 13.0 - w * (1.0 / 15.0))
+    return x * (low + (w2 * w2) * high)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy")
@@ -197,11 +209,11 @@ def _line_done(S, P, i, legs, g, wind, lead_s, view, est_wind):
     """``wind``: the lane's anticipation in its own wind (NaN: the calm rule); with ``est_wind``
     computed here from the wind estimate instead, only where it can end the leg (within the cap)."""
     to_n, to_e = legs[g, B_N] - S[i, NORTH], legs[g, B_E] - S[i, EAST]
-    done = _norm(to_n, to_e) <= legs[g, ACC] or legs[g, LENGTH] < 1e-6
+    done = _within(to_n, to_e, legs[g, ACC]) or legs[g, LENGTH] < 1e-6
     speed = _seq_speed(S, P, i, legs, g, view)
     rho = speed * speed * P[i, RHO_K]
     if P[i, OE] != 0.0 and legs[g, ENTRY] != 0.0:
-        done = done or _norm(S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]) <= legs[g, ENTRY_R] + rho
+        done = done or _within(S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E], legs[g, ENTRY_R] + rho)
     remaining = to_n * legs[g, COS] + to_e * legs[g, SIN]
     anticipation = 0.0
     if P[i, TA] != 0.0 and legs[g, TURN_TAN] > 0 and remaining <= legs[g, CAP]:
@@ -261,7 +273,7 @@ def _sequence(S, P, i, legs, W, t, alt_tol, lead_s, view, est_wind):
     n = legs.shape[0]
     if S[i, PEND] >= 0:
         q = int(S[i, PEND])
-        if _norm(legs[q, B_N] - S[i, NORTH], legs[q, B_E] - S[i, EAST]) <= _half(legs[q, ACC]):
+        if _within(legs[q, B_N] - S[i, NORTH], legs[q, B_E] - S[i, EAST], _half(legs[q, ACC])):
             S[i, PEND] = -1.0
     for _ in range(16):
         if math.isnan(S[i, LEG_START]):

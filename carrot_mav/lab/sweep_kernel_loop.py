@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from carrot_mav.core.geo import GRAVITY_M_S2 as G
 from carrot_mav.core.guidance import REVERSAL_MIN_CROSSWIND_M_S, UPWIND_ERROR_RAD
+from carrot_mav.core.metrics import CAPTURE_M
 from carrot_mav.lab.sweep_kernel import (
     A_E,
     A_N,
@@ -29,6 +30,7 @@ from carrot_mav.lab.sweep_kernel import (
     C_SH,
     C_VE,
     C_VN,
+    CAPTURED,
     CFF,
     CH,
     COMPLETE,
@@ -262,7 +264,8 @@ def _lane_step(S, P, i, legs, W, lines, circles, rec, k, cfg, z, nz, view):
         S[i, COMPLETE_AT] = t
     g = int(S[i, LEGNO])
     u, rate_n, rate_d, e = _guide(S, P, i, legs, g, view, est)
-    _record(S, i, t, u, e, dt, _distance(S[i, NORTH], S[i, EAST], lines, circles))
+    captured = S[i, CAPTURED] != 0.0 or abs(e) < CAPTURE_M  # the path distance counts only from the capture
+    _record(S, i, t, u, e, dt, _distance(S[i, NORTH], S[i, EAST], lines, circles) if captured else 0.0)
     if rec.shape[1] > 1:
         column = i + int(cfg[6])
         rec[0, k, column], rec[1, k, column] = S[i, NORTH], S[i, EAST]

@@ -25,7 +25,6 @@ from carrot_mav.lab.sweep_kernel import (
     X_COUNT,
     X_MAX,
     X_SUM2,
-    _norm,
 )
 
 
@@ -40,9 +39,13 @@ def _distance(n, e, lines, circles):
             t = min(max((q_n * d_n + q_e * d_e) * inverse, 0.0), 1.0)
             q_n, q_e = q_n - t * d_n, q_e - t * d_e
         best2 = min(best2, q_n * q_n + q_e * q_e)
-    for j in range(circles.shape[0]):
-        circle = min(circle, abs(_norm(n - circles[j, 0], e - circles[j, 1]) - circles[j, 2]))
-    return min(math.sqrt(best2), circle)
+    best = math.sqrt(best2)
+    for j in range(circles.shape[0]):  # the root only where the circle may be nearer than ``best``
+        q_n, q_e, r = n - circles[j, 0], e - circles[j, 1], circles[j, 2]
+        q2, inner = q_n * q_n + q_e * q_e, max(r - best, 0.0)
+        if inner * inner <= q2 <= (r + best) * (r + best):
+            circle = min(circle, abs(math.sqrt(q2) - r))
+    return min(best, circle)
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")

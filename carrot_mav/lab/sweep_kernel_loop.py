@@ -23,22 +23,18 @@ from carrot_mav.lab.sweep_kernel import (
     BANK,
     C_AIRSPEED,
     C_CH,
-    C_E,
     C_GS,
     C_HEADING,
-    C_N,
     C_SH,
     C_VE,
     C_VN,
     CAPTURED,
-    CFF,
     CH,
     COMPLETE,
     COMPLETE_AT,
     COS,
     COS_ICPT,
     CRUISE,
-    DIR,
     EAST,
     EST_E,
     EST_N,
@@ -64,9 +60,7 @@ from carrot_mav.lab.sweep_kernel import (
     M_TURN_EFF,
     MIN_GS,
     NORTH,
-    ORB_LAM,
     PI,
-    RADIUS,
     REV,
     SH,
     SIN,
@@ -92,6 +86,7 @@ from carrot_mav.lab.sweep_kernel import (
     _wrap,
 )
 from carrot_mav.lab.sweep_kernel_metrics import _distance, _record
+from carrot_mav.lab.sweep_kernel_orbit import _away, _orbit_error, _orbit_law
 from carrot_mav.lab.sweep_kernel_sensors import _measure
 
 
@@ -134,33 +129,6 @@ def _line_error(S, P, i, legs, g, fast, speed, view):
 
 
 @njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
-def _orbit_law(S, P, i, legs, g, psi, speed):
-    d, r = legs[g, DIR], legs[g, RADIUS]
-    d_n, d_e = S[i, NORTH] - legs[g, C_N], S[i, EAST] - legs[g, C_E]
-    dist = _norm(d_n, d_e)
-    away = dist > 1e-6
-    e = d * (r - dist)
-    phi = math.atan2(d_e, d_n) if away else psi
-    cff = P[i, CFF] != 0.0
-    if P[i, TANGENT] == 0.0:  # the angle-lookahead law
-        lam = P[i, ORB_LAM]
-        target = phi + d * lam if away else psi
-        psi_v = math.atan2((legs[g, C_E] + r * math.sin(target)) - S[i, EAST],
-                           (legs[g, C_N] + r * math.cos(target)) - S[i, NORTH])
-        if cff:
-            return _wrap(psi_v - d * 0.5 * lam), e, d * speed * speed / r
-        return psi_v, e, 0.0
-    tangent = (phi if away else psi - d * 0.5 * PI) + d * 0.5 * PI
-    delta = max(P[i, LOOK_M], P[i, LOOK_T] * speed)
-    intercept = max(min(math.atan2(dist - r, delta) * 1.0, P[i, ICPT]), -P[i, ICPT])
-    psi_t = _wrap(tangent + d * intercept)
-    if not cff:
-        return psi_t, e, 0.0
-    v_t = max(speed * math.cos(psi - tangent), 0.0)
-    return psi_t, e, d * speed * v_t / max(0.5 * r, dist)
-
-
-@njit(cache=True, fastmath=FASTMATH, error_model="numpy", inline="always")
 def _guide(S, P, i, legs, g, view, est):
     """(u, the turn rate as numerator and positive denominator, cross-track) of the carrot law
     on the law's inputs (the columns ``view``; ``est``: the reversal's wind is the estimate,
@@ -171,6 +139,8 @@ def _guide(S, P, i, legs, g, view, est):
     ff = 0.0
     if legs[g, IS_LINE] != 0.0 and legs[g, LENGTH] >= 1e-6:
         error, e = _line_error(S, P, i, legs, g, fast, speed, view)
+    elif legs[g, IS_LINE] == 0.0 and P[i, TANGENT] != 0.0 and _away(S, i, legs, g):
+        error, e, ff = _orbit_error(S, P, i, legs, g, fast, speed, view)
     else:
         psi = _course(S, i, view) if fast else S[i, view[C_HEADING]]
         if legs[g, IS_LINE] != 0.0:

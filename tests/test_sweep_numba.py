@@ -79,3 +79,24 @@ def test_the_kernel_gives_the_same_figures_on_one_thread_or_two_and_without_reco
     for key, values in one.metrics.items():
         assert np.array_equal(two.metrics[key], values, equal_nan=True), key
     assert one.north_m is None and two.north_m.shape == (two.steps, len(lanes))
+
+
+def test_kernel_cache_files_older_than_any_kernel_source_are_dropped(tmp_path):
+    import os
+
+    from carrot_mav.lab.sweep_numba import _drop_stale_kernel_cache
+
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    files = {name: cache / name for name in ("sweep_kernel_loop.fly_lanes-1.py311.nbi", "sweep_kernel.wrap-2.nbc",
+                                             "sweep_numpy.other-1.nbi")}
+    for path in files.values():
+        path.write_text("x")
+        os.utime(path, (1000.0, 1000.0))
+    (tmp_path / "sweep_kernel_loop.py").write_text("x")
+    os.utime(tmp_path / "sweep_kernel_loop.py", (500.0, 500.0))
+    _drop_stale_kernel_cache(tmp_path)
+    assert all(path.exists() for path in files.values())  # the caches are newer than the sources
+    (tmp_path / "sweep_kernel.py").write_text("x")  # edited now: the kernel's caches are stale
+    _drop_stale_kernel_cache(tmp_path)
+    assert [path.exists() for path in files.values()] == [False, False, True]

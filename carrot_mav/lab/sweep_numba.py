@@ -8,6 +8,7 @@ summary. This module imports without numba; flying asks for it.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -30,6 +31,7 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
         import numba
     except ImportError:
         raise RuntimeError("the numba sweep engine needs numba: pip install 'carrot-mav[fast]'") from None
+    _drop_stale_kernel_cache()
     from carrot_mav.lab import sweep_kernel as K
     from carrot_mav.lab.sweep_flight import SweepResult, start_state
     from carrot_mav.lab.sweep_kernel_loop import fly_lanes
@@ -66,6 +68,22 @@ def run_numba(flight, config: Config, lanes: Sequence, *, record: bool = False, 
                        lane_steps=int(state[:, K.LANE_STEPS].sum()),
                        north_m=rec[0, :steps].copy() if record else None,
                        east_m=rec[1, :steps].copy() if record else None)
+
+
+def _drop_stale_kernel_cache(here: Path | None = None) -> None:
+    """Delete the kernel's numba cache files (next to the sources, in ``__pycache__``) older than
+    any ``sweep_kernel*.py``: numba checks a cached function against its own file only, and the
+    lane loop inlines the helpers of the other kernel modules, so an edit there alone would
+    leave the old loop in use. (A cache elsewhere, NUMBA_CACHE_DIR, is not checked.) ``here``:
+    the sources' folder (default this module's)."""
+    here = Path(__file__).resolve().parent if here is None else here
+    newest = max(path.stat().st_mtime for path in here.glob("sweep_kernel*.py"))
+    for path in (here / "__pycache__").glob("sweep_kernel*.nb[ic]"):
+        try:
+            if path.stat().st_mtime < newest:
+                path.unlink()
+        except FileNotFoundError:  # another process got there first
+            pass
 
 
 def _kernel_columns(st) -> None:

@@ -82,7 +82,7 @@ def _drop_stale_kernel_cache(here: Path | None = None) -> None:
         try:
             if path.stat().st_mtime < newest:
                 path.unlink()
-        except FileNotFoundError:  # another process got there first
+        except OSError:  # another process got there first, or a read-only install
             pass
 
 

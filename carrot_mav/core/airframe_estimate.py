@@ -66,6 +66,11 @@ class AirframeEstimator:
         self.measured_roll_rad = 0.0
         self.efficiency_samples = 0
         self.roll_samples = 0
+        self.efficiency_prior_share = 1.0
+        """The share of the starting value still in the efficiency estimate [-]: 1 before any
+        turn, falling as the filter learns (the product of its 1 - dt / efficiency_learn_s)."""
+        self.roll_fitted = False
+        """The roll time constant has been fitted at least once (before, it is the starting value)."""
         self._last: tuple[float, float, float | None] | None = None  # time, heading, roll
         self._command: float | None = None
         self._sxx = 0.0
@@ -115,7 +120,9 @@ class AirframeEstimator:
         ratio = self.measured_rate_rad_s / (GRAVITY_M_S2 * math.tan(roll) / airspeed_m_s)
         if not 0.2 < ratio < 2.0:
             return  # rolling through a reversal: the ratio means nothing
-        self.turn_efficiency += min(1.0, dt / self.efficiency_learn_s) * (ratio - self.turn_efficiency)
+        gain = min(1.0, dt / self.efficiency_learn_s)
+        self.turn_efficiency += gain * (ratio - self.turn_efficiency)
+        self.efficiency_prior_share *= 1.0 - gain
         self.turn_efficiency = _clip(self.turn_efficiency, EFFICIENCY_BOUNDS)
         self.efficiency_samples += 1
 
@@ -144,6 +151,7 @@ class AirframeEstimator:
         else:
             tau = -self._dt_mean / math.log(1.0 - fraction)
         self.roll_tau_s = _clip(tau, ROLL_TAU_BOUNDS_S)
+        self.roll_fitted = True
 
     def summary(self) -> dict[str, float | int]:
         """The estimates for a flight summary: ``roll_tau_s``, ``turn_efficiency`` and how many

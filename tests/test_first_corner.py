@@ -1,12 +1,11 @@
 """The first corner before the airframe is learnt (issue 13, legs2): in a wind near the airspeed the
-adaptive carrot law plans a corner's anticipation hedging what is still the starting guess of the roll
-time constant and the turn efficiency (carrot_mav.core.airframe_plan.corner_caution)."""
+adaptive carrot law plans a corner's roll lead hedging what is still the starting guess of the roll
+time constant (carrot_mav.core.airframe_plan.corner_caution)."""
 
 import math
 from pathlib import Path
 
 from carrot_mav.core.airframe_plan import (
-    UNLEARNT_EFFICIENCY,
     UNLEARNT_ROLL_TAU_S,
     AdaptiveSettings,
     AirframePlan,
@@ -23,16 +22,15 @@ def _plan() -> AirframePlan:
     return AirframePlan(SETTINGS, bank_limit_rad=math.radians(45.0), cruise_speed_m_s=12.0)
 
 
-def test_the_hedge_grows_with_the_wind_and_fades_as_the_airframe_is_learnt():
+def test_the_hedge_grows_with_the_wind_and_ends_when_the_roll_is_learnt():
     plan = _plan()
     assert plan.corner_caution(None, 12.0) == 0.0
     assert plan.corner_caution((5.0, 0.0), 12.0) == 0.0  # 0.42 x the airspeed: the starting guess
     assert plan.corner_caution((0.0, -10.0), 12.0) == 1.0  # 0.83 x
     assert math.isclose(plan.corner_caution((7.8, 0.0), 12.0), 0.5)  # 0.65 x: half way
-    assert plan.corner_accel_m_s2(0.0) == plan.accel_m_s2 and plan.corner_lead_m(20.0, 0.0) == plan.lead_m(20.0)
-    assert math.isclose(plan.corner_accel_m_s2(1.0), plan.accel_m_s2 * UNLEARNT_EFFICIENCY)
+    assert plan.corner_lead_m(20.0, 0.0) == plan.lead_m(20.0)
     assert math.isclose(plan.corner_lead_m(20.0, 1.0), UNLEARNT_ROLL_TAU_S * 20.0)
-    # a turn at 30 degrees of bank, 1 s in every 2, rolling 0.5 s behind its command: both estimates learn
+    # a turn at 30 degrees of bank, 1 s in every 2, rolling 0.5 s behind its command: the roll fit moves
     est, roll, heading = plan.estimator, 0.0, 0.0
     for k in range(1200):
         time = 0.05 * k
@@ -41,22 +39,20 @@ def test_the_hedge_grows_with_the_wind_and_fades_as_the_airframe_is_learnt():
         roll += (command - roll) * (1.0 - math.exp(-0.05 / 0.5))
         heading += 0.0 if k == 0 else 0.05 * 9.80665 * math.tan(roll) / 12.0
         plan.observe(time, heading, roll, 12.0)
-    assert est.roll_fitted and est.efficiency_prior_share < 0.01
+    assert est.roll_fitted
     assert math.isclose(plan.corner_lead_m(20.0, 1.0), plan.lead_m(20.0))
-    assert plan.corner_accel_m_s2(1.0) < plan.accel_m_s2 * 1.0001
-    assert plan.corner_accel_m_s2(1.0) > plan.accel_m_s2 * (1.0 - 0.01 * (1.0 - UNLEARNT_EFFICIENCY))
 
 
 def test_the_first_corner_out_of_a_tailwind_is_turned_in_time():
     """Grid seed-2 cell 107: slow_square (12 m/s) in 10.7 m/s from the south, bank 46 degrees, tau 0.92 s,
     efficiency 0.70. The first corner, out of the tailwind, comes before any turn has been seen; planned
     with the starting 0.5 s and 1.0 it began late and swung 27.7 m past the line (legs 3.96 m RMS, 2.29 x
-    L1's path RMS; L1 18.5 m). Hedged in this wind: 11.8 m, legs 2.02 m RMS, 1.17 x."""
+    L1's path RMS; L1 18.5 m). Its roll lead hedged in this wind: 20.9 m, legs 3.01 m RMS, 1.75 x."""
     cell = grid.Cell(index=107, suite="bench", mission=str(MISSIONS / "bench" / "slow_square.yaml"),
                      airspeed_m_s=14.444, bank_deg=46.126, tau_s=0.9216, efficiency=0.7013, wind_m_s=10.688,
                      wind_from_deg=180.0, seed=2000113)
     record = grid.fly_cell(cell)
     assert record["law_completed"] and record["law_missed"] == 0 and not record["law_diverged"]
-    assert record["law_path_max_m"] < 16.0, record["law_path_max_m"]
-    assert record["law_path_rms_legs_m"] < 2.6, record["law_path_rms_legs_m"]
-    assert record["ratio"] < 1.3, record["ratio"]
+    assert record["law_path_max_m"] < 24.0, record["law_path_max_m"]
+    assert record["law_path_rms_legs_m"] < 3.4, record["law_path_rms_legs_m"]
+    assert record["ratio"] < 2.0, record["ratio"]

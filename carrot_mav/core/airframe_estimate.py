@@ -66,9 +66,6 @@ class AirframeEstimator:
         self.measured_roll_rad = 0.0
         self.efficiency_samples = 0
         self.roll_samples = 0
-        self.efficiency_prior_share = 1.0
-        """The share of the starting value still in the efficiency estimate [-]: 1 before any
-        turn, falling as the filter learns (the product of its 1 - dt / efficiency_learn_s)."""
         self.roll_fitted = False
         """The roll time constant has been fitted at least once (before, it is the starting value)."""
         self._last: tuple[float, float, float | None] | None = None  # time, heading, roll
@@ -120,9 +117,7 @@ class AirframeEstimator:
         ratio = self.measured_rate_rad_s / (GRAVITY_M_S2 * math.tan(roll) / airspeed_m_s)
         if not 0.2 < ratio < 2.0:
             return  # rolling through a reversal: the ratio means nothing
-        gain = min(1.0, dt / self.efficiency_learn_s)
-        self.turn_efficiency += gain * (ratio - self.turn_efficiency)
-        self.efficiency_prior_share *= 1.0 - gain
+        self.turn_efficiency += min(1.0, dt / self.efficiency_learn_s) * (ratio - self.turn_efficiency)
         self.turn_efficiency = _clip(self.turn_efficiency, EFFICIENCY_BOUNDS)
         self.efficiency_samples += 1
 

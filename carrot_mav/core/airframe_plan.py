@@ -16,8 +16,8 @@ speed:
 - feasible orbits: an orbit whose radius is below ``orbit_margin`` x R (at its airspeed) is
   flown on that radius instead, with a note; one planned below ``TINY_ORBIT_RATIO`` of it is a
   loiter round a point (``tiny``);
-- corners before the airframe is learnt (``corner_caution``, ``corner_accel_m_s2``, ``corner_lead_m``): in
-  a wind near the airspeed a corner's anticipation hedges what is still the starting guess;
+- corners before the airframe is learnt (``corner_caution``, ``corner_lead_m``): in a wind near the
+  airspeed a corner's roll lead hedges a roll time constant that is still the starting guess;
 - orbits in wind (``wind_orbit``, ``wind_bias_m``): where the downwind side of a circle needs more
   than the bank limit, the law steers for a circle tightened where the tangent runs with the wind.
 
@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from carrot_mav.core.airframe_estimate import EFFICIENCY_BOUNDS, AirframeEstimator
+from carrot_mav.core.airframe_estimate import AirframeEstimator
 from carrot_mav.core.geo import GRAVITY_M_S2, PointNE
 from carrot_mav.core.guidance import CarrotGains
 from carrot_mav.core.leg import Leg
@@ -43,9 +43,6 @@ _EPS_M_S = 0.1
 UNLEARNT_ROLL_TAU_S = 0.8
 """``corner_lead_m``: a corner planned before the roll fit has moved takes tau as at least this [s]
 (the starting 0.5 s is the fastest third of the grid's 0.2-1.2 s)."""
-UNLEARNT_EFFICIENCY = 0.8
-"""``corner_accel_m_s2``: the share of the starting turn efficiency still in the estimate is taken at
-this when it is lower [-] (the grid's airframes give 0.7-1.0; the companion starts at 0.74)."""
 CAUTION_WIND_RATIOS = (0.5, 0.8)
 """``corner_caution``: none in a wind below the first x the airspeed, all of it above the second [-]."""
 
@@ -136,21 +133,15 @@ class AirframePlan:
         wind ``wind_m_s`` (north, east) [m/s] at ``airspeed_m_s`` [m/s]: 0 below CAUTION_WIND_RATIOS[0] x the
         airspeed, 1 above CAUTION_WIND_RATIOS[1], linear between. In a wind near the airspeed the turn out
         of a tailwind drifts downwind for as long as it lasts (dpsi V / a): a turn planned with a starting
-        guess too quick and too tight begins late and overshoots (slow_square's first corner), while in
-        lighter wind the starting guess is the better plan (the nominal bench, where it is the truth)."""
+        guess too quick begins late and overshoots (slow_square's first corner), while in lighter wind the
+        starting guess is the better plan (the nominal bench, where it is the truth). Only the roll lead
+        hedges: the efficiency scales the wind-turn term, the largest in such a wind, and hedged too it
+        turned the nominal airframe's first corner 17 m early (test_slow_wind_heading, wind from 180)."""
         if wind_m_s is None:
             return 0.0
         low, high = CAUTION_WIND_RATIOS
         ratio = math.hypot(*wind_m_s) / max(airspeed_m_s, 1.0)
         return min(max((ratio - low) / (high - low), 0.0), 1.0)
-
-    def corner_accel_m_s2(self, caution: float) -> float:
-        """The lateral acceleration [m/s^2] a corner's anticipation is planned with: ``accel_m_s2``, with
-        ``caution`` [0, 1] of the starting efficiency's share still in the estimate
-        (``AirframeEstimator.efficiency_prior_share``) taken at UNLEARNT_EFFICIENCY when that is lower."""
-        est = self.estimator
-        shift = min(UNLEARNT_EFFICIENCY - est.nominal_turn_efficiency, 0.0) * est.efficiency_prior_share * caution
-        return GRAVITY_M_S2 * math.tan(self.bank_limit_rad) * max(est.turn_efficiency + shift, EFFICIENCY_BOUNDS[0])
 
     def corner_lead_m(self, speed_m_s: float, caution: float) -> float:
         """A corner's roll lead [m] at ``speed_m_s`` [m/s]: ``lead_m``, with tau moved ``caution`` [0, 1] of

@@ -69,7 +69,7 @@ def turn_anticipation_m(leg: Leg, after: Leg, speed_m_s: float, wind_m_s: tuple[
     lead = settings.anticipation_lead_s * speed_m_s
     if plan is not None:
         caution = plan.corner_caution(wind_m_s, leg.speed_m_s or settings.cruise_speed_m_s)
-        accel, lead = plan.corner_accel_m_s2(caution), plan.corner_lead_m(speed_m_s, caution)
+        accel, lead = plan.accel_m_s2, plan.corner_lead_m(speed_m_s, caution)
     turning = max(speed_m_s - slower_m_s, 1.0)
     if settings.anticipation_wind and wind_m_s is not None:
         airspeed = max((leg.speed_m_s or settings.cruise_speed_m_s) - slower_m_s, 1.0)

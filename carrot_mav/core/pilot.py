@@ -45,6 +45,11 @@ POINT_TURN_MARGIN = 1.2
 POINT_RELEASE_RAD = math.radians(20.0)
 """Flying to a point: the turn chosen is held at the limit until the point is this near ahead [rad]."""
 
+REVERSAL_RELEASE_RAD = math.radians(10.0)
+"""On a line, a reversal turn once committed to is held until the course error is this much under
+REVERSAL_ERROR_RAD [rad]: a turn begun near 150 degrees of error can dip under it and rise again as the
+line law's desired course moves, and the side chosen afresh then swung the turn round the other way."""
+
 ORBIT_RATE_MAX_DT_S = 1.0
 """The course rate is measured between two calls at most this far apart [s] (else taken as 0)."""
 ORBIT_RATE_FILTER_S = 0.3
@@ -233,9 +238,13 @@ class CarrotPilot:
         """In a reversal (course error over 150 degrees) keep turning the way the turn began, at
         the limit: near 180 degrees the error's sign flips with every wobble, and a turn that
         changes its mind swings wide. On a line after a line the side is chosen once, when the
-        reversal begins, by ``turn_side`` (the side whose predicted turn strays less from the path)."""
+        reversal begins, by ``turn_side`` (the side whose predicted turn strays less from the path),
+        and on a line the turn is held until the error is REVERSAL_RELEASE_RAD under 150 degrees."""
         error = wrap_pi(guidance.desired_course_rad - nav.course_rad)
-        if abs(error) <= REVERSAL_ERROR_RAD or guidance.lateral_accel_m_s2 == 0.0:
+        release = REVERSAL_ERROR_RAD
+        if self._turn_sign != 0.0 and self._line is not None:
+            release -= REVERSAL_RELEASE_RAD
+        if abs(error) <= release or guidance.lateral_accel_m_s2 == 0.0:
             self._turn_sign = 0.0
             return guidance
         if self._turn_sign == 0.0:

@@ -33,6 +33,7 @@ from carrot_mav.core.sequencer_settings import SequencerSettings
 from carrot_mav.core.shapes import Line, Orbit
 from carrot_mav.core.strong_wind import WindHold
 from carrot_mav.core.turn_predict import turn_side
+from carrot_mav.core.upwind_turn import UpwindTurn
 
 LAWS = ("carrot", "carrot-paper", "l1", "npfg")
 """The guidance laws, by name: the carrot chaser with our defaults, with the paper's, ArduPilot's L1,
@@ -116,6 +117,7 @@ class CarrotPilot:
         self._last_course: tuple[float, float] | None = None  # (time [s], course [rad]) of the last call
         self._course_rate = 0.0  # the course rate measured between the last two calls [rad/s]
         self.hold = WindHold(k1=gains.k1, accel_limit_m_s2=gains.accel_limit_m_s2) if strong_wind else None
+        self._upwind = UpwindTurn()  # the end orbit in strong wind (adaptive law)
 
     def __call__(self, nav: NavState, leg: Leg, time_s: float) -> Guidance:
         """The law's output for ``leg`` at ``time_s`` [s] (held when the wind says so)."""
@@ -134,6 +136,9 @@ class CarrotPilot:
             guidance = self._orbit_led(nav, leg, gains, time_s)
             if self.plan is not None and leg.line is not None:
                 guidance = self._bulb_turn(nav, leg.line, gains, guidance)
+            elif self.plan is not None and leg.orbit is not None and (leg.end or not leg.reaches_item and leg.endless):
+                guidance = self._upwind.apply(nav, leg.orbit, leg.index, guidance, gains.accel_limit_m_s2,
+                                              self.plan.accel_m_s2)
         if self.plan is not None and not self._away:
             guidance = self._committed(nav, guidance, gains)
         if self.hold is not None:

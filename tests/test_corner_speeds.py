@@ -8,7 +8,8 @@ from pathlib import Path
 
 from carrot_mav.core.corner_turns import SLOWING_SHARE, slowing_m_s
 from carrot_mav.core.leg import Leg
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 
 REVERSAL = """\
 # A 162-degree reversal just after a DO_CHANGE_SPEED from cruise to 10 m/s (the geometry of ArduPilot's
@@ -45,9 +46,7 @@ def _fly_to_completion(tmp_path: Path, name: str, text: str, *, index: int, **co
     """Fly the grid cell ``index`` (its seed too) on the mission ``text``; the record, after checking
     that carrot completed it, reaching every waypoint, without diverging."""
     cell = Cell(index=index, suite="bench", mission=_mission(tmp_path, name, text), seed=index, **conditions)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = fly_clean(cell)
     return record
 
 

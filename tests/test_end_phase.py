@@ -9,7 +9,8 @@ from pathlib import Path
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.reversal_bulb import BULB_CENTRE_R, bulb_done, bulb_orbit, reverses
 from carrot_mav.core.shapes import Line
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 
 RECTANGLE = Path(__file__).resolve().parent.parent / "missions" / "bench" / "rectangle.yaml"
 
@@ -20,9 +21,7 @@ def test_the_rtl_line_that_reverses_the_last_leg_costs_no_more_than_l1s():
     the line (end phase 1.34 x L1's path RMS, the flight 1.22 x); the bulb turn stays within about R."""
     cell = Cell(index=730, suite="bench", mission=str(RECTANGLE), airspeed_m_s=25.1815, bank_deg=27.506,
                 tau_s=1.1287, efficiency=0.9387, wind_m_s=1.7058, wind_from_deg=180.0, seed=730)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = fly_clean(cell)
     assert record["l1_completed"]
     assert record["law_path_rms_end_m"] <= record["l1_path_rms_end_m"]
     assert record["law_path_rms_m"] <= 1.0 * record["l1_path_rms_m"]

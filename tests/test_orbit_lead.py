@@ -10,7 +10,8 @@ from pathlib import Path
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance import NavState
 from carrot_mav.core.orbit_entry import ahead_on_arc
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 
 # a waypoint, then two clockwise turns of 80 m (about the turn radius at 28 m/s and 50 degrees of bank)
 # approached nearly at its centre, then a waypoint north of it
@@ -31,9 +32,7 @@ def test_a_loiter_entered_with_a_1_1_s_roll_lag_stays_within_l1s_loiter_error(tm
     mission.write_text(LOITER_AHEAD)
     cell = Cell(index=1, suite="test", mission=str(mission), airspeed_m_s=28.41, bank_deg=49.6, tau_s=1.11,
                 efficiency=0.91, wind_m_s=1.22, wind_from_deg=180.0, seed=1)
-    record = fly_cell(cell)
-    assert "error" not in record, record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = fly_clean(cell)
     assert record["l1_missed"] == 0
     assert record["law_path_rms_loiters_m"] <= 1.1 * record["l1_path_rms_loiters_m"], record
 

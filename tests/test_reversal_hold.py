@@ -6,7 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 
 # ArduPilot's DO_CHANGE_SPEED test mission (Tools/autotest/ArduPlane_Tests/DO_CHANGE_SPEED/mission.txt):
 # its last waypoint lies 163 m north of home on the line flown north, so RTL's line home reverses it.
@@ -34,9 +35,7 @@ def test_the_reversal_onto_the_line_home_keeps_its_side(tmp_path: Path):
     mission.write_text(DO_CHANGE_SPEED)
     cell = Cell(index=466, suite="public", mission=str(mission), airspeed_m_s=14.226957, bank_deg=29.838739,
                 tau_s=0.507811, efficiency=0.834038, wind_m_s=1.288550, wind_from_deg=180.0, seed=466)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = fly_clean(cell)
     assert record["l1_completed"]
     assert record["law_path_rms_end_m"] <= 1.2 * record["l1_path_rms_end_m"]
     assert record["law_path_rms_m"] <= 1.0 * record["l1_path_rms_m"]

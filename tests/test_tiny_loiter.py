@@ -11,7 +11,8 @@ from carrot_mav.core.airframe_plan import AirframePlan
 from carrot_mav.core.geo import PointNE
 from carrot_mav.core.leg import Leg
 from carrot_mav.core.shapes import Orbit
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 from tests.test_adaptive import _adaptive
 
 # PX4's mavsdk_tests fw_mission.plan in local metres: two waypoints, a LOITER_TO_ALT of radius 1 m at the
@@ -34,10 +35,8 @@ def test_a_1_m_loiter_to_altitude_in_11_m_s_of_wind_is_flown_from_its_point_with
     mission.write_text(TINY_LOITER)
     cell = Cell(index=501, suite="public", mission=str(mission), airspeed_m_s=15.416, bank_deg=35.617,
                 tau_s=1.0206, efficiency=0.9954, wind_m_s=11.712, wind_from_deg=135.0, seed=501)
-    record = fly_cell(cell)
-    assert "error" not in record, record
+    record = fly_clean(cell)
     assert record["l1_missed"] == 0 and record["l1_completed"]
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
     assert record["law_path_rms_m"] <= 0.9 * record["l1_path_rms_m"], record
     loiters = record["law_path_rms_loiters_m"]
     assert loiters is None or loiters <= record["l1_path_rms_loiters_m"], record

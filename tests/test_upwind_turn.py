@@ -11,7 +11,8 @@ from carrot_mav.core.geo import PointNE
 from carrot_mav.core.guidance_values import Guidance, NavState
 from carrot_mav.core.shapes import Orbit
 from carrot_mav.core.upwind_turn import UpwindTurn
-from carrot_mav.lab.grid import Cell, fly_cell
+from carrot_mav.lab.grid import Cell
+from tests.grid_cells import fly_clean
 
 # ArduPilot's gripper test mission (Tools/autotest/ArduPlane_Tests/RangeFinder/plane-gripper-mission.txt):
 # its last line runs north into home, and the end is the loiter round home.
@@ -65,8 +66,6 @@ def test_the_home_loiter_in_a_wind_of_0_8_x_the_airspeed_is_joined_on_its_upwind
     mission.write_text(GRIPPER)
     cell = Cell(index=668, suite="public", mission=str(mission), airspeed_m_s=15.909198, bank_deg=38.302314,
                 tau_s=0.329069, efficiency=0.714848, wind_m_s=13.148066, wind_from_deg=180.0, seed=668)
-    record = fly_cell(cell)
-    assert "error" not in record
-    assert record["law_missed"] == 0 and record["law_completed"] and not record["law_diverged"]
+    record = fly_clean(cell)
     assert record["law_path_rms_end_m"] <= 3.0 * record["l1_path_rms_end_m"]
     assert record["law_path_rms_m"] <= 1.2 * record["l1_path_rms_m"]

@@ -93,10 +93,17 @@ def _tlog_counts(path: Path) -> Counter:
     return counts
 
 
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _start_fly(port: int, out: Path, *extra: str) -> subprocess.Popen:
+    """`carrot-mav fly` started as a script's background job is (SIGINT inherited ignored): ``_finish``'s
+    SIGINT must still stop it (fly sets its own handler)."""
     return subprocess.Popen([*FLY, "--connect", f"udpin:127.0.0.1:{port}", "--mission", str(MISSION),
                              "--take-control", "--max-flight-s", "60", "--out", str(out), "--json", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                            preexec_fn=_ignore_sigint)
 
 
 SETPOINT = "SET_POSITION_TARGET_LOCAL_NED"

@@ -165,6 +165,9 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
     if out_dir is not None:
         out_dir.mkdir(parents=True, exist_ok=True)
     previous = signal.signal(signal.SIGTERM, _terminate)
+    # SIGINT too, explicitly: a process started in the background by a script inherits SIGINT
+    # ignored (POSIX), and Python then leaves it ignored: Ctrl-C or `kill -INT` would not stop it.
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     ids = ids if ids is not None else {"source_component": config.companion.component_id}
     link = Link.connect(url, **ids, signing_key=signing_key,
                         heartbeat_timeout_s=3.0,
@@ -190,6 +193,7 @@ def fly_session(url: str, mission: Mission | None, config: Config, options: FlyO
             summary = summary_with_notes(summary, mission.notes)
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
         link.close()
     summary["tlog"] = str(out_dir / "flight.tlog") if out_dir is not None else None
     return summary
